@@ -1,0 +1,19 @@
+//! Shared by both backends: the scene model, settings, fixed-point formats and the host-side
+//! preparation that turns a scene into kernel inputs.
+
+pub mod builtin;
+pub mod clip;
+pub mod error;
+pub mod fixed;
+pub mod obj;
+pub mod prepare;
+pub mod scene;
+pub mod scene_file;
+pub mod settings;
+pub mod shapes;
+
+pub use builtin::{builtin_scene, BUILTIN_SCENES};
+pub use error::SceneError;
+pub use prepare::{prepare, Prepared};
+pub use scene::{Camera, Material, Mesh, PointLight, Scene, Volume};
+pub use settings::{Settings, VoxelizeMode};

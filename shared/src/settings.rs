@@ -1,0 +1,186 @@
+//! Every tunable of the pipeline in one struct. Defaults follow the report where it states a
+//! value (attenuation factor 1.1, 9 diffuse cones, 45° tilt, gamma 2.2) and were chosen by eye
+//! on the built-in Cornell room elsewhere.
+
+use serde::Deserialize;
+
+use crate::error::SceneError;
+use crate::scene::validate_resolution;
+
+/// How triangles become voxels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum VoxelizeMode {
+    /// The report's scheme: every cell of the dominant-axis projection whose centre the
+    /// triangle covers gets the one voxel that holds the triangle's point above that centre.
+    #[default]
+    Surface,
+    /// Every voxel whose closed box the triangle touches (exact integer overlap test).
+    Conservative,
+}
+
+impl std::str::FromStr for VoxelizeMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "surface" => Ok(VoxelizeMode::Surface),
+            "conservative" => Ok(VoxelizeMode::Conservative),
+            _ => Err(format!(
+                "unknown voxelization mode `{s}` (surface, conservative)"
+            )),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Settings {
+    /// Voxels per side of the cubic volume: a power of two in 16..=512.
+    pub resolution: u32,
+    pub voxelize: VoxelizeMode,
+    /// Margin around the scene bounds when the volume is fitted, as a fraction of its size.
+    pub volume_margin: f32,
+
+    /// `k` of the attenuation `1 / (1 + (k·d)²)`, `d` in world units.
+    pub attenuation_k: f32,
+    /// Test each point light's visibility through the opacity grid when injecting, so that
+    /// voxels behind walls receive no direct light (the report injects unshadowed light).
+    pub shadowed_injection: bool,
+
+    pub direct: bool,
+    pub indirect_diffuse: bool,
+    pub indirect_specular: bool,
+    /// Soft shadows of point lights from one shadow cone each (else lights are unoccluded).
+    pub shadows: bool,
+    pub refraction: bool,
+    /// Scale the ambient term by the diffuse cones' unoccluded fraction.
+    pub ambient_occlusion: bool,
+
+    /// Constant ambient radiance (times the diffuse albedo and the ambient occlusion).
+    pub ambient: f32,
+    pub indirect_diffuse_strength: f32,
+    pub indirect_specular_strength: f32,
+
+    /// Half-angle of each of the 9 diffuse cones.
+    pub diffuse_cone_half_angle_deg: f32,
+    /// Angle between the normal and each of the 8 outer diffuse cones.
+    pub diffuse_cone_tilt_deg: f32,
+    /// Half-angle of the shadow cone: the angular radius of the soft shadow's penumbra.
+    pub shadow_cone_half_angle_deg: f32,
+    /// Specular cone half-angle at specular diffusion 0 (mirror) …
+    pub specular_cone_min_half_angle_deg: f32,
+    /// … and at specular diffusion 1; linear in between.
+    pub specular_cone_max_half_angle_deg: f32,
+
+    /// Cones start this many voxels off the surface along the normal (against self-occlusion).
+    pub cone_start_offset: f32,
+    /// Distance between samples as a fraction of the cone's diameter there (at least 1/2 voxel).
+    pub cone_step: f32,
+    /// A cone stops after this many volume edge lengths.
+    pub cone_max_distance: f32,
+
+    /// Display gamma of the final image.
+    pub gamma: f32,
+    /// Colour of pixels that hit nothing, linear RGB.
+    pub background: [f32; 3],
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            resolution: 64,
+            voxelize: VoxelizeMode::Surface,
+            volume_margin: 0.03,
+            attenuation_k: 1.1,
+            shadowed_injection: true,
+            direct: true,
+            indirect_diffuse: true,
+            indirect_specular: true,
+            shadows: true,
+            refraction: true,
+            ambient_occlusion: true,
+            ambient: 0.02,
+            indirect_diffuse_strength: 1.0,
+            indirect_specular_strength: 1.0,
+            diffuse_cone_half_angle_deg: 30.0,
+            diffuse_cone_tilt_deg: 45.0,
+            shadow_cone_half_angle_deg: 2.0,
+            specular_cone_min_half_angle_deg: 0.6,
+            specular_cone_max_half_angle_deg: 25.0,
+            cone_start_offset: 1.5,
+            cone_step: 0.5,
+            cone_max_distance: 1.0,
+            gamma: 2.2,
+            background: [0.0, 0.0, 0.0],
+        }
+    }
+}
+
+impl Settings {
+    /// Checks every field's range, naming the first one out of it.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        validate_resolution(self.resolution)?;
+        let check = |field: &str, v: f32, lo: f32, hi: f32| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(SceneError::Invalid(format!(
+                    "settings: `{field}` must be in {lo}..={hi}, got {v}"
+                )))
+            }
+        };
+        check("volume_margin", self.volume_margin, 0.0, 1.0)?;
+        check("attenuation_k", self.attenuation_k, 0.0, 100.0)?;
+        check("ambient", self.ambient, 0.0, 1.0)?;
+        check(
+            "indirect_diffuse_strength",
+            self.indirect_diffuse_strength,
+            0.0,
+            8.0,
+        )?;
+        check(
+            "indirect_specular_strength",
+            self.indirect_specular_strength,
+            0.0,
+            8.0,
+        )?;
+        check(
+            "diffuse_cone_half_angle_deg",
+            self.diffuse_cone_half_angle_deg,
+            1.0,
+            60.0,
+        )?;
+        check(
+            "diffuse_cone_tilt_deg",
+            self.diffuse_cone_tilt_deg,
+            0.0,
+            85.0,
+        )?;
+        check(
+            "shadow_cone_half_angle_deg",
+            self.shadow_cone_half_angle_deg,
+            0.0,
+            45.0,
+        )?;
+        check(
+            "specular_cone_min_half_angle_deg",
+            self.specular_cone_min_half_angle_deg,
+            0.0,
+            45.0,
+        )?;
+        check(
+            "specular_cone_max_half_angle_deg",
+            self.specular_cone_max_half_angle_deg,
+            0.0,
+            60.0,
+        )?;
+        check("cone_start_offset", self.cone_start_offset, 0.0, 16.0)?;
+        check("cone_step", self.cone_step, 0.05, 4.0)?;
+        check("cone_max_distance", self.cone_max_distance, 0.0, 2.0)?;
+        check("gamma", self.gamma, 0.5, 4.0)?;
+        for c in self.background {
+            check("background", c, 0.0, 1.0)?;
+        }
+        Ok(())
+    }
+}
