@@ -1,6 +1,10 @@
 //! Shared by both backends: the scene model, settings, fixed-point formats and the host-side
 //! preparation that turns a scene into kernel inputs.
 
+// Kernels are written with index loops and explicit checks so that they read the same as
+// their WGSL twins, which have neither iterators nor checked arithmetic.
+#![allow(clippy::needless_range_loop, clippy::manual_checked_ops)]
+
 pub mod builtin;
 pub mod clip;
 pub mod error;

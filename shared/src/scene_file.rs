@@ -176,3 +176,17 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
         settings: file.settings,
     })
 }
+
+/// Loads a TOML file of `Settings` fields; missing fields keep their defaults.
+pub fn load_settings_file(path: &Path) -> Result<Settings, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.into(),
+        source,
+    })?;
+    let settings: Settings = toml::from_str(&text).map_err(|e| SceneError::Parse {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
+    settings.validate()?;
+    Ok(settings)
+}

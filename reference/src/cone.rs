@@ -1,0 +1,108 @@
+//! Cone tracing through the mip levels, with sampling done by hand (hardware filtering never
+//! matches across devices): trilinear within a level, linear between two levels.
+//!
+//! A cone of aperture `a` (diameter per unit distance, `2·tan(half-angle)`) at distance `t`
+//! has diameter `d = max(1 voxel, a·t)` and samples level `log2(d)` (fractional, `Q8`), so one
+//! texel of that level spans the cone. Samples are `Q12` premultiplied RGBA, accumulated front
+//! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
+//! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
+
+use conetrace_shared::fixed::{add3, channel8, log2_q8, mul12, mul_shr, scale_wide, ONE};
+use conetrace_shared::prepare::FrameParams;
+
+use crate::grid::{voxel_index, VoxelGrid};
+
+/// Accumulated opacity at which a cone counts as blocked: 0.99.
+pub const OPAQUE: i32 = ONE * 99 / 100;
+
+/// Premultiplied RGBA in `Q12`.
+pub type Rgba = [i32; 4];
+
+/// Texel `(x, y, z)` of a level as four 8-bit channels; outside the level, transparent black.
+fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> [i32; 4] {
+    if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
+        return [0; 4];
+    }
+    let v = level[voxel_index(side as u32, x as u32, y as u32, z as u32)];
+    [0, 1, 2, 3].map(|c| channel8(v, c) as i32)
+}
+
+/// `a·(256 - f) + b·f` per channel, then `>> shift`.
+fn lerp8(a: [i32; 4], b: [i32; 4], f: i32, shift: u32) -> [i32; 4] {
+    [0, 1, 2, 3].map(|c| (a[c] * (256 - f) + b[c] * f) >> shift)
+}
+
+/// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units).
+/// Weights are 8-bit; the result is the channel value times 256, in `0..=255·256`.
+pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+    let side = grid.side(level as usize) as i32;
+    let data = &grid.levels[level as usize];
+    // Texel coordinates of this level, relative to texel centres.
+    let q = [0, 1, 2].map(|c| (p[c] >> level) - ONE / 2);
+    let i = q.map(|v| v >> 12);
+    let f = q.map(|v| (v & (ONE - 1)) >> 4);
+    let mut yz = [[0; 4]; 4];
+    for (k, row) in yz.iter_mut().enumerate() {
+        let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
+        let a = texel(data, side, i[0], i[1] + dy, i[2] + dz);
+        let b = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
+        *row = lerp8(a, b, f[0], 0);
+    }
+    let z0 = lerp8(yz[0], yz[1], f[1], 8);
+    let z1 = lerp8(yz[2], yz[3], f[1], 8);
+    lerp8(z0, z1, f[2], 8)
+}
+
+/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
+pub fn sample(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
+    let last = grid.levels.len() as i32 - 1;
+    let lv = level_q8.clamp(0, last * 256);
+    let l0 = lv >> 8;
+    let f = lv & 255;
+    let s0 = sample_level(grid, l0 as u32, p);
+    let s = if f == 0 {
+        s0
+    } else {
+        let s1 = sample_level(grid, (l0 + 1) as u32, p);
+        [0, 1, 2, 3].map(|c| s0[c] + (((s1[c] - s0[c]) * f) >> 8))
+    };
+    s.map(|v| (v + (v >> 8) + 8) >> 4)
+}
+
+/// Whether a grid position lies inside the volume.
+fn in_volume(p: &FrameParams, q: [i32; 3]) -> bool {
+    let max = (p.resolution as i32) << 12;
+    q.iter().all(|&c| c >= 0 && c < max)
+}
+
+/// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
+/// `max_distance` voxels (`Q12`). With `occlusion_only`, colour is not sampled (shadow cones).
+pub fn trace_cone(
+    grid: &VoxelGrid,
+    p: &FrameParams,
+    origin: [i32; 3],
+    dir: [i32; 3],
+    aperture: i32,
+    max_distance: i32,
+    occlusion_only: bool,
+) -> Rgba {
+    let mut acc = [0; 4];
+    let mut t = 0;
+    while t < max_distance && acc[3] < OPAQUE {
+        let q = add3(origin, scale_wide(dir, t));
+        if !in_volume(p, q) {
+            break;
+        }
+        let diameter = mul_shr(aperture, t, 12).max(ONE);
+        let s = sample(grid, log2_q8(diameter), q);
+        let free = ONE - acc[3];
+        if !occlusion_only {
+            for c in 0..3 {
+                acc[c] += mul12(free, s[c]);
+            }
+        }
+        acc[3] += mul12(free, s[3]);
+        t += mul_shr(diameter, p.cone_step, 12).max(ONE / 2);
+    }
+    acc
+}

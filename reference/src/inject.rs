@@ -1,0 +1,157 @@
+//! Light injection: two passes over the voxel fragments, then a resolve.
+//!
+//! 1. **Coverage**: every fragment adds 1 to its voxel's count and the material's opacity to
+//!    its alpha sum; resolving gives the opacity grid.
+//! 2. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
+//!    each point light at the voxel centre, optionally shadowed through the opacity grid),
+//!    premultiplies it by its opacity, and adds the 8-bit result to its voxel's sums.
+//! 3. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up.
+//!
+//! Sums are integer atomic adds, so the grid is the same for any order of fragments.
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use conetrace_shared::fixed::{add3, mul_shr, pack_rgba8, scale_wide, ONE};
+use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, VoxelTriangle};
+
+use crate::grid::{atomic_values, atomic_zeros, voxel_index};
+use crate::light::{light_ray, reflected_light};
+use crate::voxelize::for_each_fragment;
+
+/// Per-voxel fragment counts and opacity sums from the coverage pass.
+pub struct Coverage {
+    pub count: Vec<u32>,
+    pub alpha_sum: Vec<u32>,
+    /// Resolved alpha, `0..=255`.
+    pub opacity: Vec<u32>,
+}
+
+fn voxel_of(p: &FrameParams, v: [i32; 3]) -> usize {
+    voxel_index(p.resolution, v[0] as u32, v[1] as u32, v[2] as u32)
+}
+
+/// `(sum + count/2) / count`, or 0 for an empty voxel.
+pub fn resolve_mean(sum: u32, count: u32) -> u32 {
+    if count == 0 {
+        0
+    } else {
+        (sum + count / 2) / count
+    }
+}
+
+/// Pass 1: fragment counts and opacity per voxel.
+pub fn coverage_pass(prep: &Prepared) -> Coverage {
+    let p = &prep.params;
+    let voxels = (p.resolution as usize).pow(3);
+    let count = atomic_zeros(voxels);
+    let alpha = atomic_zeros(voxels);
+    for_each_fragment(&prep.voxel_triangles, p, |tri, v| {
+        let i = voxel_of(p, v);
+        count[i].fetch_add(1, Ordering::Relaxed);
+        alpha[i].fetch_add(
+            prep.materials[tri.material as usize].opacity8,
+            Ordering::Relaxed,
+        );
+    });
+    let count = atomic_values(&count);
+    let alpha_sum = atomic_values(&alpha);
+    let opacity = count
+        .iter()
+        .zip(&alpha_sum)
+        .map(|(&c, &a)| resolve_mean(a, c))
+        .collect();
+    Coverage {
+        count,
+        alpha_sum,
+        opacity,
+    }
+}
+
+/// Transmittance (`Q12`) from just off the voxel along its normal to the light, marching the
+/// opacity grid one voxel at a time with nearest lookups: `Π (255 - alpha) / 255`.
+pub fn injection_visibility(
+    p: &FrameParams,
+    opacity: &[u32],
+    start: [i32; 3],
+    dir: [i32; 3],
+    distance: i32,
+) -> i32 {
+    let n = p.resolution as i32;
+    let mut transmittance = ONE;
+    let mut t = 0;
+    while t < distance - ONE && transmittance > 0 {
+        let q = add3(start, scale_wide(dir, t));
+        let (x, y, z) = (q[0] >> 12, q[1] >> 12, q[2] >> 12);
+        if x >= 0 && y >= 0 && z >= 0 && x < n && y < n && z < n {
+            let a = opacity[voxel_index(p.resolution, x as u32, y as u32, z as u32)] as i32;
+            transmittance = transmittance * (255 - a) / 255;
+        }
+        t += ONE;
+    }
+    transmittance
+}
+
+/// Direct light leaving one fragment, premultiplied by its opacity, 8 bits per channel.
+pub fn fragment_radiance(
+    prep: &Prepared,
+    opacity: &[u32],
+    tri: &VoxelTriangle,
+    voxel: [i32; 3],
+) -> [u32; 3] {
+    let p = &prep.params;
+    let m: &KernelMaterial = &prep.materials[tri.material as usize];
+    let center = [
+        (voxel[0] << 12) + ONE / 2,
+        (voxel[1] << 12) + ONE / 2,
+        (voxel[2] << 12) + ONE / 2,
+    ];
+    let n = tri.normal;
+    let mut radiance = m.emission;
+    for light in &prep.lights {
+        let ray = light_ray(light, center);
+        let lit = reflected_light(light, &ray, m, n, n, ONE, p.attenuation_k);
+        if lit == [0, 0, 0] {
+            continue;
+        }
+        let vis = if p.has(flags::SHADOWED_INJECTION) {
+            injection_visibility(p, opacity, add3(center, n), ray.dir, ray.distance)
+        } else {
+            ONE
+        };
+        for c in 0..3 {
+            radiance[c] += mul_shr(lit[c], vis, 12);
+        }
+    }
+    radiance.map(|r| {
+        let c8 = ((r.clamp(0, ONE) * 255 + ONE / 2) >> 12) as u32;
+        (c8 * m.opacity8 + 127) / 255
+    })
+}
+
+/// Pass 2 and the resolve: the level-0 voxel grid.
+pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u32> {
+    let p = &prep.params;
+    let voxels = (p.resolution as usize).pow(3);
+    let sums: [Vec<AtomicU32>; 3] = [
+        atomic_zeros(voxels),
+        atomic_zeros(voxels),
+        atomic_zeros(voxels),
+    ];
+    for_each_fragment(&prep.voxel_triangles, p, |tri, v| {
+        let rgb = fragment_radiance(prep, &coverage.opacity, tri, v);
+        let i = voxel_of(p, v);
+        for c in 0..3 {
+            if rgb[c] != 0 {
+                sums[c][i].fetch_add(rgb[c], Ordering::Relaxed);
+            }
+        }
+    });
+    let sums = sums.map(|s| atomic_values(&s));
+    (0..voxels)
+        .map(|i| {
+            let count = coverage.count[i];
+            let [r, g, b] = [0, 1, 2].map(|c| resolve_mean(sums[c][i], count));
+            pack_rgba8(r, g, b, coverage.opacity[i])
+        })
+        .collect()
+}

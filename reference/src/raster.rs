@@ -1,0 +1,198 @@
+//! Visibility: an integer rasterizer that fills the G-buffer.
+//!
+//! Pixel centres are sampled (`(x + 1/2, y + 1/2)`) against integer edge functions of the
+//! snapped screen coordinates, with the top-left fill rule (a pixel centre exactly on an edge
+//! belongs to the triangle when that edge is a top edge — horizontal, interior below — or a
+//! left edge — interior to its right). Three passes make the depth test deterministic:
+//!
+//! 1. every covered pixel takes the minimum depth (atomic min);
+//! 2. every covered pixel at exactly that depth takes the minimum triangle index, so ties go
+//!    to the lower index;
+//! 3. every pixel interpolates its winning triangle's attributes, perspective-correct.
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use rayon::prelude::*;
+
+use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize, sub3, ONE_Q15};
+use conetrace_shared::prepare::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
+
+use crate::grid::{atomic_values, atomic_zeros};
+
+/// Triangle index of a pixel that nothing covers.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// Per-pixel surface attributes, row-major from the top-left pixel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GBuffer {
+    pub width: u32,
+    pub height: u32,
+    /// `Q24` depth, `u32::MAX` where empty.
+    pub depth: Vec<u32>,
+    /// Index into `Prepared::raster_triangles`, or [`NO_TRIANGLE`].
+    pub triangle: Vec<u32>,
+    /// Grid position, `Q12`.
+    pub position: Vec<[i32; 3]>,
+    /// Unit normal facing the camera, `Q12`.
+    pub normal: Vec<[i32; 3]>,
+    pub material: Vec<u32>,
+}
+
+/// `(b - a) × (p - a)`: positive when `p` is inside for a positively wound triangle.
+fn edge(a: [i32; 2], b: [i32; 2], p: [i32; 2]) -> i32 {
+    (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+}
+
+fn is_top_left(a: [i32; 2], b: [i32; 2]) -> bool {
+    let dx = b[0] - a[0];
+    let dy = b[1] - a[1];
+    dy < 0 || (dy == 0 && dx > 0)
+}
+
+fn inside(e: i32, top_left: bool) -> bool {
+    e > 0 || (e == 0 && top_left)
+}
+
+/// Pixel range `[lo, hi]` whose centres lie in `[min, max]` (subpixel units), within `0..side`.
+fn pixel_range(min: i32, max: i32, side: u32) -> (i32, i32) {
+    let half = 1 << (SUBPIXEL_BITS - 1);
+    let lo = (min - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
+    let hi = (max - half) >> SUBPIXEL_BITS;
+    (lo.max(0), hi.min(side as i32 - 1))
+}
+
+/// Pixel bounding box `(x0, x1, y0, y1)` of a triangle, inclusive.
+pub fn pixel_bounds(t: &RasterTriangle, p: &FrameParams) -> (i32, i32, i32, i32) {
+    let xs = [t.xy[0][0], t.xy[1][0], t.xy[2][0]];
+    let ys = [t.xy[0][1], t.xy[1][1], t.xy[2][1]];
+    let (x0, x1) = pixel_range(
+        xs[0].min(xs[1]).min(xs[2]),
+        xs[0].max(xs[1]).max(xs[2]),
+        p.width,
+    );
+    let (y0, y1) = pixel_range(
+        ys[0].min(ys[1]).min(ys[2]),
+        ys[0].max(ys[1]).max(ys[2]),
+        p.height,
+    );
+    (x0, x1, y0, y1)
+}
+
+/// Barycentric weights in `Q15` of pixel `(x, y)` if the triangle covers its centre.
+/// Edge values are shifted down until the area fits 15 bits, then divided by it.
+pub fn coverage(t: &RasterTriangle, x: i32, y: i32) -> Option<[i32; 3]> {
+    let half = 1 << (SUBPIXEL_BITS - 1);
+    let c = [(x << SUBPIXEL_BITS) + half, (y << SUBPIXEL_BITS) + half];
+    let [v0, v1, v2] = t.xy;
+    let e0 = edge(v1, v2, c);
+    let e1 = edge(v2, v0, c);
+    let e2 = edge(v0, v1, c);
+    if !(inside(e0, is_top_left(v1, v2))
+        && inside(e1, is_top_left(v2, v0))
+        && inside(e2, is_top_left(v0, v1)))
+    {
+        return None;
+    }
+    let area = edge(v0, v1, v2);
+    let shift = (bit_length(area as u32) as i32 - 15).max(0) as u32;
+    let area_s = area >> shift;
+    let b1 = ((e1 >> shift) << 15) / area_s;
+    let b2 = ((e2 >> shift) << 15) / area_s;
+    Some([ONE_Q15 - b1 - b2, b1, b2])
+}
+
+/// `a0 + w1·(a1 - a0) + w2·(a2 - a0)` for `Q15` weights.
+fn interpolate(w: [i32; 3], a: [i32; 3]) -> i32 {
+    a[0] + mul_shr(w[1], a[1] - a[0], 15) + mul_shr(w[2], a[2] - a[0], 15)
+}
+
+/// Depth at a covered pixel (`Q24`, affine in screen space).
+pub fn pixel_depth(t: &RasterTriangle, b: [i32; 3]) -> u32 {
+    interpolate(b, t.depth).clamp(0, (1 << DEPTH_BITS) - 1) as u32
+}
+
+/// Perspective-correct weights (`Q15`) from screen-space barycentrics.
+pub fn perspective_weights(t: &RasterTriangle, b: [i32; 3]) -> [i32; 3] {
+    let pc = [b[0] * t.inv_w[0], b[1] * t.inv_w[1], b[2] * t.inv_w[2]];
+    let sum = ((pc[0] + pc[1] + pc[2]) >> 15).max(1);
+    [pc[0] / sum, pc[1] / sum, pc[2] / sum]
+}
+
+/// Runs `f(triangle index, pixel index, barycentrics)` for every covered pixel.
+fn for_each_covered(
+    triangles: &[RasterTriangle],
+    p: &FrameParams,
+    f: impl Fn(u32, usize, [i32; 3]) + Sync,
+) {
+    triangles.par_iter().enumerate().for_each(|(i, t)| {
+        let (x0, x1, y0, y1) = pixel_bounds(t, p);
+        (y0..=y1).into_par_iter().for_each(|y| {
+            for x in x0..=x1 {
+                if let Some(b) = coverage(t, x, y) {
+                    f(i as u32, (y as u32 * p.width + x as u32) as usize, b);
+                }
+            }
+        });
+    });
+}
+
+/// All three passes.
+pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
+    let pixels = (p.width * p.height) as usize;
+    let depth: Vec<AtomicU32> = (0..pixels).map(|_| AtomicU32::new(u32::MAX)).collect();
+    for_each_covered(triangles, p, |i, px, b| {
+        depth[px].fetch_min(pixel_depth(&triangles[i as usize], b), Ordering::Relaxed);
+    });
+    let depth = atomic_values(&depth);
+    let winner: Vec<AtomicU32> = atomic_zeros(pixels);
+    winner
+        .iter()
+        .for_each(|w| w.store(NO_TRIANGLE, Ordering::Relaxed));
+    for_each_covered(triangles, p, |i, px, b| {
+        if pixel_depth(&triangles[i as usize], b) == depth[px] {
+            winner[px].fetch_min(i, Ordering::Relaxed);
+        }
+    });
+    let triangle = atomic_values(&winner);
+    let attributes: Vec<([i32; 3], [i32; 3], u32)> = (0..pixels)
+        .into_par_iter()
+        .map(|px| resolve_pixel(triangles, p, triangle[px], px))
+        .collect();
+    GBuffer {
+        width: p.width,
+        height: p.height,
+        depth,
+        triangle,
+        position: attributes.iter().map(|a| a.0).collect(),
+        normal: attributes.iter().map(|a| a.1).collect(),
+        material: attributes.iter().map(|a| a.2).collect(),
+    }
+}
+
+/// Pass 3 for one pixel: position, camera-facing normal and material of its winner.
+pub fn resolve_pixel(
+    triangles: &[RasterTriangle],
+    p: &FrameParams,
+    winner: u32,
+    px: usize,
+) -> ([i32; 3], [i32; 3], u32) {
+    if winner == NO_TRIANGLE {
+        return ([0; 3], [0; 3], 0);
+    }
+    let t = &triangles[winner as usize];
+    let (x, y) = ((px as u32 % p.width) as i32, (px as u32 / p.width) as i32);
+    // The winner covers this pixel by construction of pass 2.
+    let b = coverage(t, x, y).unwrap_or([ONE_Q15, 0, 0]);
+    let w = perspective_weights(t, b);
+    let mut position = [0; 3];
+    let mut normal = [0; 3];
+    for c in 0..3 {
+        position[c] = interpolate(w, [t.position[0][c], t.position[1][c], t.position[2][c]]);
+        normal[c] = interpolate(w, [t.normal[0][c], t.normal[1][c], t.normal[2][c]]);
+    }
+    let mut normal = normalize(normal);
+    if dot12(normal, normalize(sub3(p.eye, position))) < 0 {
+        normal = [-normal[0], -normal[1], -normal[2]];
+    }
+    (position, normal, t.material)
+}

@@ -1,0 +1,193 @@
+//! Composition of the final image from the G-buffer and the voxel grid, per pixel:
+//!
+//! `colour = indirect diffuse + indirect specular + emission + ambient·AO`, then mixed with the
+//! refraction cone by the transparency, then plus the direct light of every point light
+//! (Blinn-Phong, soft-shadowed by one shadow cone each); then gamma through the lookup table.
+//! (The order follows the report's shader.) Each term has its toggle in `Settings`.
+
+use conetrace_shared::fixed::{
+    add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize, pack_rgba8, sub3, ONE,
+};
+use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, DIFFUSE_CONES};
+
+use crate::cone::trace_cone;
+use crate::grid::VoxelGrid;
+use crate::light::{light_ray, reflected_light};
+use crate::raster::{GBuffer, NO_TRIANGLE};
+
+/// `v` mirrored about the unit normal `n`: `v - 2(n·v)n`.
+pub fn reflect(v: [i32; 3], n: [i32; 3]) -> [i32; 3] {
+    let d = 2 * dot12(n, v);
+    normalize([
+        v[0] - mul12(d, n[0]),
+        v[1] - mul12(d, n[1]),
+        v[2] - mul12(d, n[2]),
+    ])
+}
+
+/// Snell's law for the incident unit vector `v`, unit normal `n` facing against `v`, and
+/// `eta = n1/n2` (`Q12`); total internal reflection returns the mirror direction.
+pub fn refract(v: [i32; 3], n: [i32; 3], eta: i32) -> [i32; 3] {
+    let cos_i = -dot12(n, v);
+    let sin2_t = mul12(mul12(eta, eta), ONE - mul12(cos_i, cos_i));
+    let k = ONE - sin2_t;
+    if k < 0 {
+        return reflect(v, n);
+    }
+    let cos_t = isqrt((k as u32) << 12) as i32;
+    let a = mul12(eta, cos_i) - cos_t;
+    normalize([0, 1, 2].map(|c| mul12(eta, v[c]) + mul12(a, n[c])))
+}
+
+/// A tangent frame `(t, b)` around the unit normal `n`, from a fixed helper axis.
+pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
+    let helper = if n[0].abs() < ONE * 9 / 10 {
+        [ONE, 0, 0]
+    } else {
+        [0, ONE, 0]
+    };
+    let t = normalize(cross12(helper, n));
+    let b = cross12(n, t);
+    (t, b)
+}
+
+/// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
+/// cosine-weighted diffuse cones.
+fn diffuse_cones(
+    grid: &VoxelGrid,
+    p: &FrameParams,
+    origin: [i32; 3],
+    n: [i32; 3],
+) -> ([i32; 3], i32) {
+    let (t, b) = tangent_frame(n);
+    let mut radiance = [0; 3];
+    let mut occlusion = 0;
+    for k in 0..DIFFUSE_CONES {
+        let d = p.diffuse_dirs[k];
+        let dir =
+            normalize([0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])));
+        let r = trace_cone(
+            grid,
+            p,
+            origin,
+            dir,
+            p.diffuse_aperture,
+            p.cone_max_distance,
+            false,
+        );
+        let w = p.diffuse_weights[k];
+        for c in 0..3 {
+            radiance[c] += mul12(w, r[c]);
+        }
+        occlusion += mul12(w, r[3]);
+    }
+    (radiance, occlusion)
+}
+
+fn any_positive(c: [i32; 3]) -> bool {
+    c[0] > 0 || c[1] > 0 || c[2] > 0
+}
+
+/// Linear `Q12` radiance of one pixel.
+pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) -> [i32; 3] {
+    let p = &prep.params;
+    if g.triangle[px] == NO_TRIANGLE {
+        return p.background;
+    }
+    let m: &KernelMaterial = &prep.materials[g.material[px] as usize];
+    let pos = g.position[px];
+    let n = g.normal[px];
+    let view = normalize(sub3(pos, p.eye));
+    let to_eye = [-view[0], -view[1], -view[2]];
+    let offset = [
+        mul12(n[0], p.cone_start),
+        mul12(n[1], p.cone_start),
+        mul12(n[2], p.cone_start),
+    ];
+    let origin = add3(pos, offset);
+    let opaque = ONE - m.transparency;
+    let mut color = [0; 3];
+
+    let wants_ao = p.has(flags::AMBIENT_OCCLUSION) && p.ambient > 0;
+    let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
+    if diffuse_surface && (p.has(flags::INDIRECT_DIFFUSE) || wants_ao) {
+        let (radiance, occlusion) = diffuse_cones(grid, p, origin, n);
+        if p.has(flags::INDIRECT_DIFFUSE) {
+            for c in 0..3 {
+                color[c] += mul12(
+                    mul12(m.diffuse[c], radiance[c]),
+                    p.indirect_diffuse_strength,
+                );
+            }
+        }
+        let ao = if p.has(flags::AMBIENT_OCCLUSION) {
+            ONE - occlusion
+        } else {
+            ONE
+        };
+        for c in 0..3 {
+            color[c] += mul12(mul12(m.diffuse[c], p.ambient), ao);
+        }
+    } else if diffuse_surface {
+        for c in 0..3 {
+            color[c] += mul12(m.diffuse[c], p.ambient);
+        }
+    }
+    if p.has(flags::INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0 {
+        let r = trace_cone(
+            grid,
+            p,
+            origin,
+            reflect(view, n),
+            m.specular_aperture,
+            p.cone_max_distance,
+            false,
+        );
+        for c in 0..3 {
+            color[c] += mul12(mul12(m.specular[c], r[c]), p.indirect_specular_strength);
+        }
+    }
+    for c in 0..3 {
+        color[c] += m.emission[c];
+    }
+    if p.has(flags::REFRACTION) && m.transparency > 0 {
+        let inside = sub3(pos, offset);
+        let r = trace_cone(
+            grid,
+            p,
+            inside,
+            refract(view, n, m.eta),
+            m.specular_aperture,
+            p.cone_max_distance,
+            false,
+        );
+        for c in 0..3 {
+            color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
+        }
+    }
+    if p.has(flags::DIRECT) {
+        for light in &prep.lights {
+            let ray = light_ray(light, pos);
+            let lit = reflected_light(light, &ray, m, n, to_eye, opaque, p.attenuation_k);
+            if !any_positive(lit) {
+                continue;
+            }
+            let visibility = if p.has(flags::SHADOWS) {
+                let reach = ray.distance - p.cone_start - ONE;
+                ONE - trace_cone(grid, p, origin, ray.dir, p.shadow_aperture, reach, true)[3]
+            } else {
+                ONE
+            };
+            for c in 0..3 {
+                color[c] += mul_shr(lit[c], visibility, 12);
+            }
+        }
+    }
+    color
+}
+
+/// Display RGBA8 of a linear `Q12` colour: clamped to `0..=1.0`, then the gamma table.
+pub fn encode_pixel(prep: &Prepared, color: [i32; 3]) -> u32 {
+    let [r, g, b] = color.map(|c| prep.gamma_lut[c.clamp(0, ONE) as usize]);
+    pack_rgba8(r, g, b, 255)
+}

@@ -1,0 +1,45 @@
+//! conetrace: voxel cone tracing global illumination with a bit-exact integer CPU reference.
+//!
+//! A thin facade over the workspace crates for the CLI and the integration tests.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+pub use conetrace_reference as reference;
+pub use conetrace_shared as shared;
+
+use conetrace_shared::scene_file::load_scene_file;
+use conetrace_shared::{builtin_scene, Scene, SceneError, Settings, BUILTIN_SCENES};
+
+/// A built-in scene by name, or a TOML scene file by path (anything ending in `.toml` or
+/// containing a path separator), with the file's `[settings]` if it has them.
+pub fn load_scene(name_or_path: &str) -> Result<(Scene, Option<Settings>), SceneError> {
+    if let Some(scene) = builtin_scene(name_or_path) {
+        return Ok((scene, None));
+    }
+    if name_or_path.ends_with(".toml")
+        || name_or_path.contains(std::path::MAIN_SEPARATOR)
+        || name_or_path.contains('/')
+    {
+        let loaded = load_scene_file(Path::new(name_or_path))?;
+        return Ok((loaded.scene, loaded.settings));
+    }
+    let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
+    Err(SceneError::UnknownScene(
+        name_or_path.into(),
+        names.join(", "),
+    ))
+}
+
+/// Writes row-major packed RGBA8 pixels (red in the low byte) as a PNG.
+pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[u32]) -> Result<()> {
+    let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.to_le_bytes()).collect();
+    let img = image::RgbaImage::from_raw(width, height, bytes)
+        .context("image buffer has the wrong size")?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    img.save(path)
+        .with_context(|| format!("writing {}", path.display()))
+}
