@@ -4,9 +4,9 @@
 use conetrace_shared::fixed::{dot12, length, mul12, mul_shr, normalize, pow12, sub3, ONE};
 use conetrace_shared::prepare::{KernelLight, KernelMaterial};
 
-/// `1 / (1 + (k·d)²)` for `k` per voxel and `d` in voxels, both `Q12`.
+/// `1 / (1 + (k·d)²)` in `Q12` for `k` per voxel in `Q20` and `d` in voxels in `Q12`.
 pub fn attenuation(k: i32, distance: i32) -> i32 {
-    let x = mul_shr(k, distance, 12);
+    let x = mul_shr(k, distance, 20);
     let x2 = mul_shr(x, x, 12);
     (ONE << 12) / (ONE + x2)
 }
@@ -70,7 +70,10 @@ mod tests {
     fn attenuation_matches_formula() {
         for (k, d) in [(1.1, 0.0), (0.034, 10.0), (0.017, 64.0), (0.5, 3.25)] {
             let exact = 1.0 / (1.0 + (k * d) * (k * d));
-            let got = from_q12(attenuation(to_q12(k), to_q12(d)));
+            let got = from_q12(attenuation(
+                (k * (1 << 20) as f64).round() as i32,
+                to_q12(d),
+            ));
             assert!(
                 (got - exact).abs() < 3.0 / 4096.0,
                 "k {k} d {d}: {got} vs {exact}"

@@ -32,6 +32,8 @@ pub fn load_obj(path: &Path, use_mtl: bool) -> Result<ObjContents, SceneError> {
         path: path.to_path_buf(),
         source,
     })?;
+    // tobj panics on some malformed lines (a short `Kd`), so every line is checked first.
+    check_lines(path, &text, OBJ_KEYWORDS)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: std::cell::RefCell<Option<SceneError>> = Default::default();
     let result = tobj::load_obj_buf(
@@ -51,6 +53,10 @@ pub fn load_obj(path: &Path, use_mtl: bool) -> Result<ObjContents, SceneError> {
                     Err(tobj::LoadError::OpenFileFailed)
                 }
                 Ok(mtl_text) => {
+                    if let Err(e) = check_lines(&mtl_path, &mtl_text, MTL_KEYWORDS) {
+                        *mtl_error.borrow_mut() = Some(e);
+                        return Err(tobj::LoadError::MaterialParseError);
+                    }
                     let r = tobj::load_mtl_buf(&mut BufReader::new(mtl_text.as_bytes()));
                     if let Err(e) = &r {
                         *mtl_error.borrow_mut() =
@@ -166,6 +172,17 @@ const MTL_KEYWORDS: Keywords = &[
     ("Ni", 1),
     ("d", 1),
 ];
+
+/// An error naming the first malformed line, if there is one.
+fn check_lines(path: &Path, text: &str, keywords: Keywords) -> Result<(), SceneError> {
+    match first_bad_line(text, keywords) {
+        Some((line, content)) => Err(SceneError::Parse {
+            path: path.to_path_buf(),
+            message: format!("line {line}: malformed `{content}`"),
+        }),
+        None => Ok(()),
+    }
+}
 
 /// Turns a tobj error into one that names the first line tobj could not have parsed.
 fn parse_error(path: &Path, text: &str, keywords: Keywords, e: &tobj::LoadError) -> SceneError {

@@ -66,7 +66,8 @@ pub struct FrameParams {
     /// Right and up vectors scaled by the tangent of the half field of view, `Q12`.
     pub right: [i32; 3],
     pub up: [i32; 3],
-    /// Attenuation factor `k` per voxel of distance, `Q12`.
+    /// Attenuation factor `k` per voxel of distance, `Q20` (a voxel is small, so `k` needs
+    /// the finer format), at most 2047.
     pub attenuation_k: i32,
     pub ambient: i32,
     pub indirect_diffuse_strength: i32,
@@ -302,6 +303,12 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         }
     }
 
+    if voxel_triangles.is_empty() {
+        return Err(SceneError::Invalid(format!(
+            "scene `{}` has no triangles left after skipping {} degenerate ones",
+            scene.name, stats.degenerate_triangles
+        )));
+    }
     let (diffuse_dirs, diffuse_weights) = diffuse_cones(settings.diffuse_cone_tilt_deg);
     let voxel = volume.voxel_size();
     let flag = |on: bool, bit: u32| if on { bit } else { 0 };
@@ -315,7 +322,9 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         forward: camera.forward,
         right: camera.right,
         up: camera.up,
-        attenuation_k: to_q12((settings.attenuation_k * voxel) as f64),
+        attenuation_k: ((settings.attenuation_k * voxel) as f64 * (1 << 20) as f64)
+            .round()
+            .min(2047.0 * (1 << 20) as f64) as i32,
         ambient: to_q12(settings.ambient as f64),
         indirect_diffuse_strength: to_q12(settings.indirect_diffuse_strength as f64),
         indirect_specular_strength: to_q12(settings.indirect_specular_strength as f64),

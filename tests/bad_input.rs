@@ -1,0 +1,258 @@
+//! Bad input gets a clear error naming the file, line or field; never a panic.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::scratch_dir;
+use conetrace::load_scene;
+use conetrace::shared::{builtin_scene, prepare, Settings};
+
+const CAMERA: &str =
+    "[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nwidth = 32\nheight = 24\n";
+const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+/// Writes `files` into a scratch folder and loads and prepares `scene.toml` from it.
+fn load(test: &str, files: &[(&str, &str)]) -> Result<conetrace::shared::Prepared, String> {
+    let dir = scratch_dir(test);
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let path = dir.join("scene.toml");
+    let (scene, settings) = load_scene(path.to_str().unwrap()).map_err(|e| e.to_string())?;
+    prepare(&scene, &settings.unwrap_or_default()).map_err(|e| e.to_string())
+}
+
+fn scene_with_obj(extra: &str) -> String {
+    format!("{CAMERA}{extra}[[objects]]\nobj = \"mesh.obj\"\n")
+}
+
+fn expect_error(result: Result<conetrace::shared::Prepared, String>, needles: &[&str]) {
+    let message = result.err().expect("expected an error");
+    for needle in needles {
+        assert!(
+            message.contains(needle),
+            "error `{message}` does not mention `{needle}`"
+        );
+    }
+}
+
+#[test]
+fn a_good_scene_file_loads() {
+    let prep = load(
+        "good",
+        &[("scene.toml", &scene_with_obj("")), ("mesh.obj", TRIANGLE)],
+    )
+    .unwrap();
+    assert_eq!(prep.stats.input_triangles, 1);
+}
+
+#[test]
+fn missing_obj_names_the_file() {
+    expect_error(
+        load("missing-obj", &[("scene.toml", &scene_with_obj(""))]),
+        &["mesh.obj", "No such file"],
+    );
+}
+
+#[test]
+fn malformed_obj_names_file_and_line() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n";
+    expect_error(
+        load(
+            "bad-obj",
+            &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
+        ),
+        &["mesh.obj", "line 3", "v 0 one 0"],
+    );
+}
+
+#[test]
+fn obj_face_out_of_range_is_an_error() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+    expect_error(
+        load(
+            "bad-face",
+            &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
+        ),
+        &["mesh.obj"],
+    );
+}
+
+#[test]
+fn malformed_and_missing_mtl_are_named() {
+    let obj = format!("mtllib mesh.mtl\nusemtl a\n{TRIANGLE}");
+    expect_error(
+        load(
+            "bad-mtl",
+            &[
+                ("scene.toml", &scene_with_obj("")),
+                ("mesh.obj", &obj),
+                ("mesh.mtl", "newmtl a\nKd 1 0.5\n"),
+            ],
+        ),
+        &["mesh.mtl", "line 2"],
+    );
+    expect_error(
+        load(
+            "missing-mtl",
+            &[("scene.toml", &scene_with_obj("")), ("mesh.obj", &obj)],
+        ),
+        &["mesh.mtl"],
+    );
+}
+
+#[test]
+fn malformed_toml_names_the_line() {
+    expect_error(
+        load("bad-toml", &[("scene.toml", "[camera]\neye = [0, 0\n")]),
+        &["scene.toml", "line 2"],
+    );
+    expect_error(
+        load(
+            "unknown-field",
+            &[("scene.toml", &format!("{CAMERA}colour = 3\n"))],
+        ),
+        &["scene.toml", "colour"],
+    );
+}
+
+#[test]
+fn non_finite_vertices_are_rejected() {
+    let obj = "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    expect_error(
+        load(
+            "nan",
+            &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
+        ),
+        &["vertex 0", "not finite"],
+    );
+    let obj = "v inf 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    expect_error(
+        load(
+            "inf",
+            &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
+        ),
+        &["vertex 0", "not finite"],
+    );
+}
+
+#[test]
+fn degenerate_triangles_are_skipped_and_counted() {
+    let obj = format!("{TRIANGLE}v 2 2 2\nv 3 3 3\nv 4 4 4\nf 4 5 6\nf 1 1 2\n");
+    let prep = load(
+        "degenerate",
+        &[("scene.toml", &scene_with_obj("")), ("mesh.obj", &obj)],
+    )
+    .unwrap();
+    assert_eq!(prep.stats.input_triangles, 3);
+    assert_eq!(prep.stats.degenerate_triangles, 2);
+    assert_eq!(prep.voxel_triangles.len(), 1);
+}
+
+#[test]
+fn empty_scene_is_an_error() {
+    expect_error(load("empty", &[("scene.toml", CAMERA)]), &["no triangles"]);
+    let only_degenerate = "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\n";
+    let result = load(
+        "all-degenerate",
+        &[
+            ("scene.toml", &scene_with_obj("")),
+            ("mesh.obj", only_degenerate),
+        ],
+    );
+    expect_error(result, &["no triangles"]);
+}
+
+#[test]
+fn bad_resolutions_are_rejected() {
+    let scene = builtin_scene("cornell").unwrap();
+    for resolution in [0, 8, 48, 1024] {
+        let err = prepare(
+            &scene,
+            &Settings {
+                resolution,
+                ..Settings::default()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("power of two") && err.contains(&resolution.to_string()),
+            "{err}"
+        );
+    }
+    let mut big = scene.clone();
+    big.camera.width = 100_000;
+    assert!(prepare(&big, &Settings::default())
+        .unwrap_err()
+        .to_string()
+        .contains("width"));
+}
+
+#[test]
+fn bad_cameras_are_rejected() {
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.target = scene.camera.eye;
+    assert!(prepare(&scene, &Settings::default())
+        .unwrap_err()
+        .to_string()
+        .contains("same point"));
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.fov_deg = 0.0;
+    assert!(prepare(&scene, &Settings::default())
+        .unwrap_err()
+        .to_string()
+        .contains("fov_deg"));
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.up = [0.0, 0.0, -1.0];
+    assert!(prepare(&scene, &Settings::default())
+        .unwrap_err()
+        .to_string()
+        .contains("up"));
+}
+
+#[test]
+fn out_of_range_settings_name_the_field() {
+    let result = load(
+        "bad-settings",
+        &[
+            ("scene.toml", &scene_with_obj("[settings]\ngamma = -1.0\n")),
+            ("mesh.obj", TRIANGLE),
+        ],
+    );
+    expect_error(result, &["gamma"]);
+}
+
+#[test]
+fn unknown_scene_lists_the_builtin_ones() {
+    let err = load_scene("nosuchscene").unwrap_err().to_string();
+    assert!(
+        err.contains("nosuchscene") && err.contains("cornell"),
+        "{err}"
+    );
+}
+
+/// The binary reports errors on stderr with a non-zero exit code, and does not panic.
+#[test]
+fn cli_reports_errors_without_panicking() {
+    let bin = Path::new(env!("CARGO_BIN_EXE_conetrace"));
+    for args in [
+        vec!["render", "--voxels", "48", "--quiet"],
+        vec!["render", "--width", "0", "--quiet"],
+        vec!["render", "--scene", "nosuch.toml", "--quiet"],
+        vec!["render", "--threads", "0", "--quiet"],
+        vec!["voxels", "--levels", "42", "--voxels", "16", "--quiet"],
+    ] {
+        let out = Command::new(bin)
+            .args(&args)
+            .current_dir(scratch_dir("cli"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
