@@ -29,7 +29,7 @@ fn scene_with_obj(extra: &str) -> String {
 }
 
 fn expect_error(result: Result<conetrace::shared::Prepared, String>, needles: &[&str]) {
-    let message = result.err().expect("expected an error");
+    let message = result.expect_err("expected an error");
     for needle in needles {
         assert!(
             message.contains(needle),
