@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+pub use conetrace_gpu as gpu;
 pub use conetrace_reference as reference;
 pub use conetrace_shared as shared;
 

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use conetrace::gpu::{list_adapters, GpuError, GpuRenderer, Readback};
 use conetrace::reference::{self, voxel_view::voxel_view};
 use conetrace::shared::{prepare, Settings, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::{load_scene, write_png};
@@ -44,11 +45,18 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
+    /// List the Vulkan adapters wgpu finds, with their limits.
+    Adapters,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Backend {
+    /// The integer CPU reference.
     Cpu,
+    /// The WGSL port through wgpu (Vulkan).
+    Gpu,
+    /// The GPU when an adapter exists, else the CPU.
+    Auto,
 }
 
 /// Lighting terms that `--disable` can switch off.
@@ -173,6 +181,27 @@ fn print_timings(timings: &[(&str, Duration)]) {
     }
 }
 
+/// The GPU renderer for `gpu`, or for `auto` when an adapter exists; `None` means the CPU.
+fn choose_backend(backend: Backend, quiet: bool) -> Result<Option<GpuRenderer>> {
+    let gpu = match backend {
+        Backend::Cpu => return Ok(None),
+        Backend::Gpu => GpuRenderer::new()?,
+        Backend::Auto => match GpuRenderer::new() {
+            Ok(gpu) => gpu,
+            Err(e) => {
+                if !quiet {
+                    eprintln!("backend: CPU ({e})");
+                }
+                return Ok(None);
+            }
+        },
+    };
+    if !quiet {
+        eprintln!("backend: GPU, {}", gpu.context.adapter.name);
+    }
+    Ok(Some(gpu))
+}
+
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -186,6 +215,15 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Adapters => {
+            let adapters = list_adapters();
+            if adapters.is_empty() {
+                bail!("{}", GpuError::NoAdapter("no Vulkan adapter".into()));
+            }
+            for a in adapters {
+                println!("{a}");
+            }
+        }
         Command::Scenes => {
             for (name, about) in BUILTIN_SCENES {
                 println!("{name:<10} {about}");
@@ -194,11 +232,19 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render { frame, out } => {
             let pool = thread_pool(frame.threads)?;
             let prepared = prepare_frame(&frame, None)?;
-            let Backend::Cpu = frame.backend;
-            let result = pool.install(|| reference::render(&prepared));
-            write_png(&out, result.width, result.height, &result.image)?;
+            let (image, timings) = match choose_backend(frame.backend, frame.quiet)? {
+                Some(gpu) => {
+                    let result = gpu.render(&prepared, Readback::default())?;
+                    (result.image, result.timings)
+                }
+                None => {
+                    let result = pool.install(|| reference::render(&prepared));
+                    (result.image, result.timings)
+                }
+            };
+            write_png(&out, prepared.params.width, prepared.params.height, &image)?;
             if !frame.quiet {
-                print_timings(&result.timings);
+                print_timings(&timings);
                 eprintln!("wrote {}", out.display());
             }
         }

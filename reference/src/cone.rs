@@ -12,8 +12,7 @@ use conetrace_shared::prepare::FrameParams;
 
 use crate::grid::{voxel_index, VoxelGrid};
 
-/// Accumulated opacity at which a cone counts as blocked: 0.99.
-pub const OPAQUE: i32 = ONE * 99 / 100;
+pub use conetrace_shared::fixed::OPAQUE;
 
 /// Premultiplied RGBA in `Q12`.
 pub type Rgba = [i32; 4];
@@ -54,7 +53,7 @@ pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
 }
 
 /// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
-pub fn sample(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
+pub fn sample_grid(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
     let last = grid.levels.len() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
@@ -94,7 +93,7 @@ pub fn trace_cone(
             break;
         }
         let diameter = mul_shr(aperture, t, 12).max(ONE);
-        let s = sample(grid, log2_q8(diameter), q);
+        let s = sample_grid(grid, log2_q8(diameter), q);
         let free = ONE - acc[3];
         if !occlusion_only {
             for c in 0..3 {

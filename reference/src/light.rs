@@ -1,7 +1,7 @@
 //! Blinn-Phong reflection of a point light, shared by light injection (per voxel fragment)
 //! and the direct term of the final image (per pixel). All `Q12`; distances in voxels.
 
-use conetrace_shared::fixed::{dot12, length, mul12, mul_shr, normalize, pow12, sub3, ONE};
+use conetrace_shared::fixed::{dot12, length3, mul12, mul_shr, normalize3, pow12, sub3, ONE};
 use conetrace_shared::prepare::{KernelLight, KernelMaterial};
 
 /// `1 / (1 + (k·d)²)` in `Q12` for `k` per voxel in `Q20` and `d` in voxels in `Q12`.
@@ -23,14 +23,14 @@ pub struct LightRay {
 pub fn light_ray(light: &KernelLight, p: [i32; 3]) -> LightRay {
     let to_light = sub3(light.position, p);
     LightRay {
-        dir: normalize(to_light),
-        distance: length(to_light),
+        dir: normalize3(to_light),
+        distance: length3(to_light),
     }
 }
 
 /// Light reflected towards the unit vector `e` by a surface with normal `n`, before
 /// occlusion: `color · atten · (diffuse_weight · kd · max(n·l, 0) + ks · max(n·h, 0)^exp)` with
-/// `h = normalize(l + e)`. Injection passes `e = n` (voxel radiance is view-independent, so
+/// `h = normalize3(l + e)`. Injection passes `e = n` (voxel radiance is view-independent, so
 /// the lobe is evaluated for a viewer along the normal); the final image passes the direction
 /// to the eye.
 pub fn reflected_light(
@@ -43,7 +43,7 @@ pub fn reflected_light(
     attenuation_k: i32,
 ) -> [i32; 3] {
     let ndl = dot12(n, ray.dir).max(0);
-    let h = normalize([ray.dir[0] + e[0], ray.dir[1] + e[1], ray.dir[2] + e[2]]);
+    let h = normalize3([ray.dir[0] + e[0], ray.dir[1] + e[1], ray.dir[2] + e[2]]);
     let ndh = dot12(n, h).max(0);
     let spec = if ndl > 0 {
         pow12(ndh, m.specular_exponent)

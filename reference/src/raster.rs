@@ -14,29 +14,12 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize, sub3, ONE_Q15};
+use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize3, sub3, ONE_Q15};
 use conetrace_shared::prepare::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
 
 use crate::grid::{atomic_values, atomic_zeros};
 
-/// Triangle index of a pixel that nothing covers.
-pub const NO_TRIANGLE: u32 = u32::MAX;
-
-/// Per-pixel surface attributes, row-major from the top-left pixel.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct GBuffer {
-    pub width: u32,
-    pub height: u32,
-    /// `Q24` depth, `u32::MAX` where empty.
-    pub depth: Vec<u32>,
-    /// Index into `Prepared::raster_triangles`, or [`NO_TRIANGLE`].
-    pub triangle: Vec<u32>,
-    /// Grid position, `Q12`.
-    pub position: Vec<[i32; 3]>,
-    /// Unit normal facing the camera, `Q12`.
-    pub normal: Vec<[i32; 3]>,
-    pub material: Vec<u32>,
-}
+pub use conetrace_shared::frame::{GBuffer, NO_TRIANGLE};
 
 /// `(b - a) × (p - a)`: positive when `p` is inside for a positively wound triangle.
 fn edge(a: [i32; 2], b: [i32; 2], p: [i32; 2]) -> i32 {
@@ -190,8 +173,8 @@ pub fn resolve_pixel(
         position[c] = interpolate(w, [t.position[0][c], t.position[1][c], t.position[2][c]]);
         normal[c] = interpolate(w, [t.normal[0][c], t.normal[1][c], t.normal[2][c]]);
     }
-    let mut normal = normalize(normal);
-    if dot12(normal, normalize(sub3(p.eye, position))) < 0 {
+    let mut normal = normalize3(normal);
+    if dot12(normal, normalize3(sub3(p.eye, position))) < 0 {
         normal = [-normal[0], -normal[1], -normal[2]];
     }
     (position, normal, t.material)

@@ -6,7 +6,7 @@
 //! (The order follows the report's shader.) Each term has its toggle in `Settings`.
 
 use conetrace_shared::fixed::{
-    add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize, pack_rgba8, sub3, ONE,
+    add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
 use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, DIFFUSE_CONES};
 
@@ -16,9 +16,9 @@ use crate::light::{light_ray, reflected_light};
 use crate::raster::{GBuffer, NO_TRIANGLE};
 
 /// `v` mirrored about the unit normal `n`: `v - 2(n·v)n`.
-pub fn reflect(v: [i32; 3], n: [i32; 3]) -> [i32; 3] {
+pub fn reflect_dir(v: [i32; 3], n: [i32; 3]) -> [i32; 3] {
     let d = 2 * dot12(n, v);
-    normalize([
+    normalize3([
         v[0] - mul12(d, n[0]),
         v[1] - mul12(d, n[1]),
         v[2] - mul12(d, n[2]),
@@ -27,16 +27,16 @@ pub fn reflect(v: [i32; 3], n: [i32; 3]) -> [i32; 3] {
 
 /// Snell's law for the incident unit vector `v`, unit normal `n` facing against `v`, and
 /// `eta = n1/n2` (`Q12`); total internal reflection returns the mirror direction.
-pub fn refract(v: [i32; 3], n: [i32; 3], eta: i32) -> [i32; 3] {
+pub fn refract_dir(v: [i32; 3], n: [i32; 3], eta: i32) -> [i32; 3] {
     let cos_i = -dot12(n, v);
     let sin2_t = mul12(mul12(eta, eta), ONE - mul12(cos_i, cos_i));
     let k = ONE - sin2_t;
     if k < 0 {
-        return reflect(v, n);
+        return reflect_dir(v, n);
     }
     let cos_t = isqrt((k as u32) << 12) as i32;
     let a = mul12(eta, cos_i) - cos_t;
-    normalize([0, 1, 2].map(|c| mul12(eta, v[c]) + mul12(a, n[c])))
+    normalize3([0, 1, 2].map(|c| mul12(eta, v[c]) + mul12(a, n[c])))
 }
 
 /// A tangent frame `(t, b)` around the unit normal `n`, from a fixed helper axis.
@@ -46,7 +46,7 @@ pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
     } else {
         [0, ONE, 0]
     };
-    let t = normalize(cross12(helper, n));
+    let t = normalize3(cross12(helper, n));
     let b = cross12(n, t);
     (t, b)
 }
@@ -64,8 +64,9 @@ fn diffuse_cones(
     let mut occlusion = 0;
     for k in 0..DIFFUSE_CONES {
         let d = p.diffuse_dirs[k];
-        let dir =
-            normalize([0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])));
+        let dir = normalize3(
+            [0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])),
+        );
         let r = trace_cone(
             grid,
             p,
@@ -97,7 +98,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
     let m: &KernelMaterial = &prep.materials[g.material[px] as usize];
     let pos = g.position[px];
     let n = g.normal[px];
-    let view = normalize(sub3(pos, p.eye));
+    let view = normalize3(sub3(pos, p.eye));
     let to_eye = [-view[0], -view[1], -view[2]];
     let offset = [
         mul12(n[0], p.cone_start),
@@ -138,7 +139,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
             grid,
             p,
             origin,
-            reflect(view, n),
+            reflect_dir(view, n),
             m.specular_aperture,
             p.cone_max_distance,
             false,
@@ -156,7 +157,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
             grid,
             p,
             inside,
-            refract(view, n, m.eta),
+            refract_dir(view, n, m.eta),
             m.specular_aperture,
             p.cone_max_distance,
             false,

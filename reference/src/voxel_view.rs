@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{add3, channel8, mul12, mul_shr, normalize, scale_wide, sub3, ONE};
+use conetrace_shared::fixed::{add3, channel8, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
 use conetrace_shared::prepare::Prepared;
 
 use crate::cone::OPAQUE;
@@ -16,7 +16,7 @@ pub fn camera_ray(prep: &Prepared, x: u32, y: u32) -> [i32; 3] {
     let p = &prep.params;
     let ndc_x = (((2 * x + 1) as i32) << 12) / p.width as i32 - ONE;
     let ndc_y = ONE - (((2 * y + 1) as i32) << 12) / p.height as i32;
-    normalize(
+    normalize3(
         [0, 1, 2]
             .map(|c| p.forward[c] + mul_shr(p.right[c], ndc_x, 12) + mul_shr(p.up[c], ndc_y, 12)),
     )
@@ -32,7 +32,7 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
     // From the eye to past the far side of the volume.
     let center = [n / 2, n / 2, n / 2];
     let to_center = sub3(center, p.eye);
-    let reach = conetrace_shared::fixed::length(to_center) + n;
+    let reach = conetrace_shared::fixed::length3(to_center) + n;
     let step = (ONE << level) / 4;
     let mut acc = [0; 4];
     let mut t = 0;

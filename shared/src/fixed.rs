@@ -27,6 +27,9 @@ pub const Q15_BITS: u32 = 15;
 /// 1.0 in `Q15`.
 pub const ONE_Q15: i32 = 1 << Q15_BITS;
 
+/// Accumulated opacity at which a cone counts as blocked: 0.99 in `Q12`.
+pub const OPAQUE: i32 = ONE * 99 / 100;
+
 /// A signed 64-bit integer as two 32-bit words (`hi` holds the sign), since WGSL has no `i64`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Wide {
@@ -182,7 +185,7 @@ fn rescale14(v: [i32; 3]) -> ([i32; 3], i32) {
 
 /// Unit vector in `Q12` along `v` (any scale). The zero vector gives zero.
 /// Error: each component within 2/4096 of the exact `v/|v|`.
-pub fn normalize(v: [i32; 3]) -> [i32; 3] {
+pub fn normalize3(v: [i32; 3]) -> [i32; 3] {
     if max_abs(v) == 0 {
         return [0, 0, 0];
     }
@@ -193,7 +196,7 @@ pub fn normalize(v: [i32; 3]) -> [i32; 3] {
 }
 
 /// Euclidean length of `v`, in the same units as `v`. Relative error below 2^-12.
-pub fn length(v: [i32; 3]) -> i32 {
+pub fn length3(v: [i32; 3]) -> i32 {
     if max_abs(v) == 0 {
         return 0;
     }
@@ -212,7 +215,7 @@ pub fn dot12(a: [i32; 3], b: [i32; 3]) -> i32 {
     (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) >> Q12_BITS
 }
 
-/// `log2(x / 4096)` in `Q8` for a `Q12` value `x > 0`: the integer part from the bit length,
+/// `log2(x / 4096)` in `Q8` for a `Q12` value `x > 0`: the integer part from the bit length3,
 /// eight fraction bits by repeated squaring of the mantissa. Floors: the result is within
 /// 2/256 below the exact value, never above. `x <= 0` gives the minimum, -12·256.
 pub fn log2_q8(x: i32) -> i32 {
@@ -398,15 +401,15 @@ mod tests {
             }
             let exact =
                 ((v[0] as f64).powi(2) + (v[1] as f64).powi(2) + (v[2] as f64).powi(2)).sqrt();
-            let n = normalize(v);
+            let n = normalize3(v);
             for c in 0..3 {
                 let e = v[c] as f64 / exact * 4096.0;
-                assert!((n[c] as f64 - e).abs() <= 2.0, "normalize({v:?}) = {n:?}");
+                assert!((n[c] as f64 - e).abs() <= 2.0, "normalize3({v:?}) = {n:?}");
             }
-            let l = length(v) as f64;
+            let l = length3(v) as f64;
             assert!(
                 (l - exact).abs() <= exact / 4096.0 + 1.0,
-                "length({v:?}) = {l}, exact {exact}"
+                "length3({v:?}) = {l}, exact {exact}"
             );
         }
     }

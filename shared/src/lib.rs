@@ -9,6 +9,7 @@ pub mod builtin;
 pub mod clip;
 pub mod error;
 pub mod fixed;
+pub mod frame;
 pub mod obj;
 pub mod prepare;
 pub mod scene;

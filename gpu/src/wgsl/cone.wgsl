@@ -1,0 +1,73 @@
+// Twin of reference/src/cone.rs: hand-written quadrilinear sampling and cone tracing.
+
+fn texel(level_offset: u32, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
+    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
+        return vec4<i32>(0);
+    }
+    let v = grid[level_offset + voxel_index(u32(side), u32(x), u32(y), u32(z))];
+    return vec4<i32>(i32(channel8(v, 0u)), i32(channel8(v, 1u)), i32(channel8(v, 2u)), i32(channel8(v, 3u)));
+}
+
+fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32, shift: u32) -> vec4<i32> {
+    return (a * (256 - f) + b * f) >> vec4<u32>(shift);
+}
+
+fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
+    let side = i32(params.resolution >> level);
+    let offset = params.level_offsets[level];
+    let q = (p >> vec3<u32>(level)) - vec3<i32>(ONE / 2);
+    let i = q >> vec3<u32>(12u);
+    let f = (q & vec3<i32>(ONE - 1)) >> vec3<u32>(4u);
+    var yz: array<vec4<i32>, 4>;
+    for (var k = 0; k < 4; k++) {
+        let dy = k & 1;
+        let dz = k >> 1u;
+        let a = texel(offset, side, i.x, i.y + dy, i.z + dz);
+        let b = texel(offset, side, i.x + 1, i.y + dy, i.z + dz);
+        yz[k] = lerp8(a, b, f.x, 0u);
+    }
+    let z0 = lerp8(yz[0], yz[1], f.y, 8u);
+    let z1 = lerp8(yz[2], yz[3], f.y, 8u);
+    return lerp8(z0, z1, f.z, 8u);
+}
+
+fn sample_grid(level_q8: i32, p: vec3<i32>) -> vec4<i32> {
+    let last = i32(params.levels) - 1;
+    let lv = clamp(level_q8, 0, last * 256);
+    let l0 = lv >> 8u;
+    let f = lv & 255;
+    let s0 = sample_level(u32(l0), p);
+    var s = s0;
+    if (f != 0) {
+        let s1 = sample_level(u32(l0 + 1), p);
+        s = s0 + (((s1 - s0) * f) >> vec4<u32>(8u));
+    }
+    return (s + (s >> vec4<u32>(8u)) + vec4<i32>(8)) >> vec4<u32>(4u);
+}
+
+fn in_volume(q: vec3<i32>) -> bool {
+    let max_c = i32(params.resolution) << 12u;
+    return all(q >= vec3<i32>(0)) && all(q < vec3<i32>(max_c));
+}
+
+fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, occlusion_only: bool) -> vec4<i32> {
+    var acc = vec4<i32>(0);
+    var t = 0;
+    while (t < max_distance && acc.w < OPAQUE) {
+        let q = origin + scale_wide(dir, t);
+        if (!in_volume(q)) {
+            break;
+        }
+        let diameter = max(mul_shr(aperture, t, 12u), ONE);
+        let s = sample_grid(log2_q8(diameter), q);
+        let free = ONE - acc.w;
+        if (!occlusion_only) {
+            for (var c = 0u; c < 3u; c++) {
+                acc[c] += mul12(free, s[c]);
+            }
+        }
+        acc.w += mul12(free, s.w);
+        t += max(mul_shr(diameter, params.cone_step, 12u), ONE / 2);
+    }
+    return acc;
+}

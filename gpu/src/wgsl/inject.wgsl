@@ -1,0 +1,93 @@
+// Twin of reference/src/inject.rs, pass 2 and the resolve: the direct light of every voxel
+// fragment, summed with atomic adds per channel, then averaged into the RGBA8 grid.
+
+@group(0) @binding(0) var<storage, read> params: FrameParams;
+@group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
+@group(0) @binding(2) var<storage, read> materials: array<KernelMaterial>;
+@group(0) @binding(3) var<storage, read> lights: array<KernelLight>;
+@group(0) @binding(4) var<storage, read> counts: array<u32>;
+@group(0) @binding(5) var<storage, read> opacity: array<u32>;
+@group(0) @binding(6) var<storage, read_write> sum_r: array<atomic<u32>>;
+@group(0) @binding(7) var<storage, read_write> sum_g: array<atomic<u32>>;
+@group(0) @binding(8) var<storage, read_write> sum_b: array<atomic<u32>>;
+@group(0) @binding(9) var<storage, read_write> grid: array<u32>;
+
+fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
+    let n = i32(params.resolution);
+    var transmittance = ONE;
+    var t = 0;
+    while (t < distance - ONE && transmittance > 0) {
+        let q = start + scale_wide(dir, t);
+        let x = q.x >> 12u;
+        let y = q.y >> 12u;
+        let z = q.z >> 12u;
+        if (x >= 0 && y >= 0 && z >= 0 && x < n && y < n && z < n) {
+            let a = i32(opacity[voxel_index(params.resolution, u32(x), u32(y), u32(z))]);
+            transmittance = transmittance * (255 - a) / 255;
+        }
+        t += ONE;
+    }
+    return transmittance;
+}
+
+fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
+    let m = materials[tri.material];
+    let center = (voxel << vec3<u32>(12u)) + vec3<i32>(ONE / 2);
+    let n = tri.normal;
+    var radiance = m.emission;
+    for (var i = 0u; i < params.light_count; i++) {
+        let light = lights[i];
+        let ray = light_ray(light, center);
+        let lit = reflected_light(light, ray, m, n, n, ONE, params.attenuation_k);
+        if (all(lit == vec3<i32>(0))) {
+            continue;
+        }
+        var vis = ONE;
+        if (has_flag(FLAG_SHADOWED_INJECTION)) {
+            vis = injection_visibility(center + n, ray.dir, ray.distance);
+        }
+        for (var c = 0u; c < 3u; c++) {
+            radiance[c] += mul_shr(lit[c], vis, 12u);
+        }
+    }
+    var out = vec3<u32>(0u);
+    for (var c = 0u; c < 3u; c++) {
+        let c8 = u32((clamp(radiance[c], 0, ONE) * 255 + ONE / 2) >> 12u);
+        out[c] = (c8 * m.opacity8 + 127u) / 255u;
+    }
+    return out;
+}
+
+fn emit_fragment(tri: u32, v: vec3<i32>) {
+    let rgb = fragment_radiance(voxel_triangles[tri], v);
+    let i = voxel_of(v);
+    if (rgb.x != 0u) {
+        atomicAdd(&sum_r[i], rgb.x);
+    }
+    if (rgb.y != 0u) {
+        atomicAdd(&sum_g[i], rgb.y);
+    }
+    if (rgb.z != 0u) {
+        atomicAdd(&sum_b[i], rgb.z);
+    }
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn radiance_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                 @builtin(local_invocation_index) local: u32) {
+    voxelize_job(job_index(wg, groups, local));
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn resolve_voxels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                  @builtin(local_invocation_index) local: u32) {
+    let i = job_index(wg, groups, local);
+    if (i >= arrayLength(&opacity)) {
+        return;
+    }
+    let count = counts[i];
+    let r = resolve_mean(atomicLoad(&sum_r[i]), count);
+    let g = resolve_mean(atomicLoad(&sum_g[i]), count);
+    let b = resolve_mean(atomicLoad(&sum_b[i]), count);
+    grid[i] = pack_rgba8(r, g, b, opacity[i]);
+}

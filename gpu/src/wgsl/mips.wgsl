@@ -1,0 +1,41 @@
+// Twin of reference/src/mips.rs: one parent level from its child, `(sum of 8 + 4) >> 3`.
+
+struct MipJob {
+    child_level: u32,
+}
+
+@group(0) @binding(0) var<storage, read> params: FrameParams;
+@group(0) @binding(1) var<storage, read_write> grid: array<u32>;
+@group(0) @binding(2) var<uniform> job: MipJob;
+
+fn mip_voxel(child: u32, child_side: u32, x: u32, y: u32, z: u32) -> u32 {
+    var sum = vec4<u32>(0u);
+    for (var dz = 0u; dz < 2u; dz++) {
+        for (var dy = 0u; dy < 2u; dy++) {
+            for (var dx = 0u; dx < 2u; dx++) {
+                let v = grid[child + voxel_index(child_side, 2u * x + dx, 2u * y + dy, 2u * z + dz)];
+                for (var c = 0u; c < 4u; c++) {
+                    sum[c] += channel8(v, c);
+                }
+            }
+        }
+    }
+    let m = (sum + vec4<u32>(4u)) >> vec4<u32>(3u);
+    return pack_rgba8(m.x, m.y, m.z, m.w);
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn build_mip(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+             @builtin(local_invocation_index) local: u32) {
+    let i = job_index(wg, groups, local);
+    let child_side = params.resolution >> job.child_level;
+    let side = child_side / 2u;
+    if (i >= side * side * side) {
+        return;
+    }
+    let x = i % side;
+    let y = (i / side) % side;
+    let z = i / (side * side);
+    let child = params.level_offsets[job.child_level];
+    grid[params.level_offsets[job.child_level + 1u] + i] = mip_voxel(child, child_side, x, y, z);
+}

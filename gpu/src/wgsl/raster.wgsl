@@ -1,0 +1,148 @@
+// Twin of reference/src/raster.rs: the integer rasterizer and its three passes (minimum depth,
+// then minimum triangle index at that depth, then perspective-correct attributes).
+
+@group(0) @binding(0) var<storage, read> params: FrameParams;
+@group(0) @binding(1) var<storage, read> raster_triangles: array<RasterTriangle>;
+@group(0) @binding(2) var<storage, read_write> depth: array<atomic<u32>>;
+@group(0) @binding(3) var<storage, read_write> winner: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> pixels: array<GPixel>;
+
+fn edge(a: vec2<i32>, b: vec2<i32>, p: vec2<i32>) -> i32 {
+    return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+}
+
+fn is_top_left(a: vec2<i32>, b: vec2<i32>) -> bool {
+    let dx = b.x - a.x;
+    let dy = b.y - a.y;
+    return dy < 0 || (dy == 0 && dx > 0);
+}
+
+fn inside(e: i32, top_left: bool) -> bool {
+    return e > 0 || (e == 0 && top_left);
+}
+
+fn pixel_range(min_c: i32, max_c: i32, side: u32) -> vec2<i32> {
+    let half = 1 << (SUBPIXEL_BITS - 1u);
+    let lo = (min_c - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
+    let hi = (max_c - half) >> SUBPIXEL_BITS;
+    return vec2<i32>(max(lo, 0), min(hi, i32(side) - 1));
+}
+
+// (x0, x1, y0, y1), inclusive.
+fn pixel_bounds(t: RasterTriangle) -> vec4<i32> {
+    let xs = vec3<i32>(t.xy[0].x, t.xy[1].x, t.xy[2].x);
+    let ys = vec3<i32>(t.xy[0].y, t.xy[1].y, t.xy[2].y);
+    let x = pixel_range(min(min(xs.x, xs.y), xs.z), max(max(xs.x, xs.y), xs.z), params.width);
+    let y = pixel_range(min(min(ys.x, ys.y), ys.z), max(max(ys.x, ys.y), ys.z), params.height);
+    return vec4<i32>(x.x, x.y, y.x, y.y);
+}
+
+// Rust's `Option<[i32; 3]>`: barycentrics when `covered`.
+struct Coverage {
+    covered: bool,
+    b: vec3<i32>,
+}
+
+fn coverage(t: RasterTriangle, x: i32, y: i32) -> Coverage {
+    let half = 1 << (SUBPIXEL_BITS - 1u);
+    let c = vec2<i32>((x << SUBPIXEL_BITS) + half, (y << SUBPIXEL_BITS) + half);
+    let v0 = t.xy[0];
+    let v1 = t.xy[1];
+    let v2 = t.xy[2];
+    let e0 = edge(v1, v2, c);
+    let e1 = edge(v2, v0, c);
+    let e2 = edge(v0, v1, c);
+    if (!(inside(e0, is_top_left(v1, v2)) && inside(e1, is_top_left(v2, v0)) && inside(e2, is_top_left(v0, v1)))) {
+        return Coverage(false, vec3<i32>(0));
+    }
+    let area = edge(v0, v1, v2);
+    let shift = u32(max(i32(bit_length(bitcast<u32>(area))) - 15, 0));
+    let area_s = area >> shift;
+    let b1 = ((e1 >> shift) << 15u) / area_s;
+    let b2 = ((e2 >> shift) << 15u) / area_s;
+    return Coverage(true, vec3<i32>(ONE_Q15 - b1 - b2, b1, b2));
+}
+
+fn interpolate(w: vec3<i32>, a: vec3<i32>) -> i32 {
+    return a.x + mul_shr(w.y, a.y - a.x, 15u) + mul_shr(w.z, a.z - a.x, 15u);
+}
+
+fn pixel_depth(t: RasterTriangle, b: vec3<i32>) -> u32 {
+    return u32(clamp(interpolate(b, t.depth), 0, (1 << DEPTH_BITS) - 1));
+}
+
+fn perspective_weights(t: RasterTriangle, b: vec3<i32>) -> vec3<i32> {
+    let pc = b * t.inv_w;
+    let sum = max((pc.x + pc.y + pc.z) >> 15u, 1);
+    return vec3<i32>(pc.x / sum, pc.y / sum, pc.z / sum);
+}
+
+override WINNER_PASS: bool = false;
+
+// One job of the CPU's `for_each_covered`: row `y` of triangle `tri`'s bounding box.
+fn raster_job(job: u32) {
+    let tri = job / params.height;
+    if (tri >= arrayLength(&raster_triangles)) {
+        return;
+    }
+    let t = raster_triangles[tri];
+    let bounds = pixel_bounds(t);
+    let y = i32(job % params.height);
+    if (y < bounds.z || y > bounds.w) {
+        return;
+    }
+    for (var x = bounds.x; x <= bounds.y; x++) {
+        let cov = coverage(t, x, y);
+        if (cov.covered) {
+            let px = u32(y) * params.width + u32(x);
+            let z = pixel_depth(t, cov.b);
+            if (!WINNER_PASS) {
+                atomicMin(&depth[px], z);
+            } else if (z == atomicLoad(&depth[px])) {
+                atomicMin(&winner[px], tri);
+            }
+        }
+    }
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn raster_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+               @builtin(local_invocation_index) local: u32) {
+    raster_job(job_index(wg, groups, local));
+}
+
+fn resolve_pixel(tri: u32, px: u32) -> GPixel {
+    if (tri == NO_TRIANGLE) {
+        return GPixel(vec3<i32>(0), 0u, vec3<i32>(0), NO_TRIANGLE);
+    }
+    let t = raster_triangles[tri];
+    let x = i32(px % params.width);
+    let y = i32(px / params.width);
+    var b = vec3<i32>(ONE_Q15, 0, 0);
+    let cov = coverage(t, x, y);
+    if (cov.covered) {
+        b = cov.b;
+    }
+    let w = perspective_weights(t, b);
+    var position = vec3<i32>(0);
+    var normal = vec3<i32>(0);
+    for (var c = 0u; c < 3u; c++) {
+        position[c] = interpolate(w, vec3<i32>(t.position[0][c], t.position[1][c], t.position[2][c]));
+        normal[c] = interpolate(w, vec3<i32>(t.normal[0][c], t.normal[1][c], t.normal[2][c]));
+    }
+    normal = normalize3(normal);
+    if (dot12(normal, normalize3(params.eye - position)) < 0) {
+        normal = -normal;
+    }
+    return GPixel(position, t.material, normal, tri);
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn resolve_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                  @builtin(local_invocation_index) local: u32) {
+    let px = job_index(wg, groups, local);
+    if (px >= params.width * params.height) {
+        return;
+    }
+    pixels[px] = resolve_pixel(atomicLoad(&winner[px]), px);
+}

@@ -1,0 +1,153 @@
+// Twin of reference/src/shade.rs: composition of the final image per pixel.
+
+@group(0) @binding(0) var<storage, read> params: FrameParams;
+@group(0) @binding(1) var<storage, read> materials: array<KernelMaterial>;
+@group(0) @binding(2) var<storage, read> lights: array<KernelLight>;
+@group(0) @binding(3) var<storage, read> grid: array<u32>;
+@group(0) @binding(4) var<storage, read> pixels: array<GPixel>;
+@group(0) @binding(5) var<storage, read> gamma_lut: array<u32>;
+@group(0) @binding(6) var<storage, read_write> image: array<u32>;
+
+fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
+    let d = 2 * dot12(n, v);
+    return normalize3(vec3<i32>(v.x - mul12(d, n.x), v.y - mul12(d, n.y), v.z - mul12(d, n.z)));
+}
+
+fn refract_dir(v: vec3<i32>, n: vec3<i32>, eta: i32) -> vec3<i32> {
+    let cos_i = -dot12(n, v);
+    let sin2_t = mul12(mul12(eta, eta), ONE - mul12(cos_i, cos_i));
+    let k = ONE - sin2_t;
+    if (k < 0) {
+        return reflect_dir(v, n);
+    }
+    let cos_t = i32(isqrt(u32(k) << 12u));
+    let a = mul12(eta, cos_i) - cos_t;
+    return normalize3(vec3<i32>(mul12(eta, v.x) + mul12(a, n.x), mul12(eta, v.y) + mul12(a, n.y), mul12(eta, v.z) + mul12(a, n.z)));
+}
+
+struct Frame {
+    t: vec3<i32>,
+    b: vec3<i32>,
+}
+
+fn tangent_frame(n: vec3<i32>) -> Frame {
+    var helper = vec3<i32>(0, ONE, 0);
+    if (abs(n.x) < ONE * 9 / 10) {
+        helper = vec3<i32>(ONE, 0, 0);
+    }
+    let t = normalize3(cross12(helper, n));
+    let b = cross12(n, t);
+    return Frame(t, b);
+}
+
+// Radiance in xyz, occlusion in w.
+fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>) -> vec4<i32> {
+    let f = tangent_frame(n);
+    var radiance = vec3<i32>(0);
+    var occlusion = 0;
+    for (var k = 0u; k < DIFFUSE_CONES; k++) {
+        let d = params.diffuse_dirs[k];
+        var dir = vec3<i32>(0);
+        for (var c = 0u; c < 3u; c++) {
+            dir[c] = mul12(f.t[c], d.x) + mul12(f.b[c], d.y) + mul12(n[c], d.z);
+        }
+        dir = normalize3(dir);
+        let r = trace_cone(origin, dir, params.diffuse_aperture, params.cone_max_distance, false);
+        let w = params.diffuse_weights[k];
+        for (var c = 0u; c < 3u; c++) {
+            radiance[c] += mul12(w, r[c]);
+        }
+        occlusion += mul12(w, r.w);
+    }
+    return vec4<i32>(radiance, occlusion);
+}
+
+fn any_positive(c: vec3<i32>) -> bool {
+    return c.x > 0 || c.y > 0 || c.z > 0;
+}
+
+fn shade_pixel(px: u32) -> vec3<i32> {
+    let g = pixels[px];
+    if (g.triangle == NO_TRIANGLE) {
+        return params.background;
+    }
+    let m = materials[g.material];
+    let pos = g.position;
+    let n = g.normal;
+    let view = normalize3(pos - params.eye);
+    let to_eye = -view;
+    let offset = vec3<i32>(mul12(n.x, params.cone_start), mul12(n.y, params.cone_start), mul12(n.z, params.cone_start));
+    let origin = pos + offset;
+    let opaque = ONE - m.transparency;
+    var color = vec3<i32>(0);
+
+    let wants_ao = has_flag(FLAG_AMBIENT_OCCLUSION) && params.ambient > 0;
+    let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
+    if (diffuse_surface && (has_flag(FLAG_INDIRECT_DIFFUSE) || wants_ao)) {
+        let cones = diffuse_cones(origin, n);
+        if (has_flag(FLAG_INDIRECT_DIFFUSE)) {
+            for (var c = 0u; c < 3u; c++) {
+                color[c] += mul12(mul12(m.diffuse[c], cones[c]), params.indirect_diffuse_strength);
+            }
+        }
+        var ao = ONE;
+        if (has_flag(FLAG_AMBIENT_OCCLUSION)) {
+            ao = ONE - cones.w;
+        }
+        for (var c = 0u; c < 3u; c++) {
+            color[c] += mul12(mul12(m.diffuse[c], params.ambient), ao);
+        }
+    } else if (diffuse_surface) {
+        for (var c = 0u; c < 3u; c++) {
+            color[c] += mul12(m.diffuse[c], params.ambient);
+        }
+    }
+    if (has_flag(FLAG_INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0) {
+        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, params.cone_max_distance, false);
+        for (var c = 0u; c < 3u; c++) {
+            color[c] += mul12(mul12(m.specular[c], r[c]), params.indirect_specular_strength);
+        }
+    }
+    color += m.emission;
+    if (has_flag(FLAG_REFRACTION) && m.transparency > 0) {
+        let inside_p = pos - offset;
+        let r = trace_cone(inside_p, refract_dir(view, n, m.eta), m.specular_aperture, params.cone_max_distance, false);
+        for (var c = 0u; c < 3u; c++) {
+            color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
+        }
+    }
+    if (has_flag(FLAG_DIRECT)) {
+        for (var i = 0u; i < params.light_count; i++) {
+            let light = lights[i];
+            let ray = light_ray(light, pos);
+            let lit = reflected_light(light, ray, m, n, to_eye, opaque, params.attenuation_k);
+            if (!any_positive(lit)) {
+                continue;
+            }
+            var visibility = ONE;
+            if (has_flag(FLAG_SHADOWS)) {
+                let reach = ray.distance - params.cone_start - ONE;
+                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, reach, true).w;
+            }
+            for (var c = 0u; c < 3u; c++) {
+                color[c] += mul_shr(lit[c], visibility, 12u);
+            }
+        }
+    }
+    return color;
+}
+
+fn encode_pixel(color: vec3<i32>) -> u32 {
+    let c = clamp(color, vec3<i32>(0), vec3<i32>(ONE));
+    return pack_rgba8(gamma_lut[c.x], gamma_lut[c.y], gamma_lut[c.z], 255u);
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn shade_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+              @builtin(local_invocation_index) local: u32) {
+    let px = job_index(wg, groups, local);
+    if (px >= params.width * params.height) {
+        return;
+    }
+    image[px] = encode_pixel(shade_pixel(px));
+}

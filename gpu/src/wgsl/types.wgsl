@@ -1,0 +1,99 @@
+// Kernel inputs, in the layout gpu/src/layout.rs writes (WGSL storage-buffer rules:
+// vec3 aligned to 16 bytes, structs padded to 16). Fields mirror shared/src/prepare.rs.
+
+struct FrameParams {
+    resolution: u32,
+    levels: u32,
+    coord_bits: u32,
+    width: u32,
+    height: u32,
+    flags: u32,
+    attenuation_k: i32,
+    ambient: i32,
+    indirect_diffuse_strength: i32,
+    indirect_specular_strength: i32,
+    cone_start: i32,
+    cone_step: i32,
+    cone_max_distance: i32,
+    diffuse_aperture: i32,
+    shadow_aperture: i32,
+    light_count: u32,
+    eye: vec3<i32>,
+    forward: vec3<i32>,
+    right: vec3<i32>,
+    up: vec3<i32>,
+    background: vec3<i32>,
+    diffuse_dirs: array<vec3<i32>, DIFFUSE_CONES>,
+    diffuse_weights: array<i32, DIFFUSE_CONES>,
+    // Word offset of each mip level in the grid buffer.
+    level_offsets: array<u32, MAX_LEVELS>,
+}
+
+struct VoxelTriangle {
+    v: array<vec3<i32>, 3>,
+    normal: vec3<i32>,
+    axis: u32,
+    depth_slope: vec2<i32>,
+    material: u32,
+}
+
+struct RasterTriangle {
+    xy: array<vec2<i32>, 3>,
+    material: u32,
+    depth: vec3<i32>,
+    inv_w: vec3<i32>,
+    position: array<vec3<i32>, 3>,
+    normal: array<vec3<i32>, 3>,
+}
+
+struct KernelMaterial {
+    diffuse: vec3<i32>,
+    specular: vec3<i32>,
+    emission: vec3<i32>,
+    refraction_tint: vec3<i32>,
+    transparency: i32,
+    opacity8: u32,
+    eta: i32,
+    specular_exponent: u32,
+    specular_aperture: i32,
+}
+
+struct KernelLight {
+    position: vec3<i32>,
+    color: vec3<i32>,
+}
+
+// One G-buffer entry; `triangle` is NO_TRIANGLE where nothing covers the pixel.
+struct GPixel {
+    position: vec3<i32>,
+    material: u32,
+    normal: vec3<i32>,
+    triangle: u32,
+}
+
+fn has_flag(flag: u32) -> bool {
+    return (params.flags & flag) != 0u;
+}
+
+// Index of voxel (x, y, z) in a grid of side³ (twin of frame::voxel_index).
+fn voxel_index(side: u32, x: u32, y: u32, z: u32) -> u32 {
+    return x + side * (y + side * z);
+}
+
+// The linear job index of an invocation in a 2D grid of 1D workgroups.
+fn job_index(wg: vec3<u32>, groups: vec3<u32>, local: u32) -> u32 {
+    return (wg.y * groups.x + wg.x) * WORKGROUP_SIZE + local;
+}
+
+// Twin of inject::voxel_of.
+fn voxel_of(v: vec3<i32>) -> u32 {
+    return voxel_index(params.resolution, u32(v.x), u32(v.y), u32(v.z));
+}
+
+// Twin of inject::resolve_mean: `(sum + count/2) / count`, or 0 for an empty voxel.
+fn resolve_mean(sum: u32, count: u32) -> u32 {
+    if (count == 0u) {
+        return 0u;
+    }
+    return (sum + count / 2u) / count;
+}

@@ -1,0 +1,182 @@
+// Twin of reference/src/voxelize.rs: which voxels each triangle covers. The conventions
+// (closed boxes, the surface rule) are documented there. A pass module provides
+// `emit_fragment(triangle, voxel)` and the `voxel_triangles` binding.
+
+struct TriangleSetup {
+    v: array<vec3<i32>, 3>,
+    n: vec3<i32>,
+    w: u32,
+    u: u32,
+    t: u32,
+    edge_n: array<array<vec2<i32>, 3>, 3>,
+    lo: vec3<i32>,
+    hi: vec3<i32>,
+    depth_slope: vec2<i32>,
+}
+
+fn projection_axes(w: u32) -> vec2<u32> {
+    if (w == 0u) {
+        return vec2<u32>(1u, 2u);
+    } else if (w == 1u) {
+        return vec2<u32>(2u, 0u);
+    }
+    return vec2<u32>(0u, 1u);
+}
+
+fn closed_range(min_c: i32, max_c: i32, bits: u32) -> vec2<i32> {
+    return vec2<i32>(-((-min_c) >> bits) - 1, max_c >> bits);
+}
+
+fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
+    var s: TriangleSetup;
+    s.v = tri.v;
+    let e1 = tri.v[1] - tri.v[0];
+    let e2 = tri.v[2] - tri.v[0];
+    s.n = vec3<i32>(
+        e1.y * e2.z - e1.z * e2.y,
+        e1.z * e2.x - e1.x * e2.z,
+        e1.x * e2.y - e1.y * e2.x,
+    );
+    for (var a = 0u; a < 3u; a++) {
+        let p = projection_axes(a);
+        let sign = select(-1, 1, s.n[a] >= 0);
+        for (var j = 0u; j < 3u; j++) {
+            let q = s.v[(j + 1u) % 3u];
+            let du = q[p.x] - s.v[j][p.x];
+            let dv = q[p.y] - s.v[j][p.y];
+            s.edge_n[a][j] = vec2<i32>(-dv * sign, du * sign);
+        }
+    }
+    let last = i32(params.resolution) - 1;
+    for (var i = 0u; i < 3u; i++) {
+        let min_c = min(min(s.v[0][i], s.v[1][i]), s.v[2][i]);
+        let max_c = max(max(s.v[0][i], s.v[1][i]), s.v[2][i]);
+        let r = closed_range(min_c, max_c, params.coord_bits);
+        s.lo[i] = max(r.x, 0);
+        s.hi[i] = min(r.y, last);
+    }
+    s.w = tri.axis;
+    let p = projection_axes(tri.axis);
+    s.u = p.x;
+    s.t = p.y;
+    s.depth_slope = tri.depth_slope;
+    return s;
+}
+
+fn plane_at(s: ptr<function, TriangleSetup>, c: vec3<i32>) -> Wide {
+    var d = wide_mul((*s).n.x, c.x - (*s).v[0].x);
+    d = wide_add(d, wide_mul((*s).n.y, c.y - (*s).v[0].y));
+    return wide_add(d, wide_mul((*s).n.z, c.z - (*s).v[0].z));
+}
+
+fn projection_overlaps(s: ptr<function, TriangleSetup>, a: u32, bu: i32, bv: i32, size: i32) -> bool {
+    let p = projection_axes(a);
+    for (var j = 0u; j < 3u; j++) {
+        let en = (*s).edge_n[a][j];
+        let cu = bu + select(0, size, en.x > 0);
+        let cv = bv + select(0, size, en.y > 0);
+        let e = en.x * (cu - (*s).v[j][p.x]) + en.y * (cv - (*s).v[j][p.y]);
+        if (e < 0) {
+            return false;
+        }
+    }
+    return true;
+}
+
+fn voxel_overlaps(s: ptr<function, TriangleSetup>, voxel: vec3<i32>, bits: u32) -> bool {
+    let size = 1 << bits;
+    let b = voxel << vec3<u32>(bits);
+    var c_lo = b;
+    var c_hi = b;
+    for (var i = 0u; i < 3u; i++) {
+        if ((*s).n[i] > 0) {
+            c_hi[i] += size;
+        } else {
+            c_lo[i] += size;
+        }
+    }
+    if (wide_sign(plane_at(s, c_lo)) > 0 || wide_sign(plane_at(s, c_hi)) < 0) {
+        return false;
+    }
+    for (var a = 0u; a < 3u; a++) {
+        let p = projection_axes(a);
+        if (!projection_overlaps(s, a, b[p.x], b[p.y], size)) {
+            return false;
+        }
+    }
+    return true;
+}
+
+fn column_candidates(s: ptr<function, TriangleSetup>, iu: i32, it: i32, bits: u32) -> vec2<i32> {
+    if ((*s).n[(*s).w] == 0) {
+        return vec2<i32>((*s).lo[(*s).w], (*s).hi[(*s).w]);
+    }
+    let half = 1 << (bits - 1u);
+    let cu = (iu << bits) + half;
+    let ct = (it << bits) + half;
+    let du = cu - (*s).v[0][(*s).u];
+    let dt = ct - (*s).v[0][(*s).t];
+    let depth = (*s).v[0][(*s).w] + (((*s).depth_slope.x * du + (*s).depth_slope.y * dt) >> 15u);
+    let spread = (((abs((*s).depth_slope.x) + abs((*s).depth_slope.y)) << bits) >> 16u) + 4;
+    let r = closed_range(depth - spread, depth + spread, bits);
+    return vec2<i32>(max(r.x, (*s).lo[(*s).w]), min(r.y, (*s).hi[(*s).w]));
+}
+
+fn voxelize_column(s: ptr<function, TriangleSetup>, tri: u32, iu: i32, it: i32) {
+    let bits = params.coord_bits;
+    let k_range = column_candidates(s, iu, it, bits);
+    let conservative = has_flag(FLAG_CONSERVATIVE);
+    if (!conservative) {
+        let half = 1 << (bits - 1u);
+        let cu = (iu << bits) + half;
+        let ct = (it << bits) + half;
+        if ((*s).n[(*s).w] == 0 || !projection_overlaps(s, (*s).w, cu, ct, 0)) {
+            return;
+        }
+        let sign = select(-1, 1, (*s).n[(*s).w] > 0);
+        var c = vec3<i32>(0);
+        c[(*s).u] = cu;
+        c[(*s).t] = ct;
+        for (var k = k_range.x; k <= k_range.y; k++) {
+            c[(*s).w] = k << bits;
+            let below = wide_sign(plane_at(s, c)) * sign;
+            c[(*s).w] = (k + 1) << bits;
+            let above = wide_sign(plane_at(s, c)) * sign;
+            if (below <= 0 && above > 0) {
+                var voxel = vec3<i32>(0);
+                voxel[(*s).u] = iu;
+                voxel[(*s).t] = it;
+                voxel[(*s).w] = k;
+                emit_fragment(tri, voxel);
+                return;
+            }
+        }
+        return;
+    }
+    for (var k = k_range.x; k <= k_range.y; k++) {
+        var voxel = vec3<i32>(0);
+        voxel[(*s).u] = iu;
+        voxel[(*s).t] = it;
+        voxel[(*s).w] = k;
+        if (voxel_overlaps(s, voxel, bits)) {
+            emit_fragment(tri, voxel);
+        }
+    }
+}
+
+// One job of the CPU's `for_each_fragment`: row `iu` of triangle `tri`'s columns.
+fn voxelize_job(job: u32) {
+    let rows = params.resolution;
+    let tri = job / rows;
+    if (tri >= arrayLength(&voxel_triangles)) {
+        return;
+    }
+    var s = triangle_setup(voxel_triangles[tri]);
+    let iu = i32(job % rows);
+    if (iu < s.lo[s.u] || iu > s.hi[s.u]) {
+        return;
+    }
+    for (var it = s.lo[s.t]; it <= s.hi[s.t]; it++) {
+        voxelize_column(&s, tri, iu, it);
+    }
+}
