@@ -18,3 +18,5 @@ fi
 
 export CONETRACE_ASSETS="${CONETRACE_ASSETS:-$PWD/../shared/assets}"
 cargo test --workspace "$@"
+# Name the adapter the GPU tests ran on, in the log (they fail without one unless skipped).
+cargo test -q --test differential names_the_adapter -- --nocapture 2>&1 | grep -E "GPU tests" || true

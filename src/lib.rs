@@ -6,6 +6,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+pub mod compare;
+
 pub use conetrace_gpu as gpu;
 pub use conetrace_reference as reference;
 pub use conetrace_shared as shared;

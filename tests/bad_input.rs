@@ -256,3 +256,44 @@ fn cli_reports_errors_without_panicking() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
 }
+
+/// With no Vulkan driver at all, `--backend gpu` says how to install one and `auto` falls back
+/// to the CPU, saying so.
+#[test]
+fn no_adapter_is_explained() {
+    let bin = Path::new(env!("CARGO_BIN_EXE_conetrace"));
+    let dir = scratch_dir("no-adapter");
+    let no_driver = dir.join("none.json");
+    let run = |backend: &str| {
+        Command::new(bin)
+            .args([
+                "render",
+                "--width",
+                "16",
+                "--height",
+                "16",
+                "--voxels",
+                "16",
+                "--backend",
+                backend,
+            ])
+            .arg("--out")
+            .arg(dir.join("out.png"))
+            .env("VK_ICD_FILENAMES", &no_driver)
+            .env("VK_DRIVER_FILES", &no_driver)
+            .output()
+            .unwrap()
+    };
+    let out = run("gpu");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("no GPU adapter") && stderr.contains("mesa-vulkan-drivers"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let out = run("auto");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("backend: CPU"), "{stderr}");
+}

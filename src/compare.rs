@@ -1,0 +1,217 @@
+//! Byte-for-byte comparison of two frames (CPU reference against GPU), stage by stage, with a
+//! report a person can act on: the stage, the count of differences, the first differing voxel
+//! or pixel and both values.
+
+use std::fmt;
+
+use conetrace_shared::fixed::channel8;
+use conetrace_shared::frame::{GBuffer, VoxelGrid};
+
+/// The differences of one stage.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Mismatch {
+    /// `voxels level 2`, `G-buffer depth`, `image`, …
+    pub stage: String,
+    /// How many elements differ, and of how many.
+    pub count: usize,
+    pub total: usize,
+    /// Index of the first differing element, and where that is (`voxel (x, y, z)`, `pixel (x, y)`).
+    pub first: usize,
+    pub location: String,
+    pub expected: String,
+    pub actual: String,
+}
+
+impl fmt::Display for Mismatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: {} of {} differ; first at {}: CPU {}, GPU {}",
+            self.stage, self.count, self.total, self.location, self.expected, self.actual
+        )
+    }
+}
+
+/// All mismatching stages of a comparison; empty when the frames agree.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Report(pub Vec<Mismatch>);
+
+impl Report {
+    pub fn is_match(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return write!(f, "identical");
+        }
+        for m in &self.0 {
+            writeln!(f, "{m}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Compares two slices element by element.
+pub fn compare_slices<T: PartialEq + fmt::Debug>(
+    stage: &str,
+    expected: &[T],
+    actual: &[T],
+    locate: impl Fn(usize) -> String,
+) -> Option<Mismatch> {
+    if expected.len() != actual.len() {
+        return Some(Mismatch {
+            stage: stage.into(),
+            count: expected.len().abs_diff(actual.len()),
+            total: expected.len(),
+            first: expected.len().min(actual.len()),
+            location: "the length".into(),
+            expected: format!("{} elements", expected.len()),
+            actual: format!("{} elements", actual.len()),
+        });
+    }
+    let mut differing = expected
+        .iter()
+        .zip(actual)
+        .enumerate()
+        .filter(|(_, (a, b))| a != b);
+    let (first, (a, b)) = differing.next()?;
+    Some(Mismatch {
+        stage: stage.into(),
+        count: 1 + differing.count(),
+        total: expected.len(),
+        first,
+        location: locate(first),
+        expected: format!("{a:?}"),
+        actual: format!("{b:?}"),
+    })
+}
+
+/// An RGBA8 value written out by channel.
+fn rgba(v: u32) -> String {
+    format!(
+        "rgba({}, {}, {}, {})",
+        channel8(v, 0),
+        channel8(v, 1),
+        channel8(v, 2),
+        channel8(v, 3)
+    )
+}
+
+fn compare_rgba(
+    stage: &str,
+    expected: &[u32],
+    actual: &[u32],
+    locate: impl Fn(usize) -> String,
+) -> Option<Mismatch> {
+    compare_slices(stage, expected, actual, locate).map(|mut m| {
+        if m.first < expected.len() && m.first < actual.len() {
+            m.expected = rgba(expected[m.first]);
+            m.actual = rgba(actual[m.first]);
+        }
+        m
+    })
+}
+
+/// Every mip level of two voxel grids.
+pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
+    let mut out = Vec::new();
+    if expected.levels.len() != actual.levels.len() {
+        out.push(Mismatch {
+            stage: "voxel levels".into(),
+            count: 1,
+            total: 1,
+            first: 0,
+            location: "the number of levels".into(),
+            expected: expected.levels.len().to_string(),
+            actual: actual.levels.len().to_string(),
+        });
+        return Report(out);
+    }
+    for (l, (a, b)) in expected.levels.iter().zip(&actual.levels).enumerate() {
+        let side = expected.side(l) as usize;
+        let locate = |i: usize| {
+            format!(
+                "voxel ({}, {}, {})",
+                i % side,
+                (i / side) % side,
+                i / (side * side)
+            )
+        };
+        out.extend(compare_rgba(&format!("voxels level {l}"), a, b, locate));
+    }
+    Report(out)
+}
+
+/// Every field of two G-buffers.
+pub fn compare_gbuffers(expected: &GBuffer, actual: &GBuffer) -> Report {
+    let w = expected.width as usize;
+    let locate = |i: usize| format!("pixel ({}, {})", i % w, i / w);
+    let mut out = Vec::new();
+    out.extend(compare_slices(
+        "G-buffer depth",
+        &expected.depth,
+        &actual.depth,
+        locate,
+    ));
+    out.extend(compare_slices(
+        "G-buffer triangle",
+        &expected.triangle,
+        &actual.triangle,
+        locate,
+    ));
+    out.extend(compare_slices(
+        "G-buffer position",
+        &expected.position,
+        &actual.position,
+        locate,
+    ));
+    out.extend(compare_slices(
+        "G-buffer normal",
+        &expected.normal,
+        &actual.normal,
+        locate,
+    ));
+    out.extend(compare_slices(
+        "G-buffer material",
+        &expected.material,
+        &actual.material,
+        locate,
+    ));
+    Report(out)
+}
+
+/// Two images of `width` pixels per row.
+pub fn compare_images(expected: &[u32], actual: &[u32], width: u32) -> Report {
+    let w = width as usize;
+    Report(
+        compare_rgba("image", expected, actual, |i| {
+            format!("pixel ({}, {})", i % w, i / w)
+        })
+        .into_iter()
+        .collect(),
+    )
+}
+
+/// A picture of where two images differ: black where equal, the absolute difference (at least
+/// a quarter of full brightness, so single-step differences show) where not.
+pub fn difference_image(expected: &[u32], actual: &[u32]) -> Vec<u32> {
+    expected
+        .iter()
+        .zip(actual)
+        .map(|(&a, &b)| {
+            if a == b {
+                return 0xff00_0000;
+            }
+            let d = [0, 1, 2].map(|c| {
+                (channel8(a, c) as i32 - channel8(b, c) as i32)
+                    .unsigned_abs()
+                    .max(64)
+                    .min(255)
+            });
+            d[0] | (d[1] << 8) | (d[2] << 16) | 0xff00_0000
+        })
+        .collect()
+}

@@ -1,0 +1,374 @@
+//! CPU reference against the GPU port, byte for byte: every voxel at every mip level, the
+//! G-buffer and the final image. Without an adapter these tests fail with a message saying how
+//! to install one; `CONETRACE_SKIP_GPU_TESTS=1` skips them on purpose.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use common::small;
+use conetrace::compare::{
+    compare_gbuffers, compare_grids, compare_images, difference_image, Report,
+};
+use conetrace::gpu::{GpuRenderer, Readback};
+use conetrace::reference::render;
+use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
+use conetrace::write_png;
+
+/// The GPU shared by every test of this file, or `None` when skipped on purpose.
+fn gpu() -> Option<&'static GpuRenderer> {
+    static GPU: OnceLock<Option<GpuRenderer>> = OnceLock::new();
+    GPU.get_or_init(|| {
+        if std::env::var("CONETRACE_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+            eprintln!("GPU tests skipped: CONETRACE_SKIP_GPU_TESTS=1");
+            return None;
+        }
+        match GpuRenderer::new() {
+            Ok(gpu) => Some(gpu),
+            Err(e) => panic!("{e}"),
+        }
+    })
+    .as_ref()
+}
+
+/// Renders `prep` on both backends and compares every product; on a mismatch of the images,
+/// writes both and a difference picture under `target/differential/`.
+fn differential(name: &str, prep: &Prepared) -> Report {
+    let Some(gpu) = gpu() else {
+        return Report::default();
+    };
+    let cpu = render(prep);
+    let out = gpu
+        .render(
+            prep,
+            Readback {
+                grid: true,
+                gbuffer: true,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut report = compare_grids(&cpu.grid, out.grid.as_ref().unwrap());
+    report
+        .0
+        .extend(compare_gbuffers(&cpu.gbuffer, out.gbuffer.as_ref().unwrap()).0);
+    let images = compare_images(&cpu.image, &out.image, cpu.width);
+    if !images.is_match() {
+        let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("differential");
+        let (w, h) = (cpu.width, cpu.height);
+        write_png(&dir.join(format!("{name}-cpu.png")), w, h, &cpu.image).unwrap();
+        write_png(&dir.join(format!("{name}-gpu.png")), w, h, &out.image).unwrap();
+        write_png(
+            &dir.join(format!("{name}-diff.png")),
+            w,
+            h,
+            &difference_image(&cpu.image, &out.image),
+        )
+        .unwrap();
+        eprintln!("{name}: pictures in {}", dir.display());
+    }
+    report.0.extend(images.0);
+    report
+}
+
+fn assert_identical(name: &str, prep: &Prepared) {
+    let report = differential(name, prep);
+    assert!(report.is_match(), "{name}:\n{report}");
+}
+
+#[test]
+fn names_the_adapter() {
+    if let Some(gpu) = gpu() {
+        eprintln!("GPU tests run on: {}", gpu.context.adapter);
+    }
+}
+
+#[test]
+fn every_scene_resolution_and_mode_matches() {
+    for (scene, _) in BUILTIN_SCENES {
+        for resolution in [16, 32, 64, 128] {
+            for voxelize in [VoxelizeMode::Surface, VoxelizeMode::Conservative] {
+                let settings = Settings {
+                    resolution,
+                    voxelize,
+                    ..Settings::default()
+                };
+                assert_identical(
+                    &format!("{scene}-{resolution}-{voxelize:?}"),
+                    &small(scene, 40, 24, &settings),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn second_image_size_matches() {
+    for (scene, _) in BUILTIN_SCENES {
+        let settings = Settings {
+            resolution: 32,
+            ..Settings::default()
+        };
+        assert_identical(&format!("{scene}-97x61"), &small(scene, 97, 61, &settings));
+    }
+}
+
+#[test]
+fn every_toggle_matches() {
+    let base = Settings {
+        resolution: 32,
+        ..Settings::default()
+    };
+    let toggles = [
+        Settings {
+            direct: false,
+            ..base.clone()
+        },
+        Settings {
+            indirect_diffuse: false,
+            ..base.clone()
+        },
+        Settings {
+            indirect_specular: false,
+            ..base.clone()
+        },
+        Settings {
+            shadows: false,
+            ..base.clone()
+        },
+        Settings {
+            refraction: false,
+            ..base.clone()
+        },
+        Settings {
+            ambient_occlusion: false,
+            ..base.clone()
+        },
+        Settings {
+            shadowed_injection: false,
+            ..base.clone()
+        },
+    ];
+    for (i, settings) in toggles.iter().enumerate() {
+        assert_identical(
+            &format!("glass-toggle{i}"),
+            &small("glass", 48, 32, settings),
+        );
+    }
+}
+
+/// 512³ either works or names the limit it exceeds.
+#[test]
+fn the_largest_grid_works_or_names_the_limit() {
+    let Some(gpu) = gpu() else { return };
+    let prep = small(
+        "cornell",
+        16,
+        16,
+        &Settings {
+            resolution: 512,
+            ..Settings::default()
+        },
+    );
+    match gpu.render(&prep, Readback::default()) {
+        Ok(frame) => assert_eq!(frame.image.len(), 256),
+        Err(e) => {
+            let message = e.to_string();
+            assert!(
+                message.contains("max_storage_buffer_binding_size") && message.contains("bytes"),
+                "{message}"
+            );
+        }
+    }
+}
+
+/// The command line writes the same PNG bytes with either backend.
+#[test]
+fn cli_backends_write_identical_files() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = common::scratch_dir("cli-backends");
+    let bin = env!("CARGO_BIN_EXE_conetrace");
+    for scene in BUILTIN_SCENES.map(|(n, _)| n) {
+        let mut files = Vec::new();
+        for backend in ["cpu", "gpu"] {
+            let out = dir.join(format!("{scene}-{backend}.png"));
+            let status = std::process::Command::new(bin)
+                .args([
+                    "render", "--scene", scene, "--width", "64", "--height", "36", "--voxels",
+                    "32", "--quiet",
+                ])
+                .args(["--backend", backend, "--out", out.to_str().unwrap()])
+                .status()
+                .unwrap();
+            assert!(status.success(), "{scene} {backend}");
+            files.push(std::fs::read(out).unwrap());
+        }
+        assert!(files[0] == files[1], "{scene}: the CPU and GPU PNGs differ");
+    }
+}
+
+/// The harness itself: one perturbed voxel or pixel is reported exactly.
+#[test]
+fn the_harness_reports_a_single_difference_exactly() {
+    let prep = small(
+        "cornell",
+        32,
+        20,
+        &Settings {
+            resolution: 16,
+            ..Settings::default()
+        },
+    );
+    let cpu = render(&prep);
+    let mut grid = cpu.grid.clone();
+    let i = 5 + 16 * (6 + 16 * 7);
+    grid.levels[0][i] ^= 0x0000_0100;
+    let report = compare_grids(&cpu.grid, &grid);
+    assert_eq!(report.0.len(), 1, "{report}");
+    let m = &report.0[0];
+    assert_eq!(
+        (m.stage.as_str(), m.count, m.first, m.location.as_str()),
+        ("voxels level 0", 1, i, "voxel (5, 6, 7)")
+    );
+    assert_ne!(m.expected, m.actual);
+
+    let mut image = cpu.image.clone();
+    image[3 * 32 + 17] ^= 1;
+    let report = compare_images(&cpu.image, &image, 32);
+    assert_eq!(report.0.len(), 1);
+    assert_eq!(
+        (report.0[0].count, report.0[0].location.as_str()),
+        (1, "pixel (17, 3)")
+    );
+    let diff = difference_image(&cpu.image, &image);
+    assert_eq!(diff.iter().filter(|&&p| p != 0xff00_0000).count(), 1);
+
+    let mut gbuffer = cpu.gbuffer.clone();
+    gbuffer.normal[40][1] += 1;
+    let report = compare_gbuffers(&cpu.gbuffer, &gbuffer);
+    assert_eq!(
+        (
+            report.0.len(),
+            report.0[0].stage.as_str(),
+            report.0[0].location.as_str()
+        ),
+        (1, "G-buffer normal", "pixel (8, 1)")
+    );
+}
+
+mod soups {
+    //! Random triangle soups, materials, lights and cameras.
+
+    use super::*;
+    use conetrace::shared::{Camera, Material, Mesh, PointLight, Scene};
+    use glam::Vec3;
+    use proptest::prelude::*;
+
+    /// A triangle: large, tiny, a thin sliver, axis-aligned or edge-on to an axis.
+    fn triangle() -> impl Strategy<Value = [Vec3; 3]> {
+        let point =
+            || (-1.2f32..1.2, -1.2f32..1.2, -1.2f32..1.2).prop_map(|(x, y, z)| Vec3::new(x, y, z));
+        (point(), point(), point(), 0u8..5, 0.001f32..0.05).prop_map(
+            |(a, b, c, kind, s)| match kind {
+                0 => [a, b, c],
+                1 => [a, a + (b - a) * s, a + (c - a) * s],
+                2 => [a, b, a + (b - a) * 0.5 + (c - a) * s * 0.1],
+                3 => [a, Vec3::new(b.x, a.y, b.z), Vec3::new(c.x, a.y, c.z)],
+                _ => [a, Vec3::new(a.x, b.y, b.z), Vec3::new(a.x, c.y, a.z)],
+            },
+        )
+    }
+
+    fn material() -> impl Strategy<Value = Material> {
+        (
+            0.0f32..1.0,
+            0.0f32..1.0,
+            0.0f32..1.0,
+            0.0f32..1.0,
+            0.0f32..2.0,
+            0.0f32..1.0,
+            1.0f32..2.5,
+        )
+            .prop_map(|(d, s, rough, t, e, hue, ior)| Material {
+                diffuse_color: [d, hue, 1.0 - d],
+                specular_reflectivity: s,
+                specular_diffusion: rough,
+                transparency: if t > 0.7 { t } else { 0.0 },
+                emissivity: if e > 1.5 { e - 1.5 } else { 0.0 },
+                refractive_index: ior,
+                ..Material::default()
+            })
+    }
+
+    fn soup() -> impl Strategy<Value = Scene> {
+        (
+            prop::collection::vec((triangle(), 0usize..3), 1..40),
+            prop::collection::vec(material(), 3),
+            prop::collection::vec(
+                (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, 0.2f32..3.0),
+                0..3,
+            ),
+            (-3.0f32..3.0, -3.0f32..3.0, 2.0f32..4.0, 20.0f32..90.0),
+        )
+            .prop_map(|(tris, materials, lights, (ex, ey, ez, fov))| Scene {
+                name: "soup".into(),
+                meshes: tris
+                    .into_iter()
+                    .map(|(t, m)| {
+                        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or(Vec3::Y);
+                        Mesh {
+                            name: "tri".into(),
+                            positions: t.to_vec(),
+                            normals: vec![n; 3],
+                            indices: vec![0, 1, 2],
+                            material: m,
+                        }
+                    })
+                    .collect(),
+                materials,
+                lights: lights
+                    .into_iter()
+                    .map(|(x, y, z, i)| PointLight {
+                        position: [x, y, z],
+                        color: [1.0, 0.9, 0.8],
+                        intensity: i,
+                    })
+                    .collect(),
+                camera: Camera {
+                    eye: [ex, ey, ez],
+                    target: [0.0, 0.0, 0.0],
+                    up: [0.0, 1.0, 0.0],
+                    fov_deg: fov,
+                    width: 36,
+                    height: 28,
+                },
+                volume: None,
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: case_count(), ..ProptestConfig::default() })]
+        #[test]
+        fn random_soups_match(scene in soup(), conservative in any::<bool>(), big in any::<bool>()) {
+            let settings = Settings {
+                resolution: if big { 32 } else { 16 },
+                voxelize: if conservative { VoxelizeMode::Conservative } else { VoxelizeMode::Surface },
+                ..Settings::default()
+            };
+            // Soups whose every triangle is degenerate are rejected by prepare; nothing to compare.
+            if let Ok(prep) = conetrace::shared::prepare(&scene, &settings) {
+                let report = differential("soup", &prep);
+                prop_assert!(report.is_match(), "{}", report);
+            }
+        }
+    }
+
+    /// Cases per run: 24, or `CONETRACE_PROPTEST_CASES`.
+    fn case_count() -> u32 {
+        std::env::var("CONETRACE_PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(24)
+    }
+}
