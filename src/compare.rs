@@ -208,8 +208,7 @@ pub fn difference_image(expected: &[u32], actual: &[u32]) -> Vec<u32> {
             let d = [0, 1, 2].map(|c| {
                 (channel8(a, c) as i32 - channel8(b, c) as i32)
                     .unsigned_abs()
-                    .max(64)
-                    .min(255)
+                    .clamp(64, 255)
             });
             d[0] | (d[1] << 8) | (d[2] << 16) | 0xff00_0000
         })
