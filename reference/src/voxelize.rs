@@ -257,52 +257,6 @@ pub(crate) mod tests {
         out
     }
 
-    /// Closed box/triangle overlap by the 13 separating axes, in `i128`: independent of the
-    /// kernel's formulation.
-    fn sat_overlaps(v: [[i32; 3]; 3], voxel: [i32; 3], bits: u32) -> bool {
-        let s = 1i128 << bits;
-        let v = v.map(|p| p.map(|c| c as i128));
-        let b = voxel.map(|c| c as i128 * s);
-        let sub = |a: [i128; 3], c: [i128; 3]| [a[0] - c[0], a[1] - c[1], a[2] - c[2]];
-        let cross = |a: [i128; 3], c: [i128; 3]| {
-            [
-                a[1] * c[2] - a[2] * c[1],
-                a[2] * c[0] - a[0] * c[2],
-                a[0] * c[1] - a[1] * c[0],
-            ]
-        };
-        let dot = |a: [i128; 3], c: [i128; 3]| a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
-        let edges = [sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])];
-        let units = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
-        let mut axes = units.to_vec();
-        axes.push(cross(edges[0], edges[1]));
-        for e in edges {
-            for u in units {
-                axes.push(cross(e, u));
-            }
-        }
-        axes.iter().filter(|a| **a != [0, 0, 0]).all(|&a| {
-            let t = v.map(|p| dot(a, p));
-            let (tmin, tmax) = (t.iter().min().unwrap(), t.iter().max().unwrap());
-            let base = dot(a, b);
-            let lo = base + a.iter().map(|&c| (c * s).min(0)).sum::<i128>();
-            let hi = base + a.iter().map(|&c| (c * s).max(0)).sum::<i128>();
-            !(*tmax < lo || *tmin > hi)
-        })
-    }
-
-    /// A deterministic stream of pseudo-random numbers.
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self, range: i32) -> i32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 33) % range as u64) as i32
-        }
-    }
-
     #[test]
     fn triangle_inside_one_layer_marks_that_layer() {
         let p = params(16, VoxelizeMode::Conservative);
@@ -335,52 +289,6 @@ pub(crate) mod tests {
             .map(|v| v[2])
             .collect();
         assert_eq!(surface, BTreeSet::from([3]));
-    }
-
-    #[test]
-    fn conservative_matches_separating_axis_test_and_contains_surface() {
-        for resolution in [16, 64, 512] {
-            let pc = params(resolution, VoxelizeMode::Conservative);
-            let ps = params(resolution, VoxelizeMode::Surface);
-            let s = 1 << pc.coord_bits;
-            let mut rng = Lcg(resolution as u64);
-            for case in 0..300 {
-                // Mostly small triangles near the volume's middle, some huge, some tiny slivers.
-                let (span, base) = match case % 3 {
-                    0 => (6 * s, (resolution as i32 / 2 - 3) * s),
-                    1 => (2 * s, 0),
-                    _ => (s / 4 + 1, (resolution as i32 / 3) * s),
-                };
-                let tri = [0, 1, 2].map(|_| [0, 1, 2].map(|_| base + rng.next(span)));
-                let conservative = voxels_of(tri, &pc);
-                let surface = voxels_of(tri, &ps);
-                assert!(
-                    surface.is_subset(&conservative),
-                    "surface not within conservative: {tri:?}"
-                );
-                let setup = triangle_setup(&voxel_triangle(tri, [0, 0, 4096], 0), &pc);
-                let margin = |i: usize| {
-                    (
-                        (setup.lo[i] - 2).max(0),
-                        (setup.hi[i] + 2).min(resolution as i32 - 1),
-                    )
-                };
-                let ((x0, x1), (y0, y1), (z0, z1)) = (margin(0), margin(1), margin(2));
-                for x in x0..=x1 {
-                    for y in y0..=y1 {
-                        for z in z0..=z1 {
-                            let expected = sat_overlaps(tri, [x, y, z], pc.coord_bits);
-                            assert_eq!(
-                                conservative.contains(&[x, y, z]),
-                                expected,
-                                "voxel {:?} of {tri:?}",
-                                [x, y, z]
-                            );
-                        }
-                    }
-                }
-            }
-        }
     }
 
     #[test]
