@@ -523,12 +523,12 @@ proptest! {
         let marked = marked_voxels(mesh, resolution, VoxelizeMode::Conservative);
         let reached = outside(&marked, n);
         let mut interior = 0;
-        for i in 0..n * n * n {
+        for (i, &from_border) in reached.iter().enumerate() {
             let g = Vec3::new((i % n) as f32, ((i / n) % n) as f32, (i / (n * n)) as f32) + Vec3::splat(0.5);
             let c = g * voxel - Vec3::splat(1.1);
             if inside(c) {
                 interior += 1;
-                prop_assert!(!reached[i], "{:?}: interior voxel {} reached from the border", shape, i);
+                prop_assert!(!from_border, "{:?}: interior voxel {} reached from the border", shape, i);
             }
         }
         // A thin shape at a coarse resolution may have no voxel safely inside.
