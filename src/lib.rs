@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+pub mod bench;
 pub mod compare;
 
 pub use conetrace_gpu as gpu;

@@ -6,6 +6,9 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use conetrace::bench::{
+    bench_case, format_case, memory_copy_bandwidth, with_triangles, BenchReport,
+};
 use conetrace::gpu::{list_adapters, GpuError, GpuRenderer, Readback};
 use conetrace::reference::{self, voxel_view::voxel_view};
 use conetrace::shared::{prepare, Settings, VoxelizeMode, BUILTIN_SCENES};
@@ -47,6 +50,33 @@ enum Command {
     Scenes,
     /// List the Vulkan adapters wgpu finds, with their limits.
     Adapters,
+    /// Time every stage on the CPU and the GPU, several runs each; prints a table and writes JSON.
+    Bench {
+        /// A built-in scene or a TOML scene file.
+        #[arg(long, default_value = "cornell")]
+        scene: String,
+        /// Voxel resolutions.
+        #[arg(long, value_delimiter = ',', default_value = "64")]
+        voxels: Vec<u32>,
+        /// Image sizes, `WxH`.
+        #[arg(long, value_delimiter = ',', default_value = "1280x720")]
+        size: Vec<String>,
+        /// Pad the scene with a subdivided sphere to about this many triangles (repeatable).
+        #[arg(long, value_delimiter = ',')]
+        triangles: Vec<usize>,
+        /// Timed runs per backend and case (after one warm-up run).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// `cpu` times only the reference, `gpu` requires an adapter, `auto` uses one if present.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Where to write the results as JSON.
+        #[arg(long, default_value = "bench.json")]
+        json: PathBuf,
+        /// Worker threads of the CPU reference (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -202,6 +232,33 @@ fn choose_backend(backend: Backend, quiet: bool) -> Result<Option<GpuRenderer>> 
     Ok(Some(gpu))
 }
 
+/// `WxH` as a pair.
+fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let parse = || -> Option<(u32, u32)> {
+        let (w, h) = s.split_once('x')?;
+        Some((w.parse().ok()?, h.parse().ok()?))
+    };
+    parse().with_context(|| format!("`--size {s}`: expected WIDTHxHEIGHT, e.g. 1280x720"))
+}
+
+/// Today's UTC date, `YYYY-MM-DD` (civil-from-days, Howard Hinnant's algorithm).
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + (m <= 2) as i64;
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -215,6 +272,79 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Bench {
+            scene,
+            voxels,
+            size,
+            triangles,
+            runs,
+            backend,
+            json,
+            threads,
+        } => {
+            let pool = thread_pool(threads)?;
+            let gpu = choose_backend(backend, false)?;
+            let sizes = size
+                .iter()
+                .map(|s| parse_size(s))
+                .collect::<Result<Vec<_>>>()?;
+            let (base, file_settings) = load_scene(&scene)?;
+            let counts: Vec<Option<usize>> = if triangles.is_empty() {
+                vec![None]
+            } else {
+                triangles.into_iter().map(Some).collect()
+            };
+            let cases = voxels.len() * sizes.len() * counts.len();
+            let per_case = (runs + 1) * (1 + gpu.is_some() as usize);
+            let bar = indicatif::ProgressBar::new((cases * per_case) as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
+                )
+                .expect("a valid template"),
+            );
+            let mut report = BenchReport {
+                date: today(),
+                cpu_threads: pool.current_num_threads(),
+                adapter: gpu.as_ref().map(|g| g.context.adapter.to_string()),
+                memory_copy_bytes_per_s: pool.install(memory_copy_bandwidth),
+                cases: Vec::new(),
+            };
+            for &resolution in &voxels {
+                for &(w, h) in &sizes {
+                    for &count in &counts {
+                        let mut s = match count {
+                            Some(n) => with_triangles(base.clone(), n),
+                            None => base.clone(),
+                        };
+                        s.camera.width = w;
+                        s.camera.height = h;
+                        let settings = Settings {
+                            resolution,
+                            ..file_settings.clone().unwrap_or_default()
+                        };
+                        bar.set_message(format!(
+                            "{resolution}³ {w}x{h} {} triangles",
+                            s.triangle_count()
+                        ));
+                        let case = pool.install(|| {
+                            bench_case(&s, &settings, gpu.as_ref(), runs, &|| bar.inc(1))
+                        })?;
+                        bar.suspend(|| println!("{}", format_case(&case)));
+                        report.cases.push(case);
+                    }
+                }
+            }
+            bar.finish_and_clear();
+            println!(
+                "memory copy bandwidth (read + written): {:.1} GB/s on {} threads",
+                report.memory_copy_bytes_per_s / 1e9,
+                report.cpu_threads
+            );
+            std::fs::write(&json, serde_json::to_string_pretty(&report)?)
+                .with_context(|| format!("writing {}", json.display()))?;
+            println!("wrote {}", json.display());
+        }
         Command::Adapters => {
             let adapters = list_adapters();
             if adapters.is_empty() {

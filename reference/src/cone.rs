@@ -7,7 +7,7 @@
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
 
-use conetrace_shared::fixed::{add3, channel8, log2_q8, mul12, mul_shr, scale_wide, ONE};
+use conetrace_shared::fixed::{add3, log2_q8, mul12, mul_shr, scale_wide, ONE};
 use conetrace_shared::prepare::FrameParams;
 
 use crate::grid::{voxel_index, VoxelGrid};
@@ -17,18 +17,36 @@ pub use conetrace_shared::fixed::OPAQUE;
 /// Premultiplied RGBA in `Q12`.
 pub type Rgba = [i32; 4];
 
+/// The four 8-bit channels of a packed RGBA8 value.
+#[inline(always)]
+fn unpack(v: u32) -> [i32; 4] {
+    [
+        (v & 0xff) as i32,
+        ((v >> 8) & 0xff) as i32,
+        ((v >> 16) & 0xff) as i32,
+        (v >> 24) as i32,
+    ]
+}
+
 /// Texel `(x, y, z)` of a level as four 8-bit channels; outside the level, transparent black.
+#[inline(always)]
 fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> [i32; 4] {
     if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
         return [0; 4];
     }
-    let v = level[voxel_index(side as u32, x as u32, y as u32, z as u32)];
-    [0, 1, 2, 3].map(|c| channel8(v, c) as i32)
+    unpack(level[voxel_index(side as u32, x as u32, y as u32, z as u32)])
 }
 
 /// `a·(256 - f) + b·f` per channel, then `>> shift`.
+#[inline(always)]
 fn lerp8(a: [i32; 4], b: [i32; 4], f: i32, shift: u32) -> [i32; 4] {
-    [0, 1, 2, 3].map(|c| (a[c] * (256 - f) + b[c] * f) >> shift)
+    let g = 256 - f;
+    [
+        (a[0] * g + b[0] * f) >> shift,
+        (a[1] * g + b[1] * f) >> shift,
+        (a[2] * g + b[2] * f) >> shift,
+        (a[3] * g + b[3] * f) >> shift,
+    ]
 }
 
 /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units).
@@ -37,14 +55,37 @@ pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
-    let q = [0, 1, 2].map(|c| (p[c] >> level) - ONE / 2);
-    let i = q.map(|v| v >> 12);
-    let f = q.map(|v| (v & (ONE - 1)) >> 4);
+    let q = [
+        (p[0] >> level) - ONE / 2,
+        (p[1] >> level) - ONE / 2,
+        (p[2] >> level) - ONE / 2,
+    ];
+    let i = [q[0] >> 12, q[1] >> 12, q[2] >> 12];
+    let f = [
+        (q[0] & (ONE - 1)) >> 4,
+        (q[1] & (ONE - 1)) >> 4,
+        (q[2] & (ONE - 1)) >> 4,
+    ];
     let mut yz = [[0; 4]; 4];
+    let interior = i.iter().all(|&c| c >= 0 && c + 1 < side);
     for (k, row) in yz.iter_mut().enumerate() {
         let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-        let a = texel(data, side, i[0], i[1] + dy, i[2] + dz);
-        let b = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
+        // Inside the level both texels are read directly (the same values `texel` returns;
+        // the WGSL twin checks each texel).
+        let (a, b) = if interior {
+            let at = voxel_index(
+                side as u32,
+                i[0] as u32,
+                (i[1] + dy) as u32,
+                (i[2] + dz) as u32,
+            );
+            (unpack(data[at]), unpack(data[at + 1]))
+        } else {
+            (
+                texel(data, side, i[0], i[1] + dy, i[2] + dz),
+                texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz),
+            )
+        };
         *row = lerp8(a, b, f[0], 0);
     }
     let z0 = lerp8(yz[0], yz[1], f[1], 8);
@@ -59,13 +100,17 @@ pub fn sample_grid(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
     let l0 = lv >> 8;
     let f = lv & 255;
     let s0 = sample_level(grid, l0 as u32, p);
-    let s = if f == 0 {
-        s0
-    } else {
+    let mut s = s0;
+    if f != 0 {
         let s1 = sample_level(grid, (l0 + 1) as u32, p);
-        [0, 1, 2, 3].map(|c| s0[c] + (((s1[c] - s0[c]) * f) >> 8))
-    };
-    s.map(|v| (v + (v >> 8) + 8) >> 4)
+        for c in 0..4 {
+            s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
+        }
+    }
+    for v in s.iter_mut() {
+        *v = (*v + (*v >> 8) + 8) >> 4;
+    }
+    s
 }
 
 /// Whether a grid position lies inside the volume.

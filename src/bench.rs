@@ -1,0 +1,295 @@
+//! `conetrace bench`: the pipeline on both backends, several runs each, stage by stage, with
+//! the GPU's speedup over the CPU reference, a throughput per stage and peak memory.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use glam::Vec3;
+use serde::Serialize;
+
+use conetrace_gpu::{GpuRenderer, Readback, TimingSource};
+use conetrace_shared::shapes::sphere;
+use conetrace_shared::{prepare, Prepared, Scene, Settings};
+
+/// One stage of one case.
+#[derive(Clone, Debug, Serialize)]
+pub struct StageRow {
+    pub stage: String,
+    /// Median milliseconds over the runs.
+    pub cpu_ms: Option<f64>,
+    pub gpu_ms: Option<f64>,
+    /// `cpu_ms / gpu_ms`.
+    pub speedup: Option<f64>,
+    /// Work units per second on the CPU and on the GPU.
+    pub cpu_throughput: Option<f64>,
+    pub gpu_throughput: Option<f64>,
+    pub unit: String,
+}
+
+/// One configuration: a resolution, an image size and a triangle count.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchCase {
+    pub scene: String,
+    pub resolution: u32,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: usize,
+    pub runs: usize,
+    pub rows: Vec<StageRow>,
+    /// Peak resident memory of this process during the CPU runs (Linux only).
+    pub cpu_peak_rss_bytes: Option<u64>,
+    pub gpu_buffer_bytes: Option<u64>,
+    /// `timestamps` or `wall clock`.
+    pub gpu_timing: Option<String>,
+    /// Why the GPU did not run this case, if it did not.
+    pub gpu_error: Option<String>,
+}
+
+/// The whole benchmark.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    pub date: String,
+    pub cpu_threads: usize,
+    pub adapter: Option<String>,
+    /// `memcpy` of 256 MiB, bytes read plus written per second.
+    pub memory_copy_bytes_per_s: f64,
+    pub cases: Vec<BenchCase>,
+}
+
+/// Adds a sphere of about `triangles` triangles to a scene (a subdivided mesh for scaling runs).
+pub fn with_triangles(mut scene: Scene, triangles: usize) -> Scene {
+    let have = scene.triangle_count();
+    if triangles > have {
+        // A UV sphere of r rings has about 4r² triangles.
+        let rings = (((triangles - have) as f64 / 4.0).sqrt().round() as u32).max(3);
+        let material = scene.materials.len();
+        scene
+            .materials
+            .push(conetrace_shared::Material::diffuse([0.7, 0.7, 0.8]));
+        scene.meshes.push(sphere(
+            "dense sphere",
+            Vec3::new(0.1, -0.55, 0.5),
+            0.3,
+            rings,
+            material,
+        ));
+    }
+    scene
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Peak resident set size since the last reset, from `/proc/self/status`.
+fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Bytes read plus written per second by `copy_from_slice` of 256 MiB.
+pub fn memory_copy_bandwidth() -> f64 {
+    let n = 64 << 20;
+    let src = vec![1u32; n];
+    let mut dst = vec![0u32; n];
+    dst.copy_from_slice(&src);
+    let t = Instant::now();
+    for _ in 0..3 {
+        dst.copy_from_slice(std::hint::black_box(&src));
+    }
+    std::hint::black_box(&dst);
+    (3 * 2 * n * 4) as f64 / t.elapsed().as_secs_f64()
+}
+
+/// Work done by a stage, in its throughput unit.
+fn work(prep: &Prepared, stage: &str) -> (f64, &'static str) {
+    let p = &prep.params;
+    match stage {
+        "voxelize" | "inject" => (prep.voxel_triangles.len() as f64, "triangles/s"),
+        "mips" => {
+            // Bytes read (every level but the last) and written (every level but the first).
+            let voxels: f64 = (0..p.levels)
+                .map(|l| ((p.resolution >> l) as f64).powi(3))
+                .sum();
+            let level0 = (p.resolution as f64).powi(3);
+            ((voxels - 1.0) * 4.0 + (voxels - level0) * 4.0, "bytes/s")
+        }
+        "visibility" => (prep.raster_triangles.len() as f64, "triangles/s"),
+        "cone trace" => ((p.width * p.height) as f64, "pixels/s"),
+        _ => (1.0, "frames/s"),
+    }
+}
+
+/// Runs one case; `progress` is told after every run.
+pub fn bench_case(
+    scene: &Scene,
+    settings: &Settings,
+    gpu: Option<&GpuRenderer>,
+    runs: usize,
+    progress: &dyn Fn(),
+) -> Result<BenchCase> {
+    let prep = prepare(scene, settings)?;
+    let stages = [
+        "voxelize",
+        "inject",
+        "mips",
+        "visibility",
+        "cone trace",
+        "total",
+    ];
+    let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    reset_peak_rss();
+    for run in 0..=runs {
+        let frame = conetrace_reference::render(&prep);
+        if run > 0 {
+            for (i, stage) in stages.iter().enumerate() {
+                cpu[i].push(
+                    frame
+                        .timings
+                        .iter()
+                        .find(|(n, _)| n == stage)
+                        .map(|t| ms(t.1))
+                        .unwrap_or(0.0),
+                );
+            }
+        }
+        progress();
+    }
+    let cpu_peak_rss_bytes = peak_rss();
+    let mut gpu_times: Option<Vec<Vec<f64>>> = None;
+    let (mut gpu_buffer_bytes, mut gpu_timing, mut gpu_error) = (None, None, None);
+    if let Some(gpu) = gpu {
+        let mut times = vec![Vec::new(); stages.len()];
+        for run in 0..=runs {
+            match gpu.render(&prep, Readback::default()) {
+                Ok(frame) => {
+                    if run > 0 {
+                        for (i, stage) in stages.iter().enumerate() {
+                            times[i].push(
+                                frame
+                                    .timings
+                                    .iter()
+                                    .find(|(n, _)| n == stage)
+                                    .map(|t| ms(t.1))
+                                    .unwrap_or(0.0),
+                            );
+                        }
+                    }
+                    gpu_buffer_bytes = Some(frame.buffer_bytes);
+                    gpu_timing = Some(match frame.timing_source {
+                        TimingSource::Timestamps => "timestamps".to_string(),
+                        TimingSource::WallClock => "wall clock".to_string(),
+                    });
+                }
+                Err(e) => {
+                    gpu_error = Some(e.to_string());
+                    break;
+                }
+            }
+            progress();
+        }
+        if gpu_error.is_none() {
+            gpu_times = Some(times);
+        }
+    }
+    let rows = stages
+        .iter()
+        .enumerate()
+        .map(|(i, stage)| {
+            let (amount, unit) = work(&prep, stage);
+            let cpu_ms = median(cpu[i].clone());
+            let gpu_ms = gpu_times.as_ref().map(|g| median(g[i].clone()));
+            StageRow {
+                stage: stage.to_string(),
+                cpu_ms: Some(cpu_ms),
+                gpu_ms,
+                speedup: gpu_ms.map(|g| cpu_ms / g),
+                cpu_throughput: Some(amount / (cpu_ms / 1e3)),
+                gpu_throughput: gpu_ms.map(|g| amount / (g / 1e3)),
+                unit: unit.to_string(),
+            }
+        })
+        .collect();
+    Ok(BenchCase {
+        scene: scene.name.clone(),
+        resolution: settings.resolution,
+        width: scene.camera.width,
+        height: scene.camera.height,
+        triangles: prep.voxel_triangles.len(),
+        runs,
+        rows,
+        cpu_peak_rss_bytes,
+        gpu_buffer_bytes,
+        gpu_timing,
+        gpu_error,
+    })
+}
+
+/// A number with an SI prefix.
+fn si(v: f64) -> String {
+    let (scaled, prefix) = if v >= 1e9 {
+        (v / 1e9, "G")
+    } else if v >= 1e6 {
+        (v / 1e6, "M")
+    } else if v >= 1e3 {
+        (v / 1e3, "k")
+    } else {
+        (v, "")
+    };
+    format!("{scaled:.1}{prefix}")
+}
+
+/// The table of one case, as Markdown.
+pub fn format_case(c: &BenchCase) -> String {
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "-".into());
+    let mut out = format!(
+        "{} at {}³, {}×{}, {} triangles, median of {} runs{}\n\n",
+        c.scene,
+        c.resolution,
+        c.width,
+        c.height,
+        c.triangles,
+        c.runs,
+        c.gpu_timing
+            .as_ref()
+            .map(|t| format!(", GPU timed by {t}"))
+            .unwrap_or_default()
+    );
+    out.push_str("| stage | CPU ms | GPU ms | GPU/CPU speedup | CPU throughput | GPU throughput |\n|---|---:|---:|---:|---:|---:|\n");
+    for r in &c.rows {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            r.stage,
+            opt(r.cpu_ms, &|v| format!("{v:.2}")),
+            opt(r.gpu_ms, &|v| format!("{v:.2}")),
+            opt(r.speedup, &|v| format!("{v:.2}×")),
+            opt(r.cpu_throughput, &|v| format!("{} {}", si(v), r.unit)),
+            opt(r.gpu_throughput, &|v| format!("{} {}", si(v), r.unit)),
+        ));
+    }
+    if let Some(rss) = c.cpu_peak_rss_bytes {
+        out.push_str(&format!(
+            "\nCPU peak RSS {:.1} MiB",
+            rss as f64 / (1 << 20) as f64
+        ));
+    }
+    if let Some(b) = c.gpu_buffer_bytes {
+        out.push_str(&format!(
+            ", GPU buffers {:.1} MiB",
+            b as f64 / (1 << 20) as f64
+        ));
+    }
+    if let Some(e) = &c.gpu_error {
+        out.push_str(&format!("\nGPU: {e}"));
+    }
+    out.push('\n');
+    out
+}
