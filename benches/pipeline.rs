@@ -1,0 +1,154 @@
+//! Criterion benchmarks of every stage on the CPU reference and on the GPU port (llvmpipe in CI,
+//! a real GPU where there is one). GPU stages are timed from the frame's own stage timings
+//! (timestamp queries where the adapter has them), never including device creation.
+//!
+//! The default matrix is small enough for a laptop; `CONETRACE_BENCH_FULL=1` runs the issue's
+//! whole matrix: voxels 32–256, images 640×360 and 1280×720, 1k–1M triangles.
+
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+
+use conetrace::bench::with_triangles;
+use conetrace::gpu::{GpuRenderer, Readback};
+use conetrace::reference::{inject, mips, raster, render, shade};
+use conetrace::shared::{builtin_scene, prepare, Prepared, Settings};
+
+fn full() -> bool {
+    std::env::var("CONETRACE_BENCH_FULL").is_ok_and(|v| v == "1")
+}
+
+fn prepared(resolution: u32, (w, h): (u32, u32), triangles: usize) -> Prepared {
+    let mut scene = with_triangles(builtin_scene("cornell").unwrap(), triangles);
+    scene.camera.width = w;
+    scene.camera.height = h;
+    prepare(
+        &scene,
+        &Settings {
+            resolution,
+            ..Settings::default()
+        },
+    )
+    .unwrap()
+}
+
+fn cases() -> Vec<(u32, (u32, u32), usize)> {
+    if full() {
+        let mut v = Vec::new();
+        for r in [32, 64, 128, 256] {
+            for size in [(640, 360), (1280, 720)] {
+                v.push((r, size, 0));
+            }
+        }
+        for t in [1_000, 10_000, 100_000, 1_000_000] {
+            v.push((64, (640, 360), t));
+        }
+        v
+    } else {
+        vec![
+            (32, (320, 180), 0),
+            (64, (640, 360), 0),
+            (64, (320, 180), 10_000),
+        ]
+    }
+}
+
+fn label(r: u32, (w, h): (u32, u32), t: usize) -> String {
+    format!("{r}^3/{w}x{h}/{}tris", t.max(562))
+}
+
+fn cpu_stages(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cpu");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    for (r, size, t) in cases() {
+        let prep = prepared(r, size, t);
+        let id = label(r, size, t);
+        let coverage = inject::coverage_pass(&prep);
+        let level0 = inject::radiance_pass(&prep, &coverage);
+        let levels = mips::build_mips(level0.clone(), r);
+        let grid = conetrace::shared::frame::VoxelGrid {
+            resolution: r,
+            levels,
+        };
+        let gbuffer = raster::rasterize(&prep.raster_triangles, &prep.params);
+        group.bench_function(BenchmarkId::new("voxelize", &id), |b| {
+            b.iter(|| inject::coverage_pass(&prep))
+        });
+        group.bench_function(BenchmarkId::new("inject", &id), |b| {
+            b.iter(|| inject::radiance_pass(&prep, &coverage))
+        });
+        group.bench_function(BenchmarkId::new("mips", &id), |b| {
+            b.iter(|| mips::build_mips(level0.clone(), r))
+        });
+        group.bench_function(BenchmarkId::new("visibility", &id), |b| {
+            b.iter(|| raster::rasterize(&prep.raster_triangles, &prep.params))
+        });
+        group.bench_function(BenchmarkId::new("cone trace", &id), |b| {
+            b.iter(|| {
+                use rayon::prelude::*;
+                (0..gbuffer.depth.len())
+                    .into_par_iter()
+                    .map(|px| {
+                        shade::encode_pixel(&prep, shade::shade_pixel(&prep, &grid, &gbuffer, px))
+                    })
+                    .collect::<Vec<u32>>()
+            })
+        });
+        group.bench_function(BenchmarkId::new("frame", &id), |b| b.iter(|| render(&prep)));
+    }
+    group.finish();
+}
+
+fn gpu_stages(c: &mut Criterion) {
+    let gpu = match GpuRenderer::new() {
+        Ok(gpu) => gpu,
+        Err(e) => {
+            eprintln!("GPU benchmarks skipped: {e}");
+            return;
+        }
+    };
+    let mut group = c.benchmark_group("gpu");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    for (r, size, t) in cases() {
+        let prep = prepared(r, size, t);
+        let id = label(r, size, t);
+        for stage in [
+            "voxelize",
+            "inject",
+            "mips",
+            "visibility",
+            "cone trace",
+            "total",
+        ] {
+            group.bench_function(
+                BenchmarkId::new(if stage == "total" { "frame" } else { stage }, &id),
+                |b| {
+                    b.iter_custom(|iters| {
+                        (0..iters)
+                            .map(|_| {
+                                let frame =
+                                    gpu.render(&prep, Readback::default()).expect("GPU frame");
+                                frame
+                                    .timings
+                                    .iter()
+                                    .find(|(n, _)| *n == stage)
+                                    .map(|t| t.1)
+                                    .unwrap_or_default()
+                            })
+                            .sum()
+                    })
+                },
+            );
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cpu_stages, gpu_stages);
+criterion_main!(benches);
