@@ -150,5 +150,33 @@ fn gpu_stages(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cpu_stages, gpu_stages);
+/// Path-tracer samples per second on the default scene, at 1 and 2 threads (one pass = one
+/// sample per pixel; throughput is reported in elements = samples).
+fn truth_samples(c: &mut Criterion) {
+    use conetrace::reference::truth::{PathTracer, TruthSettings};
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.width = 160;
+    scene.camera.height = 90;
+    let tracer = PathTracer::new(&scene).unwrap();
+    let settings = TruthSettings::default();
+    let mut group = c.benchmark_group("truth");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(3));
+    group.throughput(criterion::Throughput::Elements(160 * 90));
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut sums = vec![[0.0f32; 3]; 160 * 90];
+        group.bench_function(
+            BenchmarkId::new("samples", format!("{threads} threads")),
+            |b| b.iter(|| pool.install(|| tracer.render_pass(&settings, 0, &mut sums))),
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cpu_stages, gpu_stages, truth_samples);
 criterion_main!(benches);

@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 
 pub mod bench;
 pub mod compare;
+pub mod report;
 
 pub use conetrace_gpu as gpu;
 pub use conetrace_reference as reference;

@@ -10,9 +10,15 @@ use conetrace::bench::{
     bench_case, format_case, memory_copy_bandwidth, with_triangles, BenchReport,
 };
 use conetrace::gpu::{list_adapters, GpuError, GpuRenderer, Readback};
+use conetrace::reference::truth::{PathTracer, TruthImage, TruthSettings};
 use conetrace::reference::{self, voxel_view::voxel_view};
+use conetrace::report::{
+    export_scene, metrics, plot, read_truth, write_report, write_truth, Metrics,
+};
 use conetrace::shared::{prepare, Settings, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::{load_scene, write_png};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 #[derive(Parser)]
 #[command(
@@ -50,6 +56,50 @@ enum Command {
     Scenes,
     /// List the Vulkan adapters wgpu finds, with their limits.
     Adapters,
+    /// Path-trace the Monte Carlo ground truth: linear EXR plus a PNG with the VCT's gamma.
+    Truth {
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        truth: TruthArgs,
+        /// Output EXR (a PNG is written beside it).
+        #[arg(long, default_value = "truth.exr")]
+        out: PathBuf,
+    },
+    /// Render with VCT and compare with the truth: metrics and a report folder with index.html.
+    Compare {
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        truth: TruthArgs,
+        /// A truth EXR to compare with, instead of rendering one.
+        #[arg(long)]
+        truth_file: Option<PathBuf>,
+        #[arg(long, default_value = "report")]
+        out_dir: PathBuf,
+    },
+    /// VCT error against one truth image over voxel resolutions (table, JSON and plot).
+    Sweep {
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        truth: TruthArgs,
+        #[arg(long)]
+        truth_file: Option<PathBuf>,
+        /// Voxel resolutions to sweep.
+        #[arg(long, value_delimiter = ',', default_value = "16,32,64,128,256")]
+        resolutions: Vec<u32>,
+        #[arg(long, default_value = "sweep")]
+        out_dir: PathBuf,
+    },
+    /// Write the scene as OBJ + MTL + camera.json, so that other renderers can render it too.
+    Export {
+        /// A built-in scene or a TOML scene file.
+        #[arg(long, default_value = "cornell")]
+        scene: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Time every stage on the CPU and the GPU, several runs each; prints a table and writes JSON.
     Bench {
         /// A built-in scene or a TOML scene file.
@@ -87,6 +137,20 @@ enum Backend {
     Gpu,
     /// The GPU when an adapter exists, else the CPU.
     Auto,
+}
+
+/// Options of the path tracer.
+#[derive(Args)]
+struct TruthArgs {
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 256)]
+    spp: u32,
+    /// Indirect bounces (1: direct light plus one bounce, what VCT approximates).
+    #[arg(long, default_value_t = 8)]
+    bounces: u32,
+    /// Random seed; the image is the same for any thread count.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 /// Lighting terms that `--disable` can switch off.
@@ -139,28 +203,7 @@ fn prepare_frame(
     args: &FrameArgs,
     default_size: Option<(u32, u32)>,
 ) -> Result<conetrace::shared::Prepared> {
-    let (mut scene, file_settings) = load_scene(&args.scene)?;
-    let mut settings = file_settings.unwrap_or_default();
-    if let Some(path) = &args.settings {
-        settings = conetrace::shared::scene_file::load_settings_file(path)?;
-    }
-    if let Some((w, h)) = default_size {
-        scene.camera.width = w;
-        scene.camera.height = h;
-    }
-    if let Some(w) = args.width {
-        scene.camera.width = w;
-    }
-    if let Some(h) = args.height {
-        scene.camera.height = h;
-    }
-    if let Some(n) = args.voxels {
-        settings.resolution = n;
-    }
-    if let Some(mode) = args.voxelize {
-        settings.voxelize = mode;
-    }
-    disable_terms(&mut settings, &args.disable);
+    let (scene, settings) = frame_scene(args, default_size)?;
     let prepared = prepare(&scene, &settings)?;
     if !args.quiet {
         let s = &prepared.stats;
@@ -202,6 +245,134 @@ fn disable_terms(settings: &mut Settings, terms: &[Term]) {
             Term::ShadowedInjection => settings.shadowed_injection = false,
         }
     }
+}
+
+/// The scene and settings of the frame arguments, with the command line's overrides.
+fn frame_scene(
+    args: &FrameArgs,
+    default_size: Option<(u32, u32)>,
+) -> Result<(conetrace::shared::Scene, Settings)> {
+    let (mut scene, file_settings) = load_scene(&args.scene)?;
+    let mut settings = file_settings.unwrap_or_default();
+    if let Some(path) = &args.settings {
+        settings = conetrace::shared::scene_file::load_settings_file(path)?;
+    }
+    if let Some((w, h)) = default_size {
+        scene.camera.width = w;
+        scene.camera.height = h;
+    }
+    if let Some(w) = args.width {
+        scene.camera.width = w;
+    }
+    if let Some(h) = args.height {
+        scene.camera.height = h;
+    }
+    if let Some(n) = args.voxels {
+        settings.resolution = n;
+    }
+    if let Some(mode) = args.voxelize {
+        settings.voxelize = mode;
+    }
+    disable_terms(&mut settings, &args.disable);
+    Ok((scene, settings))
+}
+
+/// Path-traces the truth with a progress bar (samples per second, ETA); Ctrl-C stops after the
+/// current pass and keeps what has converged.
+fn render_truth_cli(
+    scene: &conetrace::shared::Scene,
+    settings: &Settings,
+    args: &TruthArgs,
+    quiet: bool,
+) -> Result<TruthImage> {
+    let tracer = PathTracer::new(scene)?;
+    let truth_settings = TruthSettings {
+        spp: args.spp,
+        bounces: args.bounces,
+        seed: args.seed,
+        background: glam::Vec3::from(settings.background),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // Only the first handler can be installed; a second truth render in one process reuses it.
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(args.spp as u64)
+    };
+    let pixels = (scene.camera.width * scene.camera.height) as f64;
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} spp, {msg}, ETA {eta} (Ctrl-C keeps what has converged)",
+        )
+        .expect("a valid template"),
+    );
+    let start = Instant::now();
+    let image = tracer.render(&truth_settings, &|| stop.load(Ordering::SeqCst), &|done| {
+        bar.set_position(done as u64);
+        let rate = done as f64 * pixels / start.elapsed().as_secs_f64();
+        bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
+    });
+    bar.finish_and_clear();
+    if image.spp < args.spp && !quiet {
+        eprintln!("stopped after {} of {} spp", image.spp, args.spp);
+    }
+    if image.spp == 0 {
+        bail!("stopped before the first sample pass finished");
+    }
+    Ok(image)
+}
+
+/// The VCT image of a scene on the chosen backend.
+fn render_vct(
+    scene: &conetrace::shared::Scene,
+    settings: &Settings,
+    args: &FrameArgs,
+) -> Result<Vec<u32>> {
+    let prepared = prepare(scene, settings)?;
+    Ok(match choose_backend(args.backend, args.quiet)? {
+        Some(gpu) => gpu.render(&prepared, Readback::default())?.image,
+        None => {
+            thread_pool(args.threads)?
+                .install(|| reference::render(&prepared))
+                .image
+        }
+    })
+}
+
+/// The truth from a file (checked against the image size) or rendered now.
+fn load_or_render_truth(
+    scene: &conetrace::shared::Scene,
+    settings: &Settings,
+    file: &Option<PathBuf>,
+    args: &TruthArgs,
+    quiet: bool,
+) -> Result<TruthImage> {
+    match file {
+        Some(path) => {
+            let truth = read_truth(path)?;
+            if (truth.width, truth.height) != (scene.camera.width, scene.camera.height) {
+                bail!(
+                    "{} is {}x{}, but the VCT image is {}x{}: pass the same --width and --height",
+                    path.display(),
+                    truth.width,
+                    truth.height,
+                    scene.camera.width,
+                    scene.camera.height
+                );
+            }
+            Ok(truth)
+        }
+        None => render_truth_cli(scene, settings, args, quiet),
+    }
+}
+
+fn print_metrics(m: &Metrics) {
+    println!(
+        "RMSE {:.4}  relative MSE {:.4}  PSNR {:.2} dB  SSIM {:.4}  brightness VCT/truth {:.3}",
+        m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio
+    );
 }
 
 fn print_timings(timings: &[(&str, Duration)]) {
@@ -344,6 +515,123 @@ fn run(cli: Cli) -> Result<()> {
             std::fs::write(&json, serde_json::to_string_pretty(&report)?)
                 .with_context(|| format!("writing {}", json.display()))?;
             println!("wrote {}", json.display());
+        }
+        Command::Truth { frame, truth, out } => {
+            let (scene, settings) = frame_scene(&frame, None)?;
+            let pool = thread_pool(frame.threads)?;
+            let image =
+                pool.install(|| render_truth_cli(&scene, &settings, &truth, frame.quiet))?;
+            let png = write_truth(&out, &image, settings.gamma)?;
+            if !frame.quiet {
+                eprintln!(
+                    "wrote {} and {} ({} spp)",
+                    out.display(),
+                    png.display(),
+                    image.spp
+                );
+            }
+        }
+        Command::Compare {
+            frame,
+            truth,
+            truth_file,
+            out_dir,
+        } => {
+            let (scene, settings) = frame_scene(&frame, None)?;
+            let vct = render_vct(&scene, &settings, &frame)?;
+            let pool = thread_pool(frame.threads)?;
+            let image = pool.install(|| {
+                load_or_render_truth(&scene, &settings, &truth_file, &truth, frame.quiet)
+            })?;
+            let m = metrics(&vct, &image, settings.gamma);
+            print_metrics(&m);
+            let notes = format!(
+                "Scene <code>{}</code>, {}³ voxels ({:?}), {}×{}; truth with {} bounces.",
+                scene.name,
+                settings.resolution,
+                settings.voxelize,
+                scene.camera.width,
+                scene.camera.height,
+                truth.bounces
+            );
+            write_report(
+                &out_dir,
+                &format!("VCT against path-traced truth: {}", scene.name),
+                &vct,
+                &image,
+                settings.gamma,
+                &m,
+                &notes,
+            )?;
+            println!("wrote {}", out_dir.join("index.html").display());
+        }
+        Command::Sweep {
+            frame,
+            truth,
+            truth_file,
+            resolutions,
+            out_dir,
+        } => {
+            let (scene, settings) = frame_scene(&frame, Some((320, 180)))?;
+            let pool = thread_pool(frame.threads)?;
+            let image = pool.install(|| {
+                load_or_render_truth(&scene, &settings, &truth_file, &truth, frame.quiet)
+            })?;
+            std::fs::create_dir_all(&out_dir)
+                .with_context(|| format!("creating {}", out_dir.display()))?;
+            write_truth(&out_dir.join("truth.exr"), &image, settings.gamma)?;
+            println!("| voxels | RMSE | relative MSE | PSNR dB | SSIM | brightness VCT/truth |\n|---:|---:|---:|---:|---:|---:|");
+            let mut rows = Vec::new();
+            for &r in &resolutions {
+                let s = Settings {
+                    resolution: r,
+                    ..settings.clone()
+                };
+                let vct = render_vct(&scene, &s, &frame)?;
+                write_png(
+                    &out_dir.join(format!("vct{r}.png")),
+                    scene.camera.width,
+                    scene.camera.height,
+                    &vct,
+                )?;
+                let m = metrics(&vct, &image, settings.gamma);
+                println!(
+                    "| {r} | {:.4} | {:.4} | {:.2} | {:.4} | {:.3} |",
+                    m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio
+                );
+                rows.push((r, m));
+            }
+            let rmse: Vec<(f64, f64)> = rows.iter().map(|(r, m)| (*r as f64, m.rmse)).collect();
+            let bright: Vec<(f64, f64)> = rows
+                .iter()
+                .map(|(r, m)| {
+                    (
+                        *r as f64,
+                        m.brightness_ratio * rows[0].1.rmse.max(1e-6)
+                            / rows[0].1.brightness_ratio.max(1e-6),
+                    )
+                })
+                .collect();
+            write_png(
+                &out_dir.join("plot.png"),
+                480,
+                300,
+                &plot(480, 300, &[(0xffd0_3020, rmse), (0xff20_80d0, bright)]),
+            )?;
+            let json: Vec<serde_json::Value> = rows
+                .iter()
+                .map(|(r, m)| serde_json::json!({ "voxels": r, "metrics": m }))
+                .collect();
+            std::fs::write(
+                out_dir.join("sweep.json"),
+                serde_json::to_string_pretty(&json)?,
+            )?;
+            println!("wrote {} (blue: RMSE; orange: brightness ratio, scaled to meet RMSE at the first resolution)", out_dir.join("plot.png").display());
+        }
+        Command::Export { scene, out } => {
+            let (scene, _) = load_scene(&scene)?;
+            export_scene(&scene, &out)?;
+            println!("wrote {}", out.display());
         }
         Command::Adapters => {
             let adapters = list_adapters();

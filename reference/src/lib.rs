@@ -16,6 +16,7 @@ pub mod light;
 pub mod mips;
 pub mod raster;
 pub mod shade;
+pub mod truth;
 pub mod voxel_view;
 pub mod voxelize;
 

@@ -1,0 +1,423 @@
+//! Monte Carlo ground truth: a path tracer of the very same [`Scene`], in floating point (it is
+//! the yardstick, not a kernel of the bit-exact pipeline). Closest-hit and shadow rays go
+//! through an `obvhs` CWBVH. Next-event estimation samples every point light (radiant
+//! intensity `color × intensity`, inverse-square falloff) and one emissive triangle (by area ×
+//! luminance), combined with BSDF sampling by multiple importance sampling (power heuristic).
+//! Paths end by Russian roulette after three bounces, or at the bounce limit. Materials are
+//! read physically as documented in [`bsdf`].
+//!
+//! Rendering is progressive, one sample per pixel per pass; every sample draws from its own
+//! random stream (seed, pixel, sample), so an image is identical for any thread count.
+
+pub mod bsdf;
+pub mod sampling;
+
+use std::time::Duration;
+
+use glam::Vec3;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+use rayon::prelude::*;
+
+use conetrace_shared::{Scene, SceneError};
+
+use bsdf::Bsdf;
+use sampling::{power_heuristic, sample_triangle, Rng};
+
+/// Options of a ground-truth render.
+#[derive(Clone, Debug)]
+pub struct TruthSettings {
+    pub spp: u32,
+    /// Indirect bounces after the first surface: 1 is direct light plus one indirect bounce,
+    /// the light transport voxel cone tracing approximates.
+    pub bounces: u32,
+    pub seed: u64,
+    /// Radiance of rays that leave the scene.
+    pub background: Vec3,
+}
+
+impl Default for TruthSettings {
+    fn default() -> Self {
+        TruthSettings {
+            spp: 64,
+            bounces: 8,
+            seed: 1,
+            background: Vec3::ZERO,
+        }
+    }
+}
+
+/// A linear HDR image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TruthImage {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major linear RGB radiance, the mean of `spp` samples.
+    pub pixels: Vec<[f32; 3]>,
+    /// Samples per pixel actually taken (fewer when stopped early).
+    pub spp: u32,
+}
+
+/// The scene, ready for ray queries.
+pub struct PathTracer {
+    triangles: Vec<Triangle>,
+    normals: Vec<[Vec3; 3]>,
+    material: Vec<u32>,
+    bsdfs: Vec<Bsdf>,
+    emission: Vec<Vec3>,
+    bvh: CwBvh,
+    /// Emissive triangles, the cumulative distribution over them, and each one's probability.
+    emitters: Vec<u32>,
+    emitter_cdf: Vec<f32>,
+    emitter_pick: Vec<f32>,
+    lights: Vec<(Vec3, Vec3)>,
+    /// Offset of secondary rays along the normal, against self-intersection.
+    epsilon: f32,
+    camera: CameraRays,
+}
+
+struct CameraRays {
+    eye: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    width: u32,
+    height: u32,
+}
+
+struct Hit {
+    t: f32,
+    triangle: usize,
+}
+
+fn luminance(c: Vec3) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+impl PathTracer {
+    pub fn new(scene: &Scene) -> Result<PathTracer, SceneError> {
+        scene.validate()?;
+        let mut triangles = Vec::new();
+        let mut normals = Vec::new();
+        let mut material = Vec::new();
+        for mesh in &scene.meshes {
+            for t in mesh.indices.chunks_exact(3) {
+                let p = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
+                if (p[1] - p[0]).cross(p[2] - p[0]).length_squared() == 0.0 {
+                    continue;
+                }
+                triangles.push(Triangle {
+                    v0: p[0].into(),
+                    v1: p[1].into(),
+                    v2: p[2].into(),
+                });
+                normals.push([t[0], t[1], t[2]].map(|i| mesh.normals[i as usize]));
+                material.push(mesh.material as u32);
+            }
+        }
+        if triangles.is_empty() {
+            return Err(SceneError::Invalid(format!(
+                "scene `{}` has no triangles to trace",
+                scene.name
+            )));
+        }
+        let emission: Vec<Vec3> = scene
+            .materials
+            .iter()
+            .map(|m| Vec3::from(m.emissive_color) * m.emissivity)
+            .collect();
+        let mut emitters = Vec::new();
+        let mut weights = Vec::new();
+        for (i, t) in triangles.iter().enumerate() {
+            let le = emission[material[i] as usize];
+            if luminance(le) > 0.0 {
+                emitters.push(i as u32);
+                weights.push(0.5 * (t.v1 - t.v0).cross(t.v2 - t.v0).length() * luminance(le));
+            }
+        }
+        let total: f32 = weights.iter().sum();
+        let emitter_pick: Vec<f32> = weights.iter().map(|w| w / total).collect();
+        let mut acc = 0.0;
+        let emitter_cdf = emitter_pick
+            .iter()
+            .map(|p| {
+                acc += p;
+                acc
+            })
+            .collect();
+        let bvh = build_cwbvh_from_tris(
+            &triangles,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let (lo, hi) = scene.bounds().unwrap_or((Vec3::ZERO, Vec3::ONE));
+        let c = &scene.camera;
+        let eye = Vec3::from(c.eye);
+        let forward = (Vec3::from(c.target) - eye).normalize();
+        let right = forward.cross(Vec3::from(c.up)).normalize();
+        let up = right.cross(forward);
+        let tan_y = (0.5 * c.fov_deg.to_radians()).tan();
+        let tan_x = tan_y * c.width as f32 / c.height as f32;
+        Ok(PathTracer {
+            triangles,
+            normals,
+            material,
+            bsdfs: scene.materials.iter().map(Bsdf::new).collect(),
+            emission,
+            bvh,
+            emitters,
+            emitter_cdf,
+            emitter_pick,
+            lights: scene
+                .lights
+                .iter()
+                .map(|l| (Vec3::from(l.position), Vec3::from(l.color) * l.intensity))
+                .collect(),
+            epsilon: (hi - lo).max_element().max(1e-3) * 1e-4,
+            camera: CameraRays {
+                eye,
+                forward,
+                right: right * tan_x,
+                up: up * tan_y,
+                width: c.width,
+                height: c.height,
+            },
+        })
+    }
+
+    fn intersect(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Option<Hit> {
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, t_max);
+        let mut hit = RayHit::none();
+        let found = self.bvh.ray_traverse(ray, &mut hit, |ray, id| {
+            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
+        });
+        found.then(|| Hit {
+            t: hit.t,
+            triangle: self.bvh.primitive_indices[hit.primitive_id as usize] as usize,
+        })
+    }
+
+    /// Whether anything lies between `origin` and `origin + dir·distance`.
+    fn occluded(&self, origin: Vec3, dir: Vec3, distance: f32) -> bool {
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, distance);
+        !self.bvh.ray_traverse_miss(ray, |ray, id| {
+            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
+        })
+    }
+
+    /// Geometric normal (winding), shading normal and whether the ray came from the front.
+    fn surface(&self, tri: usize, p: Vec3, dir: Vec3) -> (Vec3, Vec3, bool) {
+        let t = &self.triangles[tri];
+        let (a, b, c) = (Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2));
+        let cross = (b - a).cross(c - a);
+        let ng = cross.normalize();
+        // Barycentrics from sub-triangle areas.
+        let area2 = cross.length_squared();
+        let w1 = (p - a).cross(c - a).dot(cross) / area2;
+        let w2 = (b - a).cross(p - a).dot(cross) / area2;
+        let [n0, n1, n2] = self.normals[tri];
+        let ns = (n0 * (1.0 - w1 - w2) + n1 * w1 + n2 * w2).normalize_or(ng);
+        let front = ng.dot(dir) < 0.0;
+        // Both normals face the incoming ray: surfaces are two-sided.
+        let ng = if front { ng } else { -ng };
+        let ns = if ns.dot(ng) < 0.0 { -ns } else { ns };
+        (ng, ns, front)
+    }
+
+    /// Solid-angle density with which next-event estimation picks direction `dir` to the point
+    /// at distance `t` on emissive triangle `tri` (geometric normal `ng` of that triangle).
+    fn emitter_pdf(&self, tri: usize, dir: Vec3, t: f32) -> f32 {
+        let Some(k) = self.emitters.iter().position(|&e| e as usize == tri) else {
+            return 0.0;
+        };
+        let tr = &self.triangles[tri];
+        let cross = Vec3::from(tr.v1 - tr.v0).cross(Vec3::from(tr.v2 - tr.v0));
+        let area = 0.5 * cross.length();
+        let cos_l = cross.normalize().dot(dir).abs();
+        if cos_l <= 0.0 {
+            return 0.0;
+        }
+        self.emitter_pick[k] / area * t * t / cos_l
+    }
+
+    /// Light reaching `p` from every point light and one sampled emissive triangle, reflected
+    /// towards `wo`.
+    fn direct(&self, p: Vec3, n: Vec3, wo: Vec3, bsdf: &Bsdf, rng: &mut Rng) -> Vec3 {
+        let mut out = Vec3::ZERO;
+        let origin = p + n * self.epsilon;
+        // Directions and distances from the surface point itself; only shadow rays start off it.
+        for &(lp, intensity) in &self.lights {
+            let to = lp - p;
+            let d2 = to.length_squared();
+            let wi = to / d2.sqrt();
+            let (f, _) = bsdf.eval(n, wo, wi);
+            if f != Vec3::ZERO
+                && !self.occluded(origin, (lp - origin).normalize(), (lp - origin).length())
+            {
+                out += f * intensity * (n.dot(wi) / d2);
+            }
+        }
+        if !self.emitters.is_empty() {
+            let u = rng.next_f32();
+            let k = self
+                .emitter_cdf
+                .partition_point(|&c| c < u)
+                .min(self.emitters.len() - 1);
+            let tri = self.emitters[k] as usize;
+            let t = &self.triangles[tri];
+            let q = sample_triangle(
+                [t.v0.into(), t.v1.into(), t.v2.into()],
+                rng.next_f32(),
+                rng.next_f32(),
+            );
+            let to = q - p;
+            let dist = to.length();
+            let wi = to / dist;
+            let light_pdf = self.emitter_pdf(tri, wi, dist);
+            let (f, bsdf_pdf) = bsdf.eval(n, wo, wi);
+            let shadow = q - origin;
+            if light_pdf > 0.0
+                && f != Vec3::ZERO
+                && !self.occluded(origin, shadow.normalize(), shadow.length() * (1.0 - 1e-4))
+            {
+                let le = self.emission[self.material[tri] as usize];
+                out += f * le * (n.dot(wi) / light_pdf * power_heuristic(light_pdf, bsdf_pdf));
+            }
+        }
+        out
+    }
+
+    /// Radiance arriving at `origin` from direction `-dir`, by one path.
+    pub fn radiance(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        settings: &TruthSettings,
+        rng: &mut Rng,
+    ) -> Vec3 {
+        let mut radiance = Vec3::ZERO;
+        let mut throughput = Vec3::ONE;
+        let (mut origin, mut dir) = (origin, dir);
+        let mut last_pdf = 0.0;
+        let mut last_delta = true;
+        for depth in 0..=settings.bounces + 1 {
+            let Some(hit) = self.intersect(origin, dir, f32::INFINITY) else {
+                radiance += throughput * settings.background;
+                break;
+            };
+            let p = origin + dir * hit.t;
+            let (ng, ns, front) = self.surface(hit.triangle, p, dir);
+            let m = self.material[hit.triangle] as usize;
+            let le = self.emission[m];
+            if le != Vec3::ZERO {
+                let weight = if depth == 0 || last_delta {
+                    1.0
+                } else {
+                    power_heuristic(last_pdf, self.emitter_pdf(hit.triangle, dir, hit.t))
+                };
+                radiance += throughput * le * weight;
+            }
+            if depth == settings.bounces + 1 {
+                break;
+            }
+            let bsdf = &self.bsdfs[m];
+            let wo = -dir;
+            if bsdf.has_smooth_lobes() {
+                radiance += throughput * self.direct(p, ns, wo, bsdf, rng);
+            }
+            let Some(s) = bsdf.sample(ns, wo, front, rng) else {
+                break;
+            };
+            throughput *= s.weight;
+            if depth >= 3 {
+                let q = throughput.max_element().clamp(0.05, 0.95);
+                if rng.next_f32() >= q {
+                    break;
+                }
+                throughput /= q;
+            }
+            // Offset to the side the new ray leaves from.
+            let side = if s.wi.dot(ng) >= 0.0 { ng } else { -ng };
+            origin = p + side * self.epsilon;
+            dir = s.wi;
+            last_pdf = s.pdf;
+            last_delta = s.delta;
+        }
+        radiance
+    }
+
+    /// The camera ray through `(x + jx, y + jy)` in pixel units.
+    pub fn camera_ray(&self, x: f32, y: f32) -> (Vec3, Vec3) {
+        let c = &self.camera;
+        let ndc_x = 2.0 * x / c.width as f32 - 1.0;
+        let ndc_y = 1.0 - 2.0 * y / c.height as f32;
+        (
+            c.eye,
+            (c.forward + c.right * ndc_x + c.up * ndc_y).normalize(),
+        )
+    }
+
+    /// One sample (`index`) of every pixel, added to `sums`.
+    pub fn render_pass(&self, settings: &TruthSettings, index: u32, sums: &mut [[f32; 3]]) {
+        let width = self.camera.width as usize;
+        sums.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+            for (x, sum) in row.iter_mut().enumerate() {
+                let px = (y * width + x) as u64;
+                let mut rng = Rng::for_sample(settings.seed, px, index as u64);
+                let (o, d) = self.camera_ray(x as f32 + rng.next_f32(), y as f32 + rng.next_f32());
+                let l = self.radiance(o, d, settings, &mut rng);
+                // A path that found NaN or infinity (a degenerate sample) contributes nothing.
+                if l.is_finite() {
+                    sum[0] += l.x;
+                    sum[1] += l.y;
+                    sum[2] += l.z;
+                }
+            }
+        });
+    }
+
+    /// Renders `settings.spp` passes, or stops early when `stop()` says so between passes;
+    /// `progress(passes done)` is called after each.
+    pub fn render(
+        &self,
+        settings: &TruthSettings,
+        stop: &dyn Fn() -> bool,
+        progress: &dyn Fn(u32),
+    ) -> TruthImage {
+        let (w, h) = (self.camera.width, self.camera.height);
+        let mut sums = vec![[0.0f32; 3]; (w * h) as usize];
+        let mut done = 0;
+        while done < settings.spp && !stop() {
+            self.render_pass(settings, done, &mut sums);
+            done += 1;
+            progress(done);
+        }
+        let scale = 1.0 / done.max(1) as f32;
+        TruthImage {
+            width: w,
+            height: h,
+            pixels: sums.iter().map(|s| s.map(|c| c * scale)).collect(),
+            spp: done,
+        }
+    }
+}
+
+/// Path tracer for a scene, rendered in one go.
+pub fn render_truth(scene: &Scene, settings: &TruthSettings) -> Result<TruthImage, SceneError> {
+    Ok(PathTracer::new(scene)?.render(settings, &|| false, &|_| {}))
+}
+
+/// Linear radiance to display 8-bit the way the VCT does it: clamped to `0..=1`, then gamma.
+pub fn display_rgba8(image: &TruthImage, gamma: f32) -> Vec<u32> {
+    image
+        .pixels
+        .iter()
+        .map(|p| {
+            let [r, g, b] = p.map(|c| (255.0 * c.clamp(0.0, 1.0).powf(1.0 / gamma)).round() as u32);
+            r | (g << 8) | (b << 16) | (255 << 24)
+        })
+        .collect()
+}

@@ -1,0 +1,119 @@
+//! Random numbers and sampling for the path tracer. Every sample's random stream is seeded from
+//! (seed, pixel, sample index) alone, so an image is the same for any thread count.
+
+use glam::Vec3;
+
+/// PCG32 (O'Neill): small, fast and good enough for Monte Carlo.
+#[derive(Clone, Debug)]
+pub struct Rng {
+    state: u64,
+}
+
+const MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+const INCREMENT: u64 = 1_442_695_040_888_963_407;
+
+/// SplitMix64, to spread structured seeds over the state space.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl Rng {
+    /// The stream of sample `sample` of pixel `pixel` for image seed `seed`.
+    pub fn for_sample(seed: u64, pixel: u64, sample: u64) -> Rng {
+        Rng {
+            state: mix(mix(seed ^ mix(pixel)) ^ sample.wrapping_mul(0xd1b5_4a32_d192_ed03)),
+        }
+    }
+
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(MULTIPLIER).wrapping_add(INCREMENT);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        xorshifted.rotate_right((old >> 59) as u32)
+    }
+
+    /// Uniform in `[0, 1)`.
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u32() >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+    }
+}
+
+/// An orthonormal basis `(t, b)` around the unit vector `n` (Duff et al. 2017).
+pub fn basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// A direction around `axis` with density `(e + 1)/(2π) · cos^e θ` (`e = 1`: cosine-weighted).
+pub fn sample_cos_power(axis: Vec3, e: f32, u1: f32, u2: f32) -> Vec3 {
+    let cos_t = u1.powf(1.0 / (e + 1.0));
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * u2;
+    let (t, b) = basis(axis);
+    (t * (sin_t * phi.cos()) + b * (sin_t * phi.sin()) + axis * cos_t).normalize()
+}
+
+/// Density of [`sample_cos_power`] for a direction at `cos θ` from the axis.
+pub fn cos_power_pdf(cos_t: f32, e: f32) -> f32 {
+    if cos_t <= 0.0 {
+        0.0
+    } else {
+        (e + 1.0) / std::f32::consts::TAU * cos_t.powf(e)
+    }
+}
+
+/// A uniform point on a triangle, from two uniform numbers.
+pub fn sample_triangle(v: [Vec3; 3], u1: f32, u2: f32) -> Vec3 {
+    let s = u1.sqrt();
+    v[0] * (1.0 - s) + v[1] * (s * (1.0 - u2)) + v[2] * (s * u2)
+}
+
+/// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`.
+pub fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 == 0.0 {
+        0.0
+    } else {
+        a2 / (a2 + b2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_numbers_have_the_right_mean() {
+        let mut rng = Rng::for_sample(1, 2, 3);
+        let mean: f32 = (0..100_000).map(|_| rng.next_f32()).sum::<f32>() / 100_000.0;
+        assert!((mean - 0.5).abs() < 0.01);
+    }
+
+    #[test]
+    fn cosine_power_sampling_matches_its_density() {
+        // E[1/pdf] over the hemisphere is its solid angle, 2π.
+        let mut rng = Rng::for_sample(7, 0, 0);
+        for e in [1.0, 10.0] {
+            let n = 200_000;
+            let axis = Vec3::new(0.3, 0.4, 0.866).normalize();
+            let sum: f32 = (0..n)
+                .map(|_| {
+                    let d = sample_cos_power(axis, e, rng.next_f32(), rng.next_f32());
+                    let c = d.dot(axis);
+                    // Estimate ∫ cos^e dω = 2π / (e + 1).
+                    c.powf(e) / cos_power_pdf(c, e)
+                })
+                .sum();
+            let exact = std::f32::consts::TAU / (e + 1.0);
+            assert!((sum / n as f32 - exact).abs() < 0.02 * exact, "e {e}");
+        }
+    }
+}

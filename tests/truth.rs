@@ -1,0 +1,302 @@
+//! The path tracer against analytic answers, its convergence rate and its determinism.
+
+mod common;
+
+use conetrace::reference::truth::sampling::Rng;
+use conetrace::reference::truth::{render_truth, PathTracer, TruthImage, TruthSettings};
+use conetrace::shared::shapes::{quad, sphere};
+use conetrace::shared::{builtin_scene, Camera, Material, Scene};
+use glam::Vec3;
+
+fn camera(eye: [f32; 3], target: [f32; 3], w: u32, h: u32) -> Camera {
+    Camera {
+        eye,
+        target,
+        up: [0.0, 0.0, -1.0],
+        fov_deg: 60.0,
+        width: w,
+        height: h,
+    }
+}
+
+fn mean(image: &TruthImage) -> Vec3 {
+    image.pixels.iter().map(|p| Vec3::from(*p)).sum::<Vec3>() / image.pixels.len() as f32
+}
+
+/// A closed diffuse sphere of albedo `a` that also emits `Le`, seen from inside: every point
+/// sees `L = Le + a·L`, so `L = Le / (1 - a)`.
+#[test]
+fn white_furnace() {
+    let (a, le) = (0.6f32, 0.4f32);
+    let scene = Scene {
+        name: "furnace".into(),
+        meshes: vec![sphere("shell", Vec3::ZERO, 1.0, 24, 0)],
+        materials: vec![Material {
+            diffuse_color: [a, a, a],
+            emissivity: le,
+            emissive_color: [1.0, 1.0, 1.0],
+            ..Material::default()
+        }],
+        lights: vec![],
+        camera: Camera {
+            up: [0.0, 1.0, 0.0],
+            ..camera([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 16, 16)
+        },
+        volume: None,
+    };
+    let settings = TruthSettings {
+        spp: 64,
+        bounces: 100,
+        ..TruthSettings::default()
+    };
+    let m = mean(&render_truth(&scene, &settings).unwrap());
+    let expected = le / (1.0 - a);
+    for c in m.to_array() {
+        assert!(
+            (c - expected).abs() < 0.02 * expected,
+            "furnace radiance {c}, expected {expected} (64 spp, 2%)"
+        );
+    }
+}
+
+/// A Lambertian plane of albedo `a` under a point light of intensity `I` at height `h`: the
+/// plane reflects `L = a/π · I cos θ / d²`. With nothing else in the scene, next-event
+/// estimation is exact, so the tolerance is float rounding.
+#[test]
+fn diffuse_plane_under_a_point_light() {
+    let (a, i, h) = (0.5f32, 2.0f32, 1.5f32);
+    let s = 20.0;
+    let floor = quad(
+        "floor",
+        [
+            Vec3::new(-s, 0.0, s),
+            Vec3::new(s, 0.0, s),
+            Vec3::new(s, 0.0, -s),
+            Vec3::new(-s, 0.0, -s),
+        ],
+        0,
+    );
+    let scene = Scene {
+        name: "plane".into(),
+        meshes: vec![floor],
+        materials: vec![Material::diffuse([a, a, a])],
+        lights: vec![conetrace::shared::PointLight {
+            position: [0.0, h, 0.0],
+            color: [1.0, 1.0, 1.0],
+            intensity: i,
+        }],
+        camera: camera([0.0, 3.0, 0.0], [0.0, 0.0, 0.0], 8, 8),
+        volume: None,
+    };
+    let tracer = PathTracer::new(&scene).unwrap();
+    let settings = TruthSettings {
+        bounces: 1,
+        ..TruthSettings::default()
+    };
+    for x in [0.0f32, 0.7, 2.0, -3.5] {
+        let target = Vec3::new(x, 0.0, 0.25);
+        let eye = Vec3::new(0.3, 3.0, -0.2);
+        let mut rng = Rng::for_sample(1, 0, 0);
+        let l = tracer.radiance(eye, (target - eye).normalize(), &settings, &mut rng);
+        let d2 = (Vec3::new(0.0, h, 0.0) - target).length_squared();
+        let expected = a / std::f32::consts::PI * i * (h / d2.sqrt()) / d2;
+        assert!(
+            (l.x - expected).abs() < 1e-4 * expected,
+            "at x = {x}: {} expected {expected}",
+            l.x
+        );
+    }
+}
+
+fn rmse(a: &TruthImage, b: &TruthImage) -> f64 {
+    let sum: f64 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| (0..3).map(|c| ((p[c] - q[c]) as f64).powi(2)).sum::<f64>())
+        .sum();
+    (sum / (3 * a.pixels.len()) as f64).sqrt()
+}
+
+/// RMSE against a high-sample image falls about as `1/√spp`.
+#[test]
+fn error_falls_as_one_over_root_spp() {
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.width = 32;
+    scene.camera.height = 18;
+    let at = |spp: u32, seed: u64| {
+        render_truth(
+            &scene,
+            &TruthSettings {
+                spp,
+                bounces: 3,
+                seed,
+                ..TruthSettings::default()
+            },
+        )
+        .unwrap()
+    };
+    let reference = at(4096, 99);
+    // RMSE from the mean squared error over four independent seeds, for a stable estimate.
+    let error = |spp: u32| {
+        ((1..=4)
+            .map(|seed| rmse(&at(spp, seed * 7 + spp as u64), &reference).powi(2))
+            .sum::<f64>()
+            / 4.0)
+            .sqrt()
+    };
+    let (e4, e16, e64) = (error(4), error(16), error(64));
+    for (ratio, what) in [(e4 / e16, "4 → 16"), (e16 / e64, "16 → 64")] {
+        assert!(
+            (1.6..2.5).contains(&ratio),
+            "RMSE ratio {ratio} for {what} spp (expected about 2): {e4} {e16} {e64}"
+        );
+    }
+}
+
+#[test]
+fn identical_for_any_thread_count() {
+    let mut scene = builtin_scene("glass").unwrap();
+    scene.camera.width = 20;
+    scene.camera.height = 12;
+    let settings = TruthSettings {
+        spp: 4,
+        ..TruthSettings::default()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| render_truth(&scene, &settings).unwrap())
+    };
+    assert_eq!(run(1), run(3));
+}
+
+/// `truth`, `compare`, `sweep` and `export` from the command line, on a tiny image.
+#[test]
+fn cli_truth_compare_sweep_export() {
+    let bin = env!("CARGO_BIN_EXE_conetrace");
+    let dir = common::scratch_dir("truth-cli");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin)
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let size = ["--width", "32", "--height", "18", "--quiet"];
+    run(&[&["truth", "--spp", "4", "--out", "t.exr"][..], &size].concat());
+    assert!(dir.join("t.exr").is_file() && dir.join("t.png").is_file());
+    let out = run(&[
+        &[
+            "compare",
+            "--truth-file",
+            "t.exr",
+            "--voxels",
+            "16",
+            "--backend",
+            "cpu",
+            "--out-dir",
+            "rep",
+        ][..],
+        &size,
+    ]
+    .concat());
+    assert!(out.contains("RMSE") && out.contains("SSIM"), "{out}");
+    let html = std::fs::read_to_string(dir.join("rep/index.html")).unwrap();
+    for image in ["vct.png", "truth.png", "error.png"] {
+        assert!(
+            html.contains(image) && dir.join("rep").join(image).is_file(),
+            "{image}"
+        );
+    }
+    let out = run(&[
+        &[
+            "sweep",
+            "--spp",
+            "2",
+            "--resolutions",
+            "16,32",
+            "--backend",
+            "cpu",
+            "--out-dir",
+            "sw",
+        ][..],
+        &size,
+    ]
+    .concat());
+    assert_eq!(
+        out.lines()
+            .filter(|l| l.starts_with("| 16 ") || l.starts_with("| 32 "))
+            .count(),
+        2,
+        "{out}"
+    );
+    assert!(dir.join("sw/plot.png").is_file() && dir.join("sw/sweep.json").is_file());
+    // A mismatched truth size is an error that says so.
+    let bad = std::process::Command::new(bin)
+        .args([
+            "compare",
+            "--truth-file",
+            "t.exr",
+            "--width",
+            "40",
+            "--height",
+            "18",
+            "--quiet",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("32x18"));
+    run(&["export", "--scene", "glass", "--out", "exported"]);
+    let camera: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("exported/camera.json")).unwrap())
+            .unwrap();
+    assert_eq!(camera["vfov_deg"], 40.0);
+    assert_eq!(camera["point_lights"].as_array().unwrap().len(), 1);
+}
+
+/// An exported scene loads back with the same triangles and equivalent materials.
+#[test]
+fn export_round_trips_through_the_obj_loader() {
+    let scene = builtin_scene("glossy").unwrap();
+    let dir = common::scratch_dir("export-roundtrip");
+    conetrace::report::export_scene(&scene, &dir).unwrap();
+    let back = conetrace::shared::obj::load_obj(&dir.join("scene.obj"), true).unwrap();
+    let triangles: usize = back.meshes.iter().map(|m| m.triangle_count()).sum();
+    assert_eq!(triangles, scene.triangle_count());
+    for (mesh, original) in back.meshes.iter().zip(&scene.meshes) {
+        let (a, b) = (
+            &back.materials[mesh.material],
+            &scene.materials[original.material],
+        );
+        let kd = |m: &Material| m.diffuse_color.map(|c| c * m.diffuse_reflectivity);
+        let ks = |m: &Material| m.specular_color.map(|c| c * m.specular_reflectivity);
+        for c in 0..3 {
+            assert!(
+                (kd(a)[c] - kd(b)[c]).abs() < 1e-5 && (ks(a)[c] - ks(b)[c]).abs() < 1e-5,
+                "{}",
+                original.name
+            );
+        }
+        assert!(
+            (a.specular_diffusion - b.specular_diffusion).abs() < 0.02,
+            "{}: {} vs {}",
+            original.name,
+            a.specular_diffusion,
+            b.specular_diffusion
+        );
+        assert!(
+            (a.transparency - b.transparency).abs() < 1e-5
+                && (a.refractive_index - b.refractive_index).abs() < 1e-5
+        );
+    }
+}
