@@ -37,21 +37,22 @@ fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> [i32; 4] {
     unpack(level[voxel_index(side as u32, x as u32, y as u32, z as u32)])
 }
 
-/// `a·(256 - f) + b·f` per channel, then `>> shift`.
+/// `a·(256 - f) + b·f` per channel from `FIRST` on (the others stay 0), then `>> shift`.
 #[inline(always)]
-fn lerp8(a: [i32; 4], b: [i32; 4], f: i32, shift: u32) -> [i32; 4] {
+fn lerp8<const FIRST: usize>(a: [i32; 4], b: [i32; 4], f: i32, shift: u32) -> [i32; 4] {
     let g = 256 - f;
-    [
-        (a[0] * g + b[0] * f) >> shift,
-        (a[1] * g + b[1] * f) >> shift,
-        (a[2] * g + b[2] * f) >> shift,
-        (a[3] * g + b[3] * f) >> shift,
-    ]
+    let mut out = [0; 4];
+    for c in FIRST..4 {
+        out[c] = (a[c] * g + b[c] * f) >> shift;
+    }
+    out
 }
 
 /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units).
-/// Weights are 8-bit; the result is the channel value times 256, in `0..=255·256`.
-pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+/// Weights are 8-bit; the result is the channel value times 256, in `0..=255·256`. Channels
+/// below `FIRST` are left 0 (`FIRST = 3`: alpha only, for shadow cones; the WGSL twin always
+/// samples all four, with the same alpha).
+pub fn sample_level<const FIRST: usize>(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
@@ -86,23 +87,24 @@ pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
                 texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz),
             )
         };
-        *row = lerp8(a, b, f[0], 0);
+        *row = lerp8::<FIRST>(a, b, f[0], 0);
     }
-    let z0 = lerp8(yz[0], yz[1], f[1], 8);
-    let z1 = lerp8(yz[2], yz[3], f[1], 8);
-    lerp8(z0, z1, f[2], 8)
+    let z0 = lerp8::<FIRST>(yz[0], yz[1], f[1], 8);
+    let z1 = lerp8::<FIRST>(yz[2], yz[3], f[1], 8);
+    lerp8::<FIRST>(z0, z1, f[2], 8)
 }
 
-/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
-pub fn sample_grid(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
+/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096), of the
+/// channels from `FIRST` on.
+pub fn sample_grid<const FIRST: usize>(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
     let last = grid.levels.len() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
     let f = lv & 255;
-    let s0 = sample_level(grid, l0 as u32, p);
+    let s0 = sample_level::<FIRST>(grid, l0 as u32, p);
     let mut s = s0;
     if f != 0 {
-        let s1 = sample_level(grid, (l0 + 1) as u32, p);
+        let s1 = sample_level::<FIRST>(grid, (l0 + 1) as u32, p);
         for c in 0..4 {
             s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
         }
@@ -138,7 +140,12 @@ pub fn trace_cone(
             break;
         }
         let diameter = mul_shr(aperture, t, 12).max(ONE);
-        let s = sample_grid(grid, log2_q8(diameter), q);
+        let level = log2_q8(diameter);
+        let s = if occlusion_only {
+            sample_grid::<3>(grid, level, q)
+        } else {
+            sample_grid::<0>(grid, level, q)
+        };
         let free = ONE - acc[3];
         if !occlusion_only {
             for c in 0..3 {
