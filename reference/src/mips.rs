@@ -1,51 +1,59 @@
 //! Mip levels: each voxel of level `l + 1` is the 2×2×2 box filter of level `l`, per
 //! channel (premultiplied colour and alpha alike): `(sum of 8 + 4) >> 3`, rounding halves up.
+//!
+//! The CPU sums two channels at once in the 16-bit halves of a `u32` (red and blue, green and
+//! alpha): a sum of eight 8-bit values is at most 2040, so no carry crosses into the other
+//! half, and the result is the WGSL twin's channel-by-channel value bit for bit.
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{channel8, pack_rgba8};
-
 use crate::grid::voxel_index;
 
-/// The parent voxel `(x, y, z)` of a child level of `child_side³` voxels.
-pub fn mip_voxel(child: &[u32], child_side: u32, x: u32, y: u32, z: u32) -> u32 {
-    let mut sum = [0u32; 4];
-    for dz in 0..2 {
-        for dy in 0..2 {
-            for dx in 0..2 {
-                let v = child[voxel_index(child_side, 2 * x + dx, 2 * y + dy, 2 * z + dz)];
-                for (c, s) in sum.iter_mut().enumerate() {
-                    *s += channel8(v, c as u32);
-                }
-            }
-        }
+/// One parent voxel from its eight children (any order).
+#[inline(always)]
+pub fn mip_voxel(children: [u32; 8]) -> u32 {
+    const LANES: u32 = 0x00ff_00ff;
+    let mut red_blue = 0u32;
+    let mut green_alpha = 0u32;
+    for v in children {
+        red_blue += v & LANES;
+        green_alpha += (v >> 8) & LANES;
     }
-    let [r, g, b, a] = sum.map(|s| (s + 4) >> 3);
-    pack_rgba8(r, g, b, a)
+    let round = 0x0004_0004;
+    (((red_blue + round) >> 3) & LANES) | ((((green_alpha + round) >> 3) & LANES) << 8)
 }
 
-/// All levels from level 0 (`N³`) down to `1³`.
+/// All levels from level 0 (`N³`) down to `1³`. Each parent row is made from the four child
+/// rows below it, walked two voxels at a time.
 pub fn build_mips(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
     let mut levels = vec![level0];
-    let mut side = resolution;
+    let mut side = resolution as usize;
     while side > 1 {
         let child = levels.last().unwrap();
-        let parent_side = side / 2;
-        let plane = (parent_side * parent_side) as usize;
-        let mut parent = vec![0u32; plane * parent_side as usize];
+        let half = side / 2;
+        let mut parent = vec![0u32; half * half * half];
         parent
-            .par_chunks_mut(plane)
+            .par_chunks_mut(half * half)
             .enumerate()
             .for_each(|(z, slab)| {
-                for y in 0..parent_side {
-                    for x in 0..parent_side {
-                        slab[(x + parent_side * y) as usize] =
-                            mip_voxel(child, side, x, y, z as u32);
+                for (y, out) in slab.chunks_exact_mut(half).enumerate() {
+                    let row = |dy: usize, dz: usize| {
+                        let start =
+                            voxel_index(side as u32, 0, (2 * y + dy) as u32, (2 * z + dz) as u32);
+                        &child[start..start + side]
+                    };
+                    let rows = [row(0, 0), row(1, 0), row(0, 1), row(1, 1)];
+                    for (x, v) in out.iter_mut().enumerate() {
+                        let (a, b) = (2 * x, 2 * x + 1);
+                        *v = mip_voxel([
+                            rows[0][a], rows[0][b], rows[1][a], rows[1][b], rows[2][a], rows[2][b],
+                            rows[3][a], rows[3][b],
+                        ]);
                     }
                 }
             });
         levels.push(parent);
-        side = parent_side;
+        side = half;
     }
     levels
 }

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# On a machine with a real GPU: build, run the CPU/GPU differential tests on it, and time both
+# backends stage by stage. One command, a few minutes; prints a short summary last.
+# Record the summary in BENCHMARKS.md with the card's name. CI never runs this.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+log=${GPU_CHECK_LOG:-target/gpu-check}
+mkdir -p "$log"
+
+if ! ldconfig -p 2>/dev/null | grep -q libvulkan; then
+  echo "warning: no Vulkan loader (libvulkan.so.1) found; wgpu will not see the GPU" >&2
+fi
+cargo build --release --quiet
+./target/release/conetrace adapters | tee "$log/adapters.txt"
+
+set +e
+CONETRACE_PROPTEST_CASES=${CONETRACE_PROPTEST_CASES:-64} \
+  cargo test --release --test differential -- --nocapture 2>&1 | tee "$log/differential.txt"
+tests=${PIPESTATUS[0]}
+set -e
+
+./target/release/conetrace bench --backend gpu --voxels 64,128 --size 1280x720 --runs 5 \
+  --json "$log/bench.json" | tee "$log/bench.txt"
+
+echo
+echo "== gpu-check summary =="
+grep -m1 "GPU tests run on" "$log/differential.txt" || head -n1 "$log/adapters.txt"
+grep "test result" "$log/differential.txt" | tail -n1
+echo "differential tests: $([ "$tests" -eq 0 ] && echo identical bytes on every stage || echo FAILED, see $log/differential.txt)"
+grep -E "^cornell at|^\| total" "$log/bench.txt"
+exit "$tests"
