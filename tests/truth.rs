@@ -300,3 +300,40 @@ fn export_round_trips_through_the_obj_loader() {
         );
     }
 }
+
+/// Truth and comparison metrics on every built-in scene.
+#[test]
+fn every_builtin_scene_has_a_truth_and_metrics() {
+    use conetrace::report::metrics;
+    use conetrace::shared::{prepare, Settings, BUILTIN_SCENES};
+    for (name, _) in BUILTIN_SCENES {
+        let mut scene = builtin_scene(name).unwrap();
+        scene.camera.width = 24;
+        scene.camera.height = 16;
+        let truth = render_truth(
+            &scene,
+            &TruthSettings {
+                spp: 4,
+                ..TruthSettings::default()
+            },
+        )
+        .unwrap();
+        assert!(mean(&truth).max_element() > 0.01, "{name}: black truth");
+        let vct = conetrace::reference::render(
+            &prepare(
+                &scene,
+                &Settings {
+                    resolution: 16,
+                    ..Settings::default()
+                },
+            )
+            .unwrap(),
+        );
+        let m = metrics(&vct.image, &truth, 2.2);
+        assert!(
+            m.rmse.is_finite() && m.psnr_db.is_finite() && (-1.0..=1.0).contains(&m.ssim),
+            "{name}: {m:?}"
+        );
+        assert!(m.rmse > 0.0 && m.brightness_ratio > 0.0, "{name}: {m:?}");
+    }
+}
