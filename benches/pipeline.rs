@@ -118,14 +118,7 @@ fn gpu_stages(c: &mut Criterion) {
     for (r, size, t) in cases() {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
-        for stage in [
-            "voxelize",
-            "inject",
-            "mips",
-            "visibility",
-            "cone trace",
-            "total",
-        ] {
+        for stage in conetrace::reference::STAGES {
             group.bench_function(
                 BenchmarkId::new(if stage == "total" { "frame" } else { stage }, &id),
                 |b| {

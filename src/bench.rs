@@ -136,14 +136,7 @@ pub fn bench_case(
     progress: &dyn Fn(),
 ) -> Result<BenchCase> {
     let prep = prepare(scene, settings)?;
-    let stages = [
-        "voxelize",
-        "inject",
-        "mips",
-        "visibility",
-        "cone trace",
-        "total",
-    ];
+    let stages = conetrace_reference::STAGES;
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     reset_peak_rss();
