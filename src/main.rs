@@ -73,7 +73,7 @@ enum Command {
         #[command(flatten)]
         truth: TruthArgs,
         /// A truth EXR to compare with, instead of rendering one.
-        #[arg(long)]
+        #[arg(long = "truth")]
         truth_file: Option<PathBuf>,
         #[arg(long, default_value = "report")]
         out_dir: PathBuf,
@@ -84,7 +84,8 @@ enum Command {
         frame: FrameArgs,
         #[command(flatten)]
         truth: TruthArgs,
-        #[arg(long)]
+        /// A truth EXR to compare with, instead of rendering one.
+        #[arg(long = "truth")]
         truth_file: Option<PathBuf>,
         /// Voxel resolutions to sweep.
         #[arg(long, value_delimiter = ',', default_value = "16,32,64,128,256")]

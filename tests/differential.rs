@@ -348,7 +348,13 @@ mod soups {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: case_count(), ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig {
+            cases: case_count(),
+            failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::Direct(
+                "tests/proptest-regressions/differential.txt",
+            ))),
+            ..ProptestConfig::default()
+        })]
         #[test]
         fn random_soups_match(scene in soup(), conservative in any::<bool>(), big in any::<bool>()) {
             let settings = Settings {

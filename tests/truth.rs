@@ -197,7 +197,7 @@ fn cli_truth_compare_sweep_export() {
     let out = run(&[
         &[
             "compare",
-            "--truth-file",
+            "--truth",
             "t.exr",
             "--voxels",
             "16",
@@ -243,14 +243,7 @@ fn cli_truth_compare_sweep_export() {
     // A mismatched truth size is an error that says so.
     let bad = std::process::Command::new(bin)
         .args([
-            "compare",
-            "--truth-file",
-            "t.exr",
-            "--width",
-            "40",
-            "--height",
-            "18",
-            "--quiet",
+            "compare", "--truth", "t.exr", "--width", "40", "--height", "18", "--quiet",
         ])
         .current_dir(&dir)
         .output()
@@ -336,4 +329,33 @@ fn every_builtin_scene_has_a_truth_and_metrics() {
         );
         assert!(m.rmse > 0.0 && m.brightness_ratio > 0.0, "{name}: {m:?}");
     }
+}
+
+/// Ctrl-C (SIGINT) stops after the current pass and still writes what has converged.
+#[test]
+fn interrupt_writes_what_has_converged() {
+    let dir = common::scratch_dir("truth-interrupt");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args([
+            "truth", "--spp", "1000000", "--width", "48", "--height", "27", "--out", "t.exr",
+        ])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("stopped after") && stderr.contains("of 1000000 spp"),
+        "{stderr}"
+    );
+    let truth = conetrace::report::read_truth(&dir.join("t.exr")).unwrap();
+    assert!(mean(&truth).max_element() > 0.01);
 }

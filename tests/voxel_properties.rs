@@ -27,6 +27,15 @@ use conetrace::shared::{
 use glam::{Mat4, Quat, Vec3};
 use proptest::prelude::*;
 
+/// Where shrunk failing cases are kept (commit them: proptest replays them first).
+fn regressions() -> Option<Box<dyn proptest::test_runner::FailurePersistence>> {
+    Some(Box::new(
+        proptest::test_runner::FileFailurePersistence::Direct(
+            "tests/proptest-regressions/voxel_properties.txt",
+        ),
+    ))
+}
+
 fn cases() -> u32 {
     std::env::var("CONETRACE_PROPTEST_CASES")
         .ok()
@@ -232,7 +241,7 @@ fn resolution() -> impl Strategy<Value = u32> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: regressions(), ..ProptestConfig::default() })]
 
     #[test]
     fn conservative_marks_exactly_the_overlapping_voxels(
@@ -288,8 +297,9 @@ proptest! {
 
     #[test]
     fn whole_voxel_translation_moves_the_set(
-        // Coordinates of a 12³ grid, moved to voxels 4..28 of a 32³ one (also 8 fraction bits).
-        tri in snapped_triangle(12, 8).prop_map(|t| t.map(|v| v.map(|c| c + (10 << 8)))),
+        // Coordinates in voxels 5..26 of a 32³ grid (8 fraction bits), so that a shift of up
+        // to 3 voxels keeps every touched voxel, closed boxes included, inside the grid.
+        tri in snapped_triangle(11, 8).prop_map(|t| t.map(|v| v.map(|c| c + (10 << 8)))),
         shift in prop::array::uniform3(-3i32..=3),
         conservative in any::<bool>(),
     ) {
@@ -485,7 +495,7 @@ enum Shape {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases() / 8 + 8, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases() / 8 + 8, failure_persistence: regressions(), ..ProptestConfig::default() })]
 
     #[test]
     fn conservative_shells_separate_inside_from_outside(
@@ -505,6 +515,9 @@ proptest! {
         let inverse = transform.inverse();
         let mut mesh = base.clone();
         mesh.positions = base.positions.iter().map(|&p| transform.transform_point3(p)).collect();
+        // Separation is about closed shells: the shape must lie inside the volume, else the
+        // flood fill enters through the cut at the border.
+        prop_assume!(mesh.positions.iter().all(|p| p.abs().max_element() < 1.05));
         let n = resolution as usize;
         let voxel = 2.2 / n as f32;
         // Inside, with a margin of a voxel so that tessellation and voxel size cannot matter.
