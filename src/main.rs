@@ -115,9 +115,9 @@ enum Command {
         /// Pad the scene with a subdivided sphere to about this many triangles (repeatable).
         #[arg(long, value_delimiter = ',')]
         triangles: Vec<usize>,
-        /// Timed runs per backend and case (after one warm-up run).
-        #[arg(long, default_value_t = 3)]
-        runs: usize,
+        /// Timed runs per backend and case (after one warm-up run), at least 1.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        runs: u32,
         /// `cpu` times only the reference, `gpu` requires an adapter, `auto` uses one if present.
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
@@ -143,8 +143,8 @@ enum Backend {
 /// Options of the path tracer.
 #[derive(Args)]
 struct TruthArgs {
-    /// Samples per pixel.
-    #[arg(long, default_value_t = 256)]
+    /// Samples per pixel, at least 1.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
     spp: u32,
     /// Indirect bounces (1: direct light plus one bounce, what VCT approximates).
     #[arg(long, default_value_t = 8)]
@@ -467,6 +467,7 @@ fn run(cli: Cli) -> Result<()> {
                 triangles.into_iter().map(Some).collect()
             };
             let cases = voxels.len() * sizes.len() * counts.len();
+            let runs = runs as usize;
             let per_case = (runs + 1) * (1 + gpu.is_some() as usize);
             let bar = indicatif::ProgressBar::new((cases * per_case) as u64);
             bar.set_style(
@@ -539,11 +540,12 @@ fn run(cli: Cli) -> Result<()> {
             out_dir,
         } => {
             let (scene, settings) = frame_scene(&frame, None)?;
-            let vct = render_vct(&scene, &settings, &frame)?;
+            // The truth first, so that a bad truth file fails before any rendering.
             let pool = thread_pool(frame.threads)?;
             let image = pool.install(|| {
                 load_or_render_truth(&scene, &settings, &truth_file, &truth, frame.quiet)
             })?;
+            let vct = render_vct(&scene, &settings, &frame)?;
             let m = metrics(&vct, &image, settings.gamma);
             print_metrics(&m);
             let notes = format!(

@@ -244,6 +244,10 @@ fn cli_reports_errors_without_panicking() {
         vec!["render", "--scene", "nosuch.toml", "--quiet"],
         vec!["render", "--threads", "0", "--quiet"],
         vec!["voxels", "--levels", "42", "--voxels", "16", "--quiet"],
+        vec!["bench", "--runs", "0", "--backend", "cpu"],
+        vec!["bench", "--size", "640by360", "--backend", "cpu"],
+        vec!["truth", "--spp", "0", "--quiet"],
+        vec!["compare", "--truth", "missing.exr", "--quiet"],
     ] {
         let out = Command::new(bin)
             .args(&args)
