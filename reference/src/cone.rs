@@ -28,13 +28,14 @@ fn unpack(v: u32) -> [i32; 4] {
     ]
 }
 
-/// Texel `(x, y, z)` of a level as four 8-bit channels; outside the level, transparent black.
+/// Texel `(x, y, z)` of a level, packed; outside the level, transparent black. (The WGSL
+/// twin unpacks it here; the CPU unpacks after the empty-footprint test below.)
 #[inline(always)]
-fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> [i32; 4] {
+fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> u32 {
     if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
-        return [0; 4];
+        return 0;
     }
-    unpack(level[voxel_index(side as u32, x as u32, y as u32, z as u32)])
+    level[voxel_index(side as u32, x as u32, y as u32, z as u32)]
 }
 
 /// `a·(256 - f) + b·f` per channel from `FIRST` on (the others stay 0), then `>> shift`.
@@ -67,27 +68,34 @@ pub fn sample_level<const FIRST: usize>(grid: &VoxelGrid, level: u32, p: [i32; 3
         (q[1] & (ONE - 1)) >> 4,
         (q[2] & (ONE - 1)) >> 4,
     ];
-    let mut yz = [[0; 4]; 4];
+    // The eight texels, two per (y, z) row. Inside the level they are read directly (the same
+    // values `texel` returns; the WGSL twin checks each texel).
+    let mut packed = [0u32; 8];
     let interior = i.iter().all(|&c| c >= 0 && c + 1 < side);
-    for (k, row) in yz.iter_mut().enumerate() {
+    for k in 0..4 {
         let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-        // Inside the level both texels are read directly (the same values `texel` returns;
-        // the WGSL twin checks each texel).
-        let (a, b) = if interior {
+        if interior {
             let at = voxel_index(
                 side as u32,
                 i[0] as u32,
                 (i[1] + dy) as u32,
                 (i[2] + dz) as u32,
             );
-            (unpack(data[at]), unpack(data[at + 1]))
+            packed[2 * k] = data[at];
+            packed[2 * k + 1] = data[at + 1];
         } else {
-            (
-                texel(data, side, i[0], i[1] + dy, i[2] + dz),
-                texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz),
-            )
-        };
-        *row = lerp8::<FIRST>(a, b, f[0], 0);
+            packed[2 * k] = texel(data, side, i[0], i[1] + dy, i[2] + dz);
+            packed[2 * k + 1] = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
+        }
+    }
+    // An empty footprint interpolates to exactly zero: skip the arithmetic (empty space is
+    // about half of all samples).
+    if packed.iter().fold(0, |a, &v| a | v) == 0 {
+        return [0; 4];
+    }
+    let mut yz = [[0; 4]; 4];
+    for (k, row) in yz.iter_mut().enumerate() {
+        *row = lerp8::<FIRST>(unpack(packed[2 * k]), unpack(packed[2 * k + 1]), f[0], 0);
     }
     let z0 = lerp8::<FIRST>(yz[0], yz[1], f[1], 8);
     let z1 = lerp8::<FIRST>(yz[2], yz[3], f[1], 8);
