@@ -24,7 +24,7 @@ use std::sync::Arc;
 #[command(
     name = "conetrace",
     version,
-    about = "Voxel cone tracing global illumination: bit-exact integer CPU reference"
+    about = "Voxel cone tracing global illumination: a bit-exact integer CPU reference, its WGSL GPU port, and a path-traced ground truth"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -180,7 +180,7 @@ struct FrameArgs {
     /// Voxels per side: a power of two in 16..=512 (default 64).
     #[arg(long)]
     voxels: Option<u32>,
-    /// Voxelization mode.
+    /// Voxelization mode: `surface` (default) or `conservative`.
     #[arg(long)]
     voxelize: Option<VoxelizeMode>,
     /// A TOML file of `Settings` fields that override the scene's (see the README).
