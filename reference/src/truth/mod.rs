@@ -69,10 +69,11 @@ pub struct PathTracer {
     bsdfs: Vec<Bsdf>,
     emission: Vec<Vec3>,
     bvh: CwBvh,
-    /// Emissive triangles, the cumulative distribution over them, and each one's probability.
+    /// Emissive triangles and the cumulative distribution over them, for sampling them.
     emitters: Vec<u32>,
     emitter_cdf: Vec<f32>,
-    emitter_pick: Vec<f32>,
+    /// Per triangle, the probability that next-event estimation picks it (0: not emissive).
+    pick: Vec<f32>,
     lights: Vec<(Vec3, Vec3)>,
     /// Offset of secondary rays along the normal, against self-intersection.
     epsilon: f32,
@@ -139,12 +140,14 @@ impl PathTracer {
             }
         }
         let total: f32 = weights.iter().sum();
-        let emitter_pick: Vec<f32> = weights.iter().map(|w| w / total).collect();
+        let mut pick = vec![0.0f32; triangles.len()];
         let mut acc = 0.0;
-        let emitter_cdf = emitter_pick
+        let emitter_cdf = emitters
             .iter()
-            .map(|p| {
-                acc += p;
+            .zip(&weights)
+            .map(|(&tri, w)| {
+                pick[tri as usize] = w / total;
+                acc += w / total;
                 acc
             })
             .collect();
@@ -170,7 +173,7 @@ impl PathTracer {
             bvh,
             emitters,
             emitter_cdf,
-            emitter_pick,
+            pick,
             lights: scene
                 .lights
                 .iter()
@@ -228,11 +231,11 @@ impl PathTracer {
     }
 
     /// Solid-angle density with which next-event estimation picks direction `dir` to the point
-    /// at distance `t` on emissive triangle `tri` (geometric normal `ng` of that triangle).
+    /// at distance `t` on triangle `tri`; 0 for a triangle that does not emit.
     fn emitter_pdf(&self, tri: usize, dir: Vec3, t: f32) -> f32 {
-        let Some(k) = self.emitters.iter().position(|&e| e as usize == tri) else {
+        if self.pick[tri] == 0.0 {
             return 0.0;
-        };
+        }
         let tr = &self.triangles[tri];
         let cross = Vec3::from(tr.v1 - tr.v0).cross(Vec3::from(tr.v2 - tr.v0));
         let area = 0.5 * cross.length();
@@ -240,7 +243,7 @@ impl PathTracer {
         if cos_l <= 0.0 {
             return 0.0;
         }
-        self.emitter_pick[k] / area * t * t / cos_l
+        self.pick[tri] / area * t * t / cos_l
     }
 
     /// Light reaching `p` from every point light and one sampled emissive triangle, reflected
