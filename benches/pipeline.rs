@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
-use conetrace::bench::with_triangles;
+use conetrace::bench::{stage_time, with_triangles};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::{inject, mips, raster, render, shade};
 use conetrace::shared::{builtin_scene, prepare, Prepared, Settings};
@@ -127,12 +127,7 @@ fn gpu_stages(c: &mut Criterion) {
                             .map(|_| {
                                 let frame =
                                     gpu.render(&prep, Readback::default()).expect("GPU frame");
-                                frame
-                                    .timings
-                                    .iter()
-                                    .find(|(n, _)| *n == stage)
-                                    .map(|t| t.1)
-                                    .unwrap_or_default()
+                                stage_time(&frame.timings, stage)
                             })
                             .sum()
                     })

@@ -77,6 +77,15 @@ pub fn with_triangles(mut scene: Scene, triangles: usize) -> Scene {
     scene
 }
 
+/// The time of `stage` in a frame's stage timings (zero if it has none).
+pub fn stage_time(timings: &[(&str, Duration)], stage: &str) -> Duration {
+    timings
+        .iter()
+        .find(|(n, _)| *n == stage)
+        .map(|t| t.1)
+        .unwrap_or_default()
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -144,14 +153,7 @@ pub fn bench_case(
         let frame = conetrace_reference::render(&prep);
         if run > 0 {
             for (i, stage) in stages.iter().enumerate() {
-                cpu[i].push(
-                    frame
-                        .timings
-                        .iter()
-                        .find(|(n, _)| n == stage)
-                        .map(|t| ms(t.1))
-                        .unwrap_or(0.0),
-                );
+                cpu[i].push(ms(stage_time(&frame.timings, stage)));
             }
         }
         progress();
@@ -166,14 +168,7 @@ pub fn bench_case(
                 Ok(frame) => {
                     if run > 0 {
                         for (i, stage) in stages.iter().enumerate() {
-                            times[i].push(
-                                frame
-                                    .timings
-                                    .iter()
-                                    .find(|(n, _)| n == stage)
-                                    .map(|t| ms(t.1))
-                                    .unwrap_or(0.0),
-                            );
+                            times[i].push(ms(stage_time(&frame.timings, stage)));
                         }
                     }
                     gpu_buffer_bytes = Some(frame.buffer_bytes);
