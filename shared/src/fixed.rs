@@ -127,9 +127,11 @@ pub fn wide_shr_low(a: Wide, s: u32) -> i32 {
 }
 
 /// `(a * b) >> s` with an exact 64-bit intermediate: the one fixed-point multiply that may not
-/// overflow. The caller guarantees that the result fits an `i32`.
+/// overflow. The caller guarantees that the result fits an `i32`. (Rust has `i64`; the WGSL
+/// twin computes `wide_shr_low(wide_mul(a, b), s)`, which a test shows to be the same.)
+#[inline]
 pub fn mul_shr(a: i32, b: i32, s: u32) -> i32 {
-    wide_shr_low(wide_mul(a, b), s)
+    ((a as i64 * b as i64) >> s) as i32
 }
 
 /// `Q12 × Q12 → Q12` for operands whose plain product fits an `i32` (|a·b| < 2^31):
@@ -439,6 +441,22 @@ mod tests {
                     got <= exact + 1e-6 && got >= exact - e as f64 - 1.0,
                     "pow12({x}, {e}) = {got}, exact {exact}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn mul_shr_is_the_wide_product_shifted() {
+        let s = samples();
+        for (i, &a) in s.iter().enumerate() {
+            for &b in s.iter().skip(i % 41).step_by(41) {
+                for shift in [0u32, 1, 4, 8, 12, 20, 31] {
+                    assert_eq!(
+                        mul_shr(a, b, shift),
+                        wide_shr_low(wide_mul(a, b), shift),
+                        "({a} * {b}) >> {shift}"
+                    );
+                }
             }
         }
     }
