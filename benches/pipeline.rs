@@ -87,15 +87,7 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| raster::rasterize(&prep.raster_triangles, &prep.params))
         });
         group.bench_function(BenchmarkId::new("cone trace", &id), |b| {
-            b.iter(|| {
-                use rayon::prelude::*;
-                (0..gbuffer.depth.len())
-                    .into_par_iter()
-                    .map(|px| {
-                        shade::encode_pixel(&prep, shade::shade_pixel(&prep, &grid, &gbuffer, px))
-                    })
-                    .collect::<Vec<u32>>()
-            })
+            b.iter(|| shade::shade_image(&prep, &grid, &gbuffer))
         });
         group.bench_function(BenchmarkId::new("frame", &id), |b| b.iter(|| render(&prep)));
     }

@@ -6,6 +6,10 @@
 //! texel of that level spans the cone. Samples are `Q12` premultiplied RGBA, accumulated front
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
+//!
+//! Where a cone samples depends on its aperture alone, so the CPU computes each aperture's
+//! steps once per frame ([`ConeSchedule`]); the WGSL twin computes them step by step, with
+//! the same function.
 
 use conetrace_shared::fixed::{add3, log2_q8, mul12, mul_shr, scale_wide, ONE};
 use conetrace_shared::prepare::FrameParams;
@@ -17,15 +21,10 @@ pub use conetrace_shared::fixed::OPAQUE;
 /// Premultiplied RGBA in `Q12`.
 pub type Rgba = [i32; 4];
 
-/// The four 8-bit channels of a packed RGBA8 value.
+/// The 8-bit channels of packed RGBA8 values, four per value in order.
 #[inline(always)]
-fn unpack(v: u32) -> [i32; 4] {
-    [
-        (v & 0xff) as i32,
-        ((v >> 8) & 0xff) as i32,
-        ((v >> 16) & 0xff) as i32,
-        (v >> 24) as i32,
-    ]
+fn unpack<const N: usize, const C: usize>(v: [u32; N]) -> [i32; C] {
+    std::array::from_fn(|k| ((v[k / 4] >> (8 * (k % 4))) & 0xff) as i32)
 }
 
 /// Texel `(x, y, z)` of a level, packed; outside the level, transparent black. (The WGSL
@@ -38,22 +37,26 @@ fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> u32 {
     level[voxel_index(side as u32, x as u32, y as u32, z as u32)]
 }
 
-/// `a·(256 - f) + b·f` per channel from `FIRST` on (the others stay 0), then `>> shift`.
+/// `(a·(256 - f) + b·f) >> shift` lane by lane, written `(256·a + (b - a)·f) >> shift`: the
+/// same integer, with one multiply.
 #[inline(always)]
-fn lerp8<const FIRST: usize>(a: [i32; 4], b: [i32; 4], f: i32, shift: u32) -> [i32; 4] {
-    let g = 256 - f;
-    let mut out = [0; 4];
-    for c in FIRST..4 {
-        out[c] = (a[c] * g + b[c] * f) >> shift;
-    }
-    out
+fn lerp8<const N: usize>(a: [i32; N], b: [i32; N], f: i32, shift: u32) -> [i32; N] {
+    std::array::from_fn(|k| ((a[k] << 8) + (b[k] - a[k]) * f) >> shift)
+}
+
+/// Rows `a` and `b` (four lanes each) of `lanes`, side by side.
+#[inline(always)]
+fn two_rows(lanes: &[i32; 16], a: usize, b: usize) -> [i32; 8] {
+    std::array::from_fn(|k| lanes[4 * if k < 4 { a } else { b } + k % 4])
 }
 
 /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units).
-/// Weights are 8-bit; the result is the channel value times 256, in `0..=255·256`. Channels
-/// below `FIRST` are left 0 (`FIRST = 3`: alpha only, for shadow cones; the WGSL twin always
-/// samples all four, with the same alpha).
-pub fn sample_level<const FIRST: usize>(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+/// Weights are 8-bit; the result is the channel value times 256, in `0..=255·256`.
+///
+/// The WGSL twin makes four `vec4` lerps along x (one per (y, z) row of the footprint), two
+/// along y and one along z; the CPU makes the same lerps as one 16-lane, one 8-lane and one
+/// 4-lane lerp, which vectorize.
+pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
@@ -68,9 +71,11 @@ pub fn sample_level<const FIRST: usize>(grid: &VoxelGrid, level: u32, p: [i32; 3
         (q[1] & (ONE - 1)) >> 4,
         (q[2] & (ONE - 1)) >> 4,
     ];
-    // The eight texels, two per (y, z) row. Inside the level they are read directly (the same
+    // The eight texels: the left and the right one of each (y, z) row, rows in the order
+    // (0, 0), (1, 0), (0, 1), (1, 1). Inside the level they are read directly (the same
     // values `texel` returns; the WGSL twin checks each texel).
-    let mut packed = [0u32; 8];
+    let mut left = [0u32; 4];
+    let mut right = [0u32; 4];
     let interior = i.iter().all(|&c| c >= 0 && c + 1 < side);
     for k in 0..4 {
         let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
@@ -81,38 +86,34 @@ pub fn sample_level<const FIRST: usize>(grid: &VoxelGrid, level: u32, p: [i32; 3
                 (i[1] + dy) as u32,
                 (i[2] + dz) as u32,
             );
-            packed[2 * k] = data[at];
-            packed[2 * k + 1] = data[at + 1];
+            left[k] = data[at];
+            right[k] = data[at + 1];
         } else {
-            packed[2 * k] = texel(data, side, i[0], i[1] + dy, i[2] + dz);
-            packed[2 * k + 1] = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
+            left[k] = texel(data, side, i[0], i[1] + dy, i[2] + dz);
+            right[k] = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
         }
     }
     // An empty footprint interpolates to exactly zero: skip the arithmetic (empty space is
     // about half of all samples).
-    if packed.iter().fold(0, |a, &v| a | v) == 0 {
+    if (left[0] | left[1] | left[2] | left[3] | right[0] | right[1] | right[2] | right[3]) == 0 {
         return [0; 4];
     }
-    let mut yz = [[0; 4]; 4];
-    for (k, row) in yz.iter_mut().enumerate() {
-        *row = lerp8::<FIRST>(unpack(packed[2 * k]), unpack(packed[2 * k + 1]), f[0], 0);
-    }
-    let z0 = lerp8::<FIRST>(yz[0], yz[1], f[1], 8);
-    let z1 = lerp8::<FIRST>(yz[2], yz[3], f[1], 8);
-    lerp8::<FIRST>(z0, z1, f[2], 8)
+    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0], 0);
+    let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1], 8);
+    let [a0, a1, a2, a3, b0, b1, b2, b3] = planes;
+    lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2], 8)
 }
 
-/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096), of the
-/// channels from `FIRST` on.
-pub fn sample_grid<const FIRST: usize>(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
+/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
+pub fn sample_grid(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
     let last = grid.levels.len() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
     let f = lv & 255;
-    let s0 = sample_level::<FIRST>(grid, l0 as u32, p);
+    let s0 = sample_level(grid, l0 as u32, p);
     let mut s = s0;
     if f != 0 {
-        let s1 = sample_level::<FIRST>(grid, (l0 + 1) as u32, p);
+        let s1 = sample_level(grid, (l0 + 1) as u32, p);
         for c in 0..4 {
             s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
         }
@@ -129,6 +130,51 @@ fn in_volume(p: &FrameParams, q: [i32; 3]) -> bool {
     q.iter().all(|&c| c >= 0 && c < max)
 }
 
+/// The step at distance `t` (`Q12` voxels) of a cone of aperture `aperture`: the mip level
+/// it samples (`Q8`) and the distance of the next step.
+#[inline(always)]
+fn step_at(aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
+    let diameter = mul_shr(aperture, t, 12).max(ONE);
+    let next = t + mul_shr(diameter, cone_step, 12).max(ONE / 2);
+    (log2_q8(diameter), next)
+}
+
+/// The steps of one aperture, `(level, next t)` from `t = 0`, as far as any cone can go: a
+/// cone starts inside the volume and leaves it before `t = 2N` voxels (its direction is a
+/// unit vector within 2^-11). Should one go on (a zero direction), its steps are computed.
+pub struct ConeSchedule {
+    aperture: i32,
+    cone_step: i32,
+    steps: Vec<(i32, i32)>,
+}
+
+impl ConeSchedule {
+    pub fn new(p: &FrameParams, aperture: i32) -> Self {
+        let limit = (2 * p.resolution as i32) << 12;
+        let mut steps = Vec::new();
+        let mut t = 0;
+        while t < limit {
+            let step = step_at(aperture, p.cone_step, t);
+            steps.push(step);
+            t = step.1;
+        }
+        ConeSchedule {
+            aperture,
+            cone_step: p.cone_step,
+            steps,
+        }
+    }
+
+    /// Step number `k`, at distance `t`.
+    #[inline(always)]
+    fn step(&self, k: usize, t: i32) -> (i32, i32) {
+        match self.steps.get(k) {
+            Some(&step) => step,
+            None => step_at(self.aperture, self.cone_step, t),
+        }
+    }
+}
+
 /// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
 /// `max_distance` voxels (`Q12`). With `occlusion_only`, colour is not sampled (shadow cones).
 pub fn trace_cone(
@@ -136,24 +182,20 @@ pub fn trace_cone(
     p: &FrameParams,
     origin: [i32; 3],
     dir: [i32; 3],
-    aperture: i32,
+    cone: &ConeSchedule,
     max_distance: i32,
     occlusion_only: bool,
 ) -> Rgba {
     let mut acc = [0; 4];
     let mut t = 0;
+    let mut k = 0;
     while t < max_distance && acc[3] < OPAQUE {
         let q = add3(origin, scale_wide(dir, t));
         if !in_volume(p, q) {
             break;
         }
-        let diameter = mul_shr(aperture, t, 12).max(ONE);
-        let level = log2_q8(diameter);
-        let s = if occlusion_only {
-            sample_grid::<3>(grid, level, q)
-        } else {
-            sample_grid::<0>(grid, level, q)
-        };
+        let (level, next) = cone.step(k, t);
+        let s = sample_grid(grid, level, q);
         let free = ONE - acc[3];
         if !occlusion_only {
             for c in 0..3 {
@@ -161,7 +203,8 @@ pub fn trace_cone(
             }
         }
         acc[3] += mul12(free, s[3]);
-        t += mul_shr(diameter, p.cone_step, 12).max(ONE / 2);
+        t = next;
+        k += 1;
     }
     acc
 }

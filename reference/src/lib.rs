@@ -22,8 +22,6 @@ pub mod voxelize;
 
 use std::time::{Duration, Instant};
 
-use rayon::prelude::*;
-
 use conetrace_shared::Prepared;
 
 pub use grid::VoxelGrid;
@@ -78,10 +76,7 @@ pub fn render(prep: &Prepared) -> Frame {
     let gbuffer = raster::rasterize(&prep.raster_triangles, &prep.params);
     timings.push(("visibility", t.elapsed()));
     let t = Instant::now();
-    let image = (0..gbuffer.depth.len())
-        .into_par_iter()
-        .map(|px| shade::encode_pixel(prep, shade::shade_pixel(prep, &grid, &gbuffer, px)))
-        .collect();
+    let image = shade::shade_image(prep, &grid, &gbuffer);
     timings.push(("cone trace", t.elapsed()));
     timings.push(("total", start.elapsed()));
     Frame {

@@ -5,12 +5,14 @@
 //! (Blinn-Phong, soft-shadowed by one shadow cone each); then gamma through the lookup table.
 //! (The order follows the report's shader.) Each term has its toggle in `Settings`.
 
+use rayon::prelude::*;
+
 use conetrace_shared::fixed::{
     add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
 use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, DIFFUSE_CONES};
 
-use crate::cone::trace_cone;
+use crate::cone::{trace_cone, ConeSchedule};
 use crate::grid::VoxelGrid;
 use crate::light::{light_ray, reflected_light};
 use crate::raster::{GBuffer, NO_TRIANGLE};
@@ -51,11 +53,35 @@ pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
     (t, b)
 }
 
+/// The step schedules of the frame's cone apertures: diffuse, shadow, and each material's
+/// specular (and refraction) cone.
+pub struct Cones {
+    diffuse: ConeSchedule,
+    shadow: ConeSchedule,
+    specular: Vec<ConeSchedule>,
+}
+
+impl Cones {
+    pub fn new(prep: &Prepared) -> Self {
+        let p = &prep.params;
+        Cones {
+            diffuse: ConeSchedule::new(p, p.diffuse_aperture),
+            shadow: ConeSchedule::new(p, p.shadow_aperture),
+            specular: prep
+                .materials
+                .iter()
+                .map(|m| ConeSchedule::new(p, m.specular_aperture))
+                .collect(),
+        }
+    }
+}
+
 /// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
 /// cosine-weighted diffuse cones.
 fn diffuse_cones(
     grid: &VoxelGrid,
     p: &FrameParams,
+    cone: &ConeSchedule,
     origin: [i32; 3],
     n: [i32; 3],
 ) -> ([i32; 3], i32) {
@@ -67,15 +93,7 @@ fn diffuse_cones(
         let dir = normalize3(
             [0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])),
         );
-        let r = trace_cone(
-            grid,
-            p,
-            origin,
-            dir,
-            p.diffuse_aperture,
-            p.cone_max_distance,
-            false,
-        );
+        let r = trace_cone(grid, p, origin, dir, cone, p.cone_max_distance, false);
         let w = p.diffuse_weights[k];
         for c in 0..3 {
             radiance[c] += mul12(w, r[c]);
@@ -90,12 +108,20 @@ fn any_positive(c: [i32; 3]) -> bool {
 }
 
 /// Linear `Q12` radiance of one pixel.
-pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) -> [i32; 3] {
+pub fn shade_pixel(
+    prep: &Prepared,
+    cones: &Cones,
+    grid: &VoxelGrid,
+    g: &GBuffer,
+    px: usize,
+) -> [i32; 3] {
     let p = &prep.params;
     if g.triangle[px] == NO_TRIANGLE {
         return p.background;
     }
-    let m: &KernelMaterial = &prep.materials[g.material[px] as usize];
+    let material = g.material[px] as usize;
+    let m: &KernelMaterial = &prep.materials[material];
+    let specular_cone = &cones.specular[material];
     let pos = g.position[px];
     let n = g.normal[px];
     let view = normalize3(sub3(pos, p.eye));
@@ -112,7 +138,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
     let wants_ao = p.has(flags::AMBIENT_OCCLUSION) && p.ambient > 0;
     let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
     if diffuse_surface && (p.has(flags::INDIRECT_DIFFUSE) || wants_ao) {
-        let (radiance, occlusion) = diffuse_cones(grid, p, origin, n);
+        let (radiance, occlusion) = diffuse_cones(grid, p, &cones.diffuse, origin, n);
         if p.has(flags::INDIRECT_DIFFUSE) {
             for c in 0..3 {
                 color[c] += mul12(
@@ -140,7 +166,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
             p,
             origin,
             reflect_dir(view, n),
-            m.specular_aperture,
+            specular_cone,
             p.cone_max_distance,
             false,
         );
@@ -158,7 +184,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
             p,
             inside,
             refract_dir(view, n, m.eta),
-            m.specular_aperture,
+            specular_cone,
             p.cone_max_distance,
             false,
         );
@@ -175,7 +201,7 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
             }
             let visibility = if p.has(flags::SHADOWS) {
                 let reach = ray.distance - p.cone_start - ONE;
-                ONE - trace_cone(grid, p, origin, ray.dir, p.shadow_aperture, reach, true)[3]
+                ONE - trace_cone(grid, p, origin, ray.dir, &cones.shadow, reach, true)[3]
             } else {
                 ONE
             };
@@ -185,6 +211,15 @@ pub fn shade_pixel(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, px: usize) ->
         }
     }
     color
+}
+
+/// The display RGBA8 image of a frame, pixel by pixel in parallel.
+pub fn shade_image(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
+    let cones = Cones::new(prep);
+    (0..g.depth.len())
+        .into_par_iter()
+        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, grid, g, px)))
+        .collect()
 }
 
 /// Display RGBA8 of a linear `Q12` colour: clamped to `0..=1.0`, then the gamma table.

@@ -8,8 +8,9 @@ fn texel(level_offset: u32, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
     return vec4<i32>(i32(channel8(v, 0u)), i32(channel8(v, 1u)), i32(channel8(v, 2u)), i32(channel8(v, 3u)));
 }
 
+// (a·(256 - f) + b·f) >> shift, with one multiply.
 fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32, shift: u32) -> vec4<i32> {
-    return (a * (256 - f) + b * f) >> vec4<u32>(shift);
+    return ((a << vec4<u32>(8u)) + (b - a) * f) >> vec4<u32>(shift);
 }
 
 fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
@@ -50,6 +51,14 @@ fn in_volume(q: vec3<i32>) -> bool {
     return all(q >= vec3<i32>(0)) && all(q < vec3<i32>(max_c));
 }
 
+// The step at distance t: its mip level (Q8) in x, the distance of the next step in y.
+// (The CPU computes these once per aperture, in `ConeSchedule`.)
+fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
+    let diameter = max(mul_shr(aperture, t, 12u), ONE);
+    let next = t + max(mul_shr(diameter, cone_step, 12u), ONE / 2);
+    return vec2<i32>(log2_q8(diameter), next);
+}
+
 fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, occlusion_only: bool) -> vec4<i32> {
     var acc = vec4<i32>(0);
     var t = 0;
@@ -58,8 +67,8 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i3
         if (!in_volume(q)) {
             break;
         }
-        let diameter = max(mul_shr(aperture, t, 12u), ONE);
-        let s = sample_grid(log2_q8(diameter), q);
+        let step = step_at(aperture, params.cone_step, t);
+        let s = sample_grid(step.x, q);
         let free = ONE - acc.w;
         if (!occlusion_only) {
             for (var c = 0u; c < 3u; c++) {
@@ -67,7 +76,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i3
             }
         }
         acc.w += mul12(free, s.w);
-        t += max(mul_shr(diameter, params.cone_step, 12u), ONE / 2);
+        t = step.y;
     }
     return acc;
 }
