@@ -11,17 +11,18 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use conetrace_shared::fixed::{add3, mul_shr, pack_rgba8, scale_wide, ONE};
+use rayon::prelude::*;
+
+use conetrace_shared::fixed::{add3, mul_shr, pack_rgba8, ONE};
 use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, VoxelTriangle};
 
 use crate::grid::{atomic_values, atomic_zeros, voxel_index};
 use crate::light::{light_ray, reflected_light};
 use crate::voxelize::for_each_fragment;
 
-/// Per-voxel fragment counts and opacity sums from the coverage pass.
+/// Per-voxel fragment counts and resolved opacity from the coverage pass.
 pub struct Coverage {
     pub count: Vec<u32>,
-    pub alpha_sum: Vec<u32>,
     /// Resolved alpha, `0..=255`.
     pub opacity: Vec<u32>,
 }
@@ -53,22 +54,20 @@ pub fn coverage_pass(prep: &Prepared) -> Coverage {
             Ordering::Relaxed,
         );
     });
-    let count = atomic_values(&count);
-    let alpha_sum = atomic_values(&alpha);
-    let opacity = count
-        .iter()
-        .zip(&alpha_sum)
-        .map(|(&c, &a)| resolve_mean(a, c))
-        .collect();
-    Coverage {
-        count,
-        alpha_sum,
-        opacity,
-    }
+    let count = atomic_values(count);
+    let mut opacity = atomic_values(alpha);
+    opacity
+        .par_iter_mut()
+        .zip(&count)
+        .for_each(|(a, &c)| *a = resolve_mean(*a, c));
+    Coverage { count, opacity }
 }
 
 /// Transmittance (`Q12`) from just off the voxel along its normal to the light, marching the
 /// opacity grid one voxel at a time with nearest lookups: `Π (255 - alpha) / 255`.
+///
+/// Step `k` lies at `start + k·dir` (the steps are whole voxels, so this is exact); the steps
+/// inside the volume form one run (a line meets a box once), so the march ends when it leaves.
 pub fn injection_visibility(
     p: &FrameParams,
     opacity: &[u32],
@@ -79,13 +78,20 @@ pub fn injection_visibility(
     let n = p.resolution as i32;
     let mut transmittance = ONE;
     let mut t = 0;
+    let mut q = start;
+    let mut entered = false;
     while t < distance - ONE && transmittance > 0 {
-        let q = add3(start, scale_wide(dir, t));
         let (x, y, z) = (q[0] >> 12, q[1] >> 12, q[2] >> 12);
         if x >= 0 && y >= 0 && z >= 0 && x < n && y < n && z < n {
+            entered = true;
             let a = opacity[voxel_index(p.resolution, x as u32, y as u32, z as u32)] as i32;
-            transmittance = transmittance * (255 - a) / 255;
+            if a != 0 {
+                transmittance = transmittance * (255 - a) / 255;
+            }
+        } else if entered {
+            break;
         }
+        q = add3(q, dir);
         t += ONE;
     }
     transmittance
@@ -146,8 +152,9 @@ pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u32> {
             }
         }
     });
-    let sums = sums.map(|s| atomic_values(&s));
+    let sums = sums.map(atomic_values);
     (0..voxels)
+        .into_par_iter()
         .map(|i| {
             let count = coverage.count[i];
             let [r, g, b] = [0, 1, 2].map(|c| resolve_mean(sums[c][i], count));

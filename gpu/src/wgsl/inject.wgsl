@@ -16,15 +16,22 @@ fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 
     let n = i32(params.resolution);
     var transmittance = ONE;
     var t = 0;
+    var q = start;
+    var entered = false;
     while (t < distance - ONE && transmittance > 0) {
-        let q = start + scale_wide(dir, t);
         let x = q.x >> 12u;
         let y = q.y >> 12u;
         let z = q.z >> 12u;
         if (x >= 0 && y >= 0 && z >= 0 && x < n && y < n && z < n) {
+            entered = true;
             let a = i32(opacity[voxel_index(params.resolution, u32(x), u32(y), u32(z))]);
-            transmittance = transmittance * (255 - a) / 255;
+            if (a != 0) {
+                transmittance = transmittance * (255 - a) / 255;
+            }
+        } else if (entered) {
+            break;
         }
+        q += dir;
         t += ONE;
     }
     return transmittance;
