@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use conetrace_gpu::{GpuRenderer, Readback, TimingSource};
@@ -103,15 +104,23 @@ fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
-/// Bytes read plus written per second by `copy_from_slice` of 256 MiB.
+/// Bytes read plus written per second by `copy_from_slice` of 256 MiB, split over the
+/// threads of the current rayon pool.
 pub fn memory_copy_bandwidth() -> f64 {
     let n = 64 << 20;
     let src = vec![1u32; n];
     let mut dst = vec![0u32; n];
-    dst.copy_from_slice(&src);
+    // In one chunk per thread of the current pool, as the stages run.
+    let chunk = n.div_ceil(rayon::current_num_threads());
+    let copy = |dst: &mut [u32], src: &[u32]| {
+        dst.par_chunks_mut(chunk)
+            .zip(src.par_chunks(chunk))
+            .for_each(|(d, s)| d.copy_from_slice(s));
+    };
+    copy(&mut dst, &src);
     let t = Instant::now();
     for _ in 0..3 {
-        dst.copy_from_slice(std::hint::black_box(&src));
+        copy(&mut dst, std::hint::black_box(&src));
     }
     std::hint::black_box(&dst);
     (3 * 2 * n * 4) as f64 / t.elapsed().as_secs_f64()

@@ -1,15 +1,21 @@
 //! Helpers for the voxel grid (the type itself is shared with the GPU backend).
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::AtomicU32;
+
+use rayon::prelude::*;
 
 pub use conetrace_shared::frame::{voxel_index, VoxelGrid};
 
-/// A zeroed array of atomic counters, the CPU twin of a GPU `array<atomic<u32>>`.
+/// A zeroed array of atomic counters, the CPU twin of a GPU `array<atomic<u32>>` (zeroed in
+/// parallel: at 256³ one is 64 MiB of fresh pages).
 pub fn atomic_zeros(len: usize) -> Vec<AtomicU32> {
-    (0..len).map(|_| AtomicU32::new(0)).collect()
+    (0..len)
+        .into_par_iter()
+        .map(|_| AtomicU32::new(0))
+        .collect()
 }
 
-/// Plain values of atomic counters once every writer has finished.
-pub fn atomic_values(a: &[AtomicU32]) -> Vec<u32> {
-    a.iter().map(|v| v.load(Ordering::Relaxed)).collect()
+/// Plain values of atomic counters once every writer has finished (in place: same layout).
+pub fn atomic_values(a: Vec<AtomicU32>) -> Vec<u32> {
+    a.into_iter().map(AtomicU32::into_inner).collect()
 }

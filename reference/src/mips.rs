@@ -42,13 +42,11 @@ pub fn build_mips(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
                             voxel_index(side as u32, 0, (2 * y + dy) as u32, (2 * z + dz) as u32);
                         &child[start..start + side]
                     };
-                    let rows = [row(0, 0), row(1, 0), row(0, 1), row(1, 1)];
-                    for (x, v) in out.iter_mut().enumerate() {
-                        let (a, b) = (2 * x, 2 * x + 1);
-                        *v = mip_voxel([
-                            rows[0][a], rows[0][b], rows[1][a], rows[1][b], rows[2][a], rows[2][b],
-                            rows[3][a], rows[3][b],
-                        ]);
+                    let [r0, r1, r2, r3] =
+                        [row(0, 0), row(1, 0), row(0, 1), row(1, 1)].map(|r| r.chunks_exact(2));
+                    let pairs = r0.zip(r1).zip(r2.zip(r3));
+                    for (v, ((a, b), (c, d))) in out.iter_mut().zip(pairs) {
+                        *v = mip_voxel([a[0], a[1], b[0], b[1], c[0], c[1], d[0], d[1]]);
                     }
                 }
             });

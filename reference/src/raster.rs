@@ -126,7 +126,7 @@ pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
     for_each_covered(triangles, p, |i, px, b| {
         depth[px].fetch_min(pixel_depth(&triangles[i as usize], b), Ordering::Relaxed);
     });
-    let depth = atomic_values(&depth);
+    let depth = atomic_values(depth);
     let winner: Vec<AtomicU32> = atomic_zeros(pixels);
     winner
         .iter()
@@ -136,7 +136,7 @@ pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
             winner[px].fetch_min(i, Ordering::Relaxed);
         }
     });
-    let triangle = atomic_values(&winner);
+    let triangle = atomic_values(winner);
     let attributes: Vec<([i32; 3], [i32; 3], u32)> = (0..pixels)
         .into_par_iter()
         .map(|px| resolve_pixel(triangles, p, triangle[px], px))
