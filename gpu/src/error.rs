@@ -32,6 +32,8 @@ pub enum GpuError {
         groups: u64,
         max: u32,
     },
+    #[error("{what} needs {total} jobs (rows of triangles), over the 2^32 a job index can count")]
+    TooManyJobs { what: &'static str, total: u64 },
     #[error("wgpu reported an error during {during}: {message}")]
     Wgpu { during: String, message: String },
 }

@@ -7,6 +7,8 @@
 //! |---|---|
 //! | `fixed.wgsl` | `shared/src/fixed.rs` (`normalize3`, `length3` for `normalize`, `length`) |
 //! | `types.wgsl` | `shared/src/prepare.rs` (kernel input structs), `frame.rs` |
+//! | `bounds.wgsl` | `shared/src/bounds.rs` |
+//! | `jobs.wgsl` | `gpu/src/jobs.rs` (the job tables) |
 //! | `voxelize.wgsl` | `reference/src/voxelize.rs` |
 //! | `coverage.wgsl`, `inject.wgsl` | `reference/src/inject.rs` |
 //! | `light.wgsl` | `reference/src/light.rs` |
@@ -19,6 +21,7 @@
 
 pub mod context;
 pub mod error;
+pub mod jobs;
 pub mod layout;
 pub mod render;
 pub mod shaders;

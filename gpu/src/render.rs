@@ -12,6 +12,7 @@ use conetrace_shared::Prepared;
 
 use crate::context::GpuContext;
 use crate::error::GpuError;
+use crate::jobs::{pixel_rows, voxel_rows, JobTable};
 use crate::layout;
 use crate::shaders::{Module, WORKGROUP_SIZE};
 
@@ -27,12 +28,12 @@ enum Kind {
 fn bindings(module: Module) -> &'static [Kind] {
     use Kind::*;
     match module {
-        Module::Coverage => &[Read, Read, Read, ReadWrite, ReadWrite, ReadWrite],
+        Module::Coverage => &[Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, Read],
         Module::Radiance => &[
-            Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite,
+            Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read,
         ],
         Module::Mips => &[Read, ReadWrite, Uniform],
-        Module::Raster => &[Read, Read, ReadWrite, ReadWrite, ReadWrite],
+        Module::Raster => &[Read, Read, ReadWrite, ReadWrite, ReadWrite, Read],
         Module::Shade => &[Read, Read, Read, Read, Read, Read, ReadWrite],
     }
 }
@@ -244,9 +245,19 @@ impl GpuRenderer {
         };
         let material_words = layout::materials(&prep.materials);
         let light_words = layout::lights(&prep.lights);
-        let sizes: [(&str, u64); 8] = [
+        let voxel_table = JobTable::new(
+            prep.voxel_triangles.iter().map(|t| voxel_rows(t, p)),
+            "voxelization",
+        )?;
+        let raster_table = JobTable::new(
+            prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
+            "rasterization",
+        )?;
+        let sizes: [(&str, u64); 10] = [
             ("voxel triangle buffer", vtri_words.len() as u64 * 4),
             ("raster triangle buffer", rtri_words.len() as u64 * 4),
+            ("voxelization job table", voxel_table.starts.len() as u64 * 4),
+            ("rasterization job table", raster_table.starts.len() as u64 * 4),
             ("voxel count buffer (one u32 per voxel)", voxels * 4),
             ("voxel grid buffer (all mip levels)", grid_words * 4),
             ("G-buffer", pixels * 32),
@@ -272,15 +283,9 @@ impl GpuRenderer {
                 }
             }
         }
-        let voxel_jobs = self.groups(
-            prep.voxel_triangles.len() as u64 * p.resolution as u64,
-            "voxelization",
-        )?;
+        let voxel_jobs = self.groups(voxel_table.jobs() as u64, "voxelization")?;
         let voxel_each = self.groups(voxels, "voxel resolve")?;
-        let raster_jobs = self.groups(
-            prep.raster_triangles.len() as u64 * p.height as u64,
-            "rasterization",
-        )?;
+        let raster_jobs = self.groups(raster_table.jobs() as u64, "rasterization")?;
         let pixel_each = self.groups(pixels, "shading")?;
 
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -302,6 +307,8 @@ impl GpuRenderer {
         let materials = init("materials", &material_words, storage);
         let lights = init("lights", &light_words, storage);
         let lut = init("gamma lut", &prep.gamma_lut, storage);
+        let voxel_starts = init("voxelization jobs", &voxel_table.starts, storage);
+        let raster_starts = init("rasterization jobs", &raster_table.starts, storage);
         let depth = init("depth", &vec![u32::MAX; pixels as usize], storage);
         let winner = init("winner", &vec![NO_TRIANGLE; pixels as usize], storage);
         let mip_jobs: Vec<wgpu::Buffer> = (0..p.levels.saturating_sub(1))
@@ -345,13 +352,30 @@ impl GpuRenderer {
         };
         let coverage_bg = bind(
             Module::Coverage,
-            &[&params, &vtris, &materials, &counts, &alpha_sums, &opacity],
+            &[
+                &params,
+                &vtris,
+                &materials,
+                &counts,
+                &alpha_sums,
+                &opacity,
+                &voxel_starts,
+            ],
         );
         let radiance_bg = bind(
             Module::Radiance,
             &[
-                &params, &vtris, &materials, &lights, &counts, &opacity, &sums[0], &sums[1],
-                &sums[2], &grid,
+                &params,
+                &vtris,
+                &materials,
+                &lights,
+                &counts,
+                &opacity,
+                &sums[0],
+                &sums[1],
+                &sums[2],
+                &grid,
+                &voxel_starts,
             ],
         );
         let mip_bgs: Vec<wgpu::BindGroup> = mip_jobs
@@ -360,7 +384,7 @@ impl GpuRenderer {
             .collect();
         let raster_bg = bind(
             Module::Raster,
-            &[&params, &rtris, &depth, &winner, &gpixels],
+            &[&params, &rtris, &depth, &winner, &gpixels, &raster_starts],
         );
         let shade_bg = bind(
             Module::Shade,

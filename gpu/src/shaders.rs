@@ -13,6 +13,8 @@ pub const MAX_LEVELS: usize = 10;
 
 const FIXED: &str = include_str!("wgsl/fixed.wgsl");
 const TYPES: &str = include_str!("wgsl/types.wgsl");
+const BOUNDS: &str = include_str!("wgsl/bounds.wgsl");
+const JOBS: &str = include_str!("wgsl/jobs.wgsl");
 const VOXELIZE: &str = include_str!("wgsl/voxelize.wgsl");
 const COVERAGE: &str = include_str!("wgsl/coverage.wgsl");
 const LIGHT: &str = include_str!("wgsl/light.wgsl");
@@ -75,10 +77,10 @@ impl Module {
     /// The complete WGSL source of the module.
     pub fn source(self) -> String {
         let parts: &[&str] = match self {
-            Module::Coverage => &[VOXELIZE, COVERAGE],
-            Module::Radiance => &[VOXELIZE, LIGHT, INJECT],
+            Module::Coverage => &[BOUNDS, JOBS, VOXELIZE, COVERAGE],
+            Module::Radiance => &[BOUNDS, JOBS, VOXELIZE, LIGHT, INJECT],
             Module::Mips => &[MIPS],
-            Module::Raster => &[RASTER],
+            Module::Raster => &[BOUNDS, JOBS, RASTER],
             Module::Shade => &[LIGHT, CONE, SHADE],
         };
         let mut src = constants();

@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
+use conetrace_shared::bounds::pixel_bounds;
 use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize3, sub3, ONE_Q15};
 use conetrace_shared::prepare::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
 
@@ -34,31 +35,6 @@ fn is_top_left(a: [i32; 2], b: [i32; 2]) -> bool {
 
 fn inside(e: i32, top_left: bool) -> bool {
     e > 0 || (e == 0 && top_left)
-}
-
-/// Pixel range `[lo, hi]` whose centres lie in `[min, max]` (subpixel units), within `0..side`.
-fn pixel_range(min: i32, max: i32, side: u32) -> (i32, i32) {
-    let half = 1 << (SUBPIXEL_BITS - 1);
-    let lo = (min - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
-    let hi = (max - half) >> SUBPIXEL_BITS;
-    (lo.max(0), hi.min(side as i32 - 1))
-}
-
-/// Pixel bounding box `(x0, x1, y0, y1)` of a triangle, inclusive.
-pub fn pixel_bounds(t: &RasterTriangle, p: &FrameParams) -> (i32, i32, i32, i32) {
-    let xs = [t.xy[0][0], t.xy[1][0], t.xy[2][0]];
-    let ys = [t.xy[0][1], t.xy[1][1], t.xy[2][1]];
-    let (x0, x1) = pixel_range(
-        xs[0].min(xs[1]).min(xs[2]),
-        xs[0].max(xs[1]).max(xs[2]),
-        p.width,
-    );
-    let (y0, y1) = pixel_range(
-        ys[0].min(ys[1]).min(ys[2]),
-        ys[0].max(ys[1]).max(ys[2]),
-        p.height,
-    );
-    (x0, x1, y0, y1)
 }
 
 /// Barycentric weights in `Q15` of pixel `(x, y)` if the triangle covers its centre.

@@ -14,6 +14,7 @@
 //!   triangle, so every surface voxel is also a conservative voxel, and its centre lies within
 //!   `√3/2` voxel of the triangle. Triangles that snap to zero area mark nothing in this mode.
 
+use conetrace_shared::bounds::{closed_range, voxel_bounds};
 use conetrace_shared::fixed::{wide_add, wide_mul, wide_sign, Wide};
 use conetrace_shared::prepare::{flags, projection_axes, FrameParams, VoxelTriangle};
 
@@ -33,11 +34,6 @@ pub struct TriangleSetup {
     pub lo: [i32; 3],
     pub hi: [i32; 3],
     pub depth_slope: [i32; 2],
-}
-
-/// First and last voxel index whose closed interval `[i·S, (i+1)·S]` meets `[min, max]`.
-fn closed_range(min: i32, max: i32, bits: u32) -> (i32, i32) {
-    (-((-min) >> bits) - 1, max >> bits)
 }
 
 pub fn triangle_setup(tri: &VoxelTriangle, p: &FrameParams) -> TriangleSetup {
@@ -60,16 +56,7 @@ pub fn triangle_setup(tri: &VoxelTriangle, p: &FrameParams) -> TriangleSetup {
             *en = [-dv * sign, du * sign];
         }
     }
-    let last = p.resolution as i32 - 1;
-    let mut lo = [0; 3];
-    let mut hi = [0; 3];
-    for i in 0..3 {
-        let min = v[0][i].min(v[1][i]).min(v[2][i]);
-        let max = v[0][i].max(v[1][i]).max(v[2][i]);
-        let (a, b) = closed_range(min, max, p.coord_bits);
-        lo[i] = a.max(0);
-        hi[i] = b.min(last);
-    }
+    let (lo, hi) = voxel_bounds(tri, p);
     let w = tri.axis as usize;
     let (u, t) = projection_axes(tri.axis);
     TriangleSetup {

@@ -5,6 +5,7 @@
 // their WGSL twins, which have neither iterators nor checked arithmetic.
 #![allow(clippy::needless_range_loop, clippy::manual_checked_ops)]
 
+pub mod bounds;
 pub mod builtin;
 pub mod clip;
 pub mod error;

@@ -7,6 +7,7 @@
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> alpha_sums: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> opacity: array<u32>;
+@group(0) @binding(6) var<storage, read> job_starts: array<u32>;
 
 fn emit_fragment(tri: u32, v: vec3<i32>) {
     let i = voxel_of(v);

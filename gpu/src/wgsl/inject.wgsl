@@ -11,6 +11,7 @@
 @group(0) @binding(7) var<storage, read_write> sum_g: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> sum_b: array<atomic<u32>>;
 @group(0) @binding(9) var<storage, read_write> grid: array<u32>;
+@group(0) @binding(10) var<storage, read> job_starts: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);

@@ -6,6 +6,7 @@
 @group(0) @binding(2) var<storage, read_write> depth: array<atomic<u32>>;
 @group(0) @binding(3) var<storage, read_write> winner: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> pixels: array<GPixel>;
+@group(0) @binding(5) var<storage, read> job_starts: array<u32>;
 
 fn edge(a: vec2<i32>, b: vec2<i32>, p: vec2<i32>) -> i32 {
     return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
@@ -19,22 +20,6 @@ fn is_top_left(a: vec2<i32>, b: vec2<i32>) -> bool {
 
 fn inside(e: i32, top_left: bool) -> bool {
     return e > 0 || (e == 0 && top_left);
-}
-
-fn pixel_range(min_c: i32, max_c: i32, side: u32) -> vec2<i32> {
-    let half = 1 << (SUBPIXEL_BITS - 1u);
-    let lo = (min_c - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
-    let hi = (max_c - half) >> SUBPIXEL_BITS;
-    return vec2<i32>(max(lo, 0), min(hi, i32(side) - 1));
-}
-
-// (x0, x1, y0, y1), inclusive.
-fn pixel_bounds(t: RasterTriangle) -> vec4<i32> {
-    let xs = vec3<i32>(t.xy[0].x, t.xy[1].x, t.xy[2].x);
-    let ys = vec3<i32>(t.xy[0].y, t.xy[1].y, t.xy[2].y);
-    let x = pixel_range(min(min(xs.x, xs.y), xs.z), max(max(xs.x, xs.y), xs.z), params.width);
-    let y = pixel_range(min(min(ys.x, ys.y), ys.z), max(max(ys.x, ys.y), ys.z), params.height);
-    return vec4<i32>(x.x, x.y, y.x, y.y);
 }
 
 // Rust's `Option<[i32; 3]>`: barycentrics when `covered`.
@@ -79,18 +64,16 @@ fn perspective_weights(t: RasterTriangle, b: vec3<i32>) -> vec3<i32> {
 
 override WINNER_PASS: bool = false;
 
-// One job of the CPU's `for_each_covered`: row `y` of triangle `tri`'s bounding box.
+// One job of the CPU's `for_each_covered`: one row `y` of a triangle's bounding box.
 fn raster_job(job: u32) {
-    let tri = job / params.height;
-    if (tri >= arrayLength(&raster_triangles)) {
+    if (job >= job_count()) {
         return;
     }
+    let j = find_job(job);
+    let tri = j.x;
     let t = raster_triangles[tri];
     let bounds = pixel_bounds(t);
-    let y = i32(job % params.height);
-    if (y < bounds.z || y > bounds.w) {
-        return;
-    }
+    let y = bounds.z + i32(j.y);
     for (var x = bounds.x; x <= bounds.y; x++) {
         let cov = coverage(t, x, y);
         if (cov.covered) {

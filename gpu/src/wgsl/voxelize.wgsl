@@ -23,10 +23,6 @@ fn projection_axes(w: u32) -> vec2<u32> {
     return vec2<u32>(0u, 1u);
 }
 
-fn closed_range(min_c: i32, max_c: i32, bits: u32) -> vec2<i32> {
-    return vec2<i32>(-((-min_c) >> bits) - 1, max_c >> bits);
-}
-
 fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
     var s: TriangleSetup;
     s.v = tri.v;
@@ -47,14 +43,9 @@ fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
             s.edge_n[a][j] = vec2<i32>(-dv * sign, du * sign);
         }
     }
-    let last = i32(params.resolution) - 1;
-    for (var i = 0u; i < 3u; i++) {
-        let min_c = min(min(s.v[0][i], s.v[1][i]), s.v[2][i]);
-        let max_c = max(max(s.v[0][i], s.v[1][i]), s.v[2][i]);
-        let r = closed_range(min_c, max_c, params.coord_bits);
-        s.lo[i] = max(r.x, 0);
-        s.hi[i] = min(r.y, last);
-    }
+    let bounds = voxel_bounds(tri);
+    s.lo = bounds.lo;
+    s.hi = bounds.hi;
     s.w = tri.axis;
     let p = projection_axes(tri.axis);
     s.u = p.x;
@@ -164,19 +155,15 @@ fn voxelize_column(s: ptr<function, TriangleSetup>, tri: u32, iu: i32, it: i32) 
     }
 }
 
-// One job of the CPU's `for_each_fragment`: row `iu` of triangle `tri`'s columns.
+// One job of the CPU's `for_each_fragment`: one row `iu` of a triangle's columns.
 fn voxelize_job(job: u32) {
-    let rows = params.resolution;
-    let tri = job / rows;
-    if (tri >= arrayLength(&voxel_triangles)) {
+    if (job >= job_count()) {
         return;
     }
-    var s = triangle_setup(voxel_triangles[tri]);
-    let iu = i32(job % rows);
-    if (iu < s.lo[s.u] || iu > s.hi[s.u]) {
-        return;
-    }
+    let j = find_job(job);
+    var s = triangle_setup(voxel_triangles[j.x]);
+    let iu = s.lo[s.u] + i32(j.y);
     for (var it = s.lo[s.t]; it <= s.hi[s.t]; it++) {
-        voxelize_column(&s, tri, iu, it);
+        voxelize_column(&s, j.x, iu, it);
     }
 }

@@ -1,0 +1,39 @@
+// Twin of shared/src/bounds.rs: the voxels and pixels a snapped triangle's bounding box spans.
+
+fn closed_range(min_c: i32, max_c: i32, bits: u32) -> vec2<i32> {
+    return vec2<i32>(-((-min_c) >> bits) - 1, max_c >> bits);
+}
+
+struct VoxelBounds {
+    lo: vec3<i32>,
+    hi: vec3<i32>,
+}
+
+fn voxel_bounds(tri: VoxelTriangle) -> VoxelBounds {
+    let last = i32(params.resolution) - 1;
+    var b: VoxelBounds;
+    for (var i = 0u; i < 3u; i++) {
+        let min_c = min(min(tri.v[0][i], tri.v[1][i]), tri.v[2][i]);
+        let max_c = max(max(tri.v[0][i], tri.v[1][i]), tri.v[2][i]);
+        let r = closed_range(min_c, max_c, params.coord_bits);
+        b.lo[i] = max(r.x, 0);
+        b.hi[i] = min(r.y, last);
+    }
+    return b;
+}
+
+fn pixel_range(min_c: i32, max_c: i32, side: u32) -> vec2<i32> {
+    let half = 1 << (SUBPIXEL_BITS - 1u);
+    let lo = (min_c - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
+    let hi = (max_c - half) >> SUBPIXEL_BITS;
+    return vec2<i32>(max(lo, 0), min(hi, i32(side) - 1));
+}
+
+// (x0, x1, y0, y1), inclusive.
+fn pixel_bounds(t: RasterTriangle) -> vec4<i32> {
+    let xs = vec3<i32>(t.xy[0].x, t.xy[1].x, t.xy[2].x);
+    let ys = vec3<i32>(t.xy[0].y, t.xy[1].y, t.xy[2].y);
+    let x = pixel_range(min(min(xs.x, xs.y), xs.z), max(max(xs.x, xs.y), xs.z), params.width);
+    let y = pixel_range(min(min(ys.x, ys.y), ys.z), max(max(ys.x, ys.y), ys.z), params.height);
+    return vec4<i32>(x.x, x.y, y.x, y.y);
+}

@@ -1,0 +1,53 @@
+//! Bounding boxes of snapped triangles: the voxels a voxel triangle's columns span, and the
+//! pixels a raster triangle's rows span. Voxelization and rasterization start from them, and
+//! the GPU counts each triangle's jobs (one per row) with them. Twin: `bounds.wgsl`.
+
+use crate::prepare::{FrameParams, RasterTriangle, VoxelTriangle, SUBPIXEL_BITS};
+
+/// First and last voxel index whose closed interval `[i·S, (i+1)·S]` meets `[min, max]`
+/// (`S = 2^bits`).
+pub fn closed_range(min: i32, max: i32, bits: u32) -> (i32, i32) {
+    (-((-min) >> bits) - 1, max >> bits)
+}
+
+/// Closed bounding box `(lo, hi)` of a triangle in voxel indices, clamped to the grid; empty
+/// along an axis when `lo > hi` there.
+pub fn voxel_bounds(tri: &VoxelTriangle, p: &FrameParams) -> ([i32; 3], [i32; 3]) {
+    let v = tri.v;
+    let last = p.resolution as i32 - 1;
+    let mut lo = [0; 3];
+    let mut hi = [0; 3];
+    for i in 0..3 {
+        let min = v[0][i].min(v[1][i]).min(v[2][i]);
+        let max = v[0][i].max(v[1][i]).max(v[2][i]);
+        let (a, b) = closed_range(min, max, p.coord_bits);
+        lo[i] = a.max(0);
+        hi[i] = b.min(last);
+    }
+    (lo, hi)
+}
+
+/// Pixel range `[lo, hi]` whose centres lie in `[min, max]` (subpixel units), within `0..side`.
+pub fn pixel_range(min: i32, max: i32, side: u32) -> (i32, i32) {
+    let half = 1 << (SUBPIXEL_BITS - 1);
+    let lo = (min - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
+    let hi = (max - half) >> SUBPIXEL_BITS;
+    (lo.max(0), hi.min(side as i32 - 1))
+}
+
+/// Pixel bounding box `(x0, x1, y0, y1)` of a triangle, inclusive.
+pub fn pixel_bounds(t: &RasterTriangle, p: &FrameParams) -> (i32, i32, i32, i32) {
+    let xs = [t.xy[0][0], t.xy[1][0], t.xy[2][0]];
+    let ys = [t.xy[0][1], t.xy[1][1], t.xy[2][1]];
+    let (x0, x1) = pixel_range(
+        xs[0].min(xs[1]).min(xs[2]),
+        xs[0].max(xs[1]).max(xs[2]),
+        p.width,
+    );
+    let (y0, y1) = pixel_range(
+        ys[0].min(ys[1]).min(ys[2]),
+        ys[0].max(ys[1]).max(ys[2]),
+        p.height,
+    );
+    (x0, x1, y0, y1)
+}
