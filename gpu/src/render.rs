@@ -256,8 +256,14 @@ impl GpuRenderer {
         let sizes: [(&str, u64); 10] = [
             ("voxel triangle buffer", vtri_words.len() as u64 * 4),
             ("raster triangle buffer", rtri_words.len() as u64 * 4),
-            ("voxelization job table", voxel_table.starts.len() as u64 * 4),
-            ("rasterization job table", raster_table.starts.len() as u64 * 4),
+            (
+                "voxelization job table",
+                voxel_table.starts.len() as u64 * 4,
+            ),
+            (
+                "rasterization job table",
+                raster_table.starts.len() as u64 * 4,
+            ),
             ("voxel count buffer (one u32 per voxel)", voxels * 4),
             ("voxel grid buffer (all mip levels)", grid_words * 4),
             ("G-buffer", pixels * 32),

@@ -56,6 +56,7 @@ fn two_rows(lanes: &[i32; 16], a: usize, b: usize) -> [i32; 8] {
 /// The WGSL twin makes four `vec4` lerps along x (one per (y, z) row of the footprint), two
 /// along y and one along z; the CPU makes the same lerps as one 16-lane, one 8-lane and one
 /// 4-lane lerp, which vectorize.
+#[inline(always)]
 pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
@@ -76,19 +77,17 @@ pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     // values `texel` returns; the WGSL twin checks each texel).
     let mut left = [0u32; 4];
     let mut right = [0u32; 4];
-    let interior = i.iter().all(|&c| c >= 0 && c + 1 < side);
-    for k in 0..4 {
-        let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-        if interior {
-            let at = voxel_index(
-                side as u32,
-                i[0] as u32,
-                (i[1] + dy) as u32,
-                (i[2] + dz) as u32,
-            );
-            left[k] = data[at];
-            right[k] = data[at + 1];
-        } else {
+    if i.iter().all(|&c| c >= 0 && c + 1 < side) {
+        let s = side as usize;
+        let base = voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32);
+        let footprint = &data[base..base + s * s + s + 2];
+        for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
+            left[k] = footprint[row];
+            right[k] = footprint[row + 1];
+        }
+    } else {
+        for k in 0..4 {
+            let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
             left[k] = texel(data, side, i[0], i[1] + dy, i[2] + dz);
             right[k] = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
         }
