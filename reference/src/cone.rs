@@ -14,6 +14,8 @@
 use conetrace_shared::fixed::{add3, log2_q8, mul12, mul_shr, scale_wide, ONE};
 use conetrace_shared::prepare::FrameParams;
 
+use rayon::prelude::*;
+
 use crate::grid::{voxel_index, VoxelGrid};
 
 pub use conetrace_shared::fixed::OPAQUE;
@@ -25,6 +27,53 @@ pub type Rgba = [i32; 4];
 #[inline(always)]
 fn unpack<const N: usize, const C: usize>(v: [u32; N]) -> [i32; C] {
     std::array::from_fn(|k| ((v[k / 4] >> (8 * (k % 4))) & 0xff) as i32)
+}
+
+/// The voxel grid as the CPU cone tracer reads it: the levels, and per level a flag for every
+/// interior footprint (the 2×2×2 texels from `(x, y, z)` on, indexed like its first texel)
+/// saying whether any of them is non-zero. An empty footprint interpolates to exactly zero,
+/// so the flag answers half of all samples with one load instead of eight. (The WGSL twin
+/// reads the eight texels.)
+pub struct TracedGrid<'a> {
+    grid: &'a VoxelGrid,
+    occupied: Vec<Vec<bool>>,
+}
+
+impl<'a> TracedGrid<'a> {
+    pub fn new(grid: &'a VoxelGrid) -> Self {
+        let occupied = (0..grid.levels.len())
+            .map(|l| footprint_flags(&grid.levels[l], grid.side(l) as usize))
+            .collect();
+        TracedGrid { grid, occupied }
+    }
+}
+
+/// Whether each interior footprint of a level holds a non-zero texel: the OR of the four
+/// rows of each (y, z) then of neighbours along x. Flags on the last row, column or slice
+/// (not footprint origins) are false.
+fn footprint_flags(level: &[u32], side: usize) -> Vec<bool> {
+    let mut flags = vec![false; level.len()];
+    if side < 2 {
+        return flags;
+    }
+    flags
+        .par_chunks_mut(side * side)
+        .take(side - 1)
+        .enumerate()
+        .for_each(|(z, slab)| {
+            for (y, out) in slab.chunks_exact_mut(side).take(side - 1).enumerate() {
+                let row = |dy: usize, dz: usize| {
+                    let start = voxel_index(side as u32, 0, (y + dy) as u32, (z + dz) as u32);
+                    &level[start..start + side]
+                };
+                let (r0, r1, r2, r3) = (row(0, 0), row(1, 0), row(0, 1), row(1, 1));
+                let column = |x: usize| r0[x] | r1[x] | r2[x] | r3[x];
+                for x in 0..side - 1 {
+                    out[x] = (column(x) | column(x + 1)) != 0;
+                }
+            }
+        });
+    flags
 }
 
 /// Texel `(x, y, z)` of a level, packed; outside the level, transparent black. (The WGSL
@@ -57,7 +106,8 @@ fn two_rows(lanes: &[i32; 16], a: usize, b: usize) -> [i32; 8] {
 /// along y and one along z; the CPU makes the same lerps as one 16-lane, one 8-lane and one
 /// 4-lane lerp, which vectorize.
 #[inline(always)]
-pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+pub fn sample_level(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+    let grid = traced.grid;
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
@@ -80,6 +130,9 @@ pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     if i.iter().all(|&c| c >= 0 && c + 1 < side) {
         let s = side as usize;
         let base = voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32);
+        if !traced.occupied[level as usize][base] {
+            return [0; 4];
+        }
         let footprint = &data[base..base + s * s + s + 2];
         for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
             left[k] = footprint[row];
@@ -104,8 +157,8 @@ pub fn sample_level(grid: &VoxelGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
 }
 
 /// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
-pub fn sample_grid(grid: &VoxelGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
-    let last = grid.levels.len() as i32 - 1;
+pub fn sample_grid(grid: &TracedGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
+    let last = grid.grid.levels.len() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
     let f = lv & 255;
@@ -177,7 +230,7 @@ impl ConeSchedule {
 /// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
 /// `max_distance` voxels (`Q12`). With `occlusion_only`, colour is not sampled (shadow cones).
 pub fn trace_cone(
-    grid: &VoxelGrid,
+    grid: &TracedGrid,
     p: &FrameParams,
     origin: [i32; 3],
     dir: [i32; 3],
@@ -206,4 +259,54 @@ pub fn trace_cone(
         k += 1;
     }
     acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn footprint_flags_are_the_or_of_the_eight_texels() {
+        let side = 6usize;
+        let mut x = 0x2545_f491u32;
+        // Sparse texels: most footprints empty, some not.
+        let level: Vec<u32> = (0..side.pow(3))
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                if x % 11 == 0 {
+                    x >> 8
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let flags = footprint_flags(&level, side);
+        let at = |x, y, z| level[voxel_index(side as u32, x as u32, y as u32, z as u32)];
+        let (mut empty, mut full) = (0, 0);
+        for z in 0..side {
+            for y in 0..side {
+                for x in 0..side {
+                    let interior = x + 1 < side && y + 1 < side && z + 1 < side;
+                    let any = interior
+                        && (0..8).any(|k| at(x + (k & 1), y + ((k >> 1) & 1), z + (k >> 2)) != 0);
+                    let i = voxel_index(side as u32, x as u32, y as u32, z as u32);
+                    assert_eq!(flags[i], any, "footprint at ({x}, {y}, {z})");
+                    if interior {
+                        if any {
+                            full += 1;
+                        } else {
+                            empty += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            empty > 0 && full > 0,
+            "{empty} empty and {full} occupied footprints"
+        );
+        assert!(footprint_flags(&[7], 1) == vec![false]);
+    }
 }

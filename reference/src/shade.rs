@@ -12,7 +12,7 @@ use conetrace_shared::fixed::{
 };
 use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, DIFFUSE_CONES};
 
-use crate::cone::{trace_cone, ConeSchedule};
+use crate::cone::{trace_cone, ConeSchedule, TracedGrid};
 use crate::grid::VoxelGrid;
 use crate::light::{light_ray, reflected_light};
 use crate::raster::{GBuffer, NO_TRIANGLE};
@@ -79,7 +79,7 @@ impl Cones {
 /// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
 /// cosine-weighted diffuse cones.
 fn diffuse_cones(
-    grid: &VoxelGrid,
+    grid: &TracedGrid,
     p: &FrameParams,
     cone: &ConeSchedule,
     origin: [i32; 3],
@@ -111,7 +111,7 @@ fn any_positive(c: [i32; 3]) -> bool {
 pub fn shade_pixel(
     prep: &Prepared,
     cones: &Cones,
-    grid: &VoxelGrid,
+    grid: &TracedGrid,
     g: &GBuffer,
     px: usize,
 ) -> [i32; 3] {
@@ -216,9 +216,10 @@ pub fn shade_pixel(
 /// The display RGBA8 image of a frame, pixel by pixel in parallel.
 pub fn shade_image(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
     let cones = Cones::new(prep);
+    let traced = TracedGrid::new(grid);
     (0..g.depth.len())
         .into_par_iter()
-        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, grid, g, px)))
+        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, &traced, g, px)))
         .collect()
 }
 
