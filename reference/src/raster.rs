@@ -9,16 +9,16 @@
 //! 2. every covered pixel at exactly that depth takes the minimum triangle index, so ties go
 //!    to the lower index;
 //! 3. every pixel interpolates its winning triangle's attributes, perspective-correct.
+//!
+//! (The CPU does passes 1 and 2 as one, see [`rasterize`].)
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
 use conetrace_shared::bounds::pixel_bounds;
 use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize3, sub3, ONE_Q15};
 use conetrace_shared::prepare::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
-
-use crate::grid::{atomic_values, atomic_zeros};
 
 pub use conetrace_shared::frame::{GBuffer, NO_TRIANGLE};
 
@@ -95,36 +95,43 @@ fn for_each_covered(
     });
 }
 
-/// All three passes.
+/// All three passes. The CPU has 64-bit atomics, so it makes passes 1 and 2 one: each
+/// covered pixel takes the minimum of `depth << 32 | triangle`, which is the minimum depth and
+/// then the lowest triangle index at that depth, the pair the WGSL twin finds in two passes
+/// (WGSL has no 64-bit atomics). An uncovered pixel keeps `u64::MAX`: depth `u32::MAX` and
+/// `NO_TRIANGLE`, as there.
 pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
     let pixels = (p.width * p.height) as usize;
-    let depth: Vec<AtomicU32> = (0..pixels).map(|_| AtomicU32::new(u32::MAX)).collect();
-    for_each_covered(triangles, p, |i, px, b| {
-        depth[px].fetch_min(pixel_depth(&triangles[i as usize], b), Ordering::Relaxed);
-    });
-    let depth = atomic_values(depth);
-    let winner: Vec<AtomicU32> = atomic_zeros(pixels);
-    winner
-        .iter()
-        .for_each(|w| w.store(NO_TRIANGLE, Ordering::Relaxed));
-    for_each_covered(triangles, p, |i, px, b| {
-        if pixel_depth(&triangles[i as usize], b) == depth[px] {
-            winner[px].fetch_min(i, Ordering::Relaxed);
-        }
-    });
-    let triangle = atomic_values(winner);
-    let attributes: Vec<([i32; 3], [i32; 3], u32)> = (0..pixels)
+    let nearest: Vec<AtomicU64> = (0..pixels)
         .into_par_iter()
-        .map(|px| resolve_pixel(triangles, p, triangle[px], px))
+        .map(|_| AtomicU64::new(u64::MAX))
         .collect();
+    for_each_covered(triangles, p, |i, px, b| {
+        let depth = pixel_depth(&triangles[i as usize], b);
+        nearest[px].fetch_min(((depth as u64) << 32) | i as u64, Ordering::Relaxed);
+    });
+    let (depth, triangle): (Vec<u32>, Vec<u32>) = nearest
+        .into_par_iter()
+        .map(|n| {
+            let n = n.into_inner();
+            ((n >> 32) as u32, n as u32)
+        })
+        .unzip();
+    let (position, (normal, material)) = (0..pixels)
+        .into_par_iter()
+        .map(|px| {
+            let (position, normal, material) = resolve_pixel(triangles, p, triangle[px], px);
+            (position, (normal, material))
+        })
+        .unzip();
     GBuffer {
         width: p.width,
         height: p.height,
         depth,
         triangle,
-        position: attributes.iter().map(|a| a.0).collect(),
-        normal: attributes.iter().map(|a| a.1).collect(),
-        material: attributes.iter().map(|a| a.2).collect(),
+        position,
+        normal,
+        material,
     }
 }
 
@@ -154,4 +161,45 @@ pub fn resolve_pixel(
         normal = [-normal[0], -normal[1], -normal[2]];
     }
     (position, normal, t.material)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::voxelize::tests::params;
+    use conetrace_shared::VoxelizeMode;
+
+    /// A triangle over the top-left half of the image at constant depth `depth` (`Q24`).
+    fn flat(p: &FrameParams, depth: i32) -> RasterTriangle {
+        let (w, h) = (
+            (p.width as i32) << SUBPIXEL_BITS,
+            (p.height as i32) << SUBPIXEL_BITS,
+        );
+        RasterTriangle {
+            xy: [[0, 0], [w, 0], [0, h]],
+            depth: [depth; 3],
+            inv_w: [ONE_Q15; 3],
+            position: [[0; 3]; 3],
+            normal: [[0, 0, 4096]; 3],
+            material: 0,
+        }
+    }
+
+    #[test]
+    fn the_nearest_triangle_wins_and_depth_ties_go_to_the_lower_index() {
+        let p = params(16, VoxelizeMode::Surface);
+        let px = (3 * p.width + 5) as usize;
+        let winner = |tris: &[RasterTriangle]| {
+            let g = rasterize(tris, &p);
+            (g.triangle[px], g.depth[px])
+        };
+        let (near, far) = (flat(&p, 1000), flat(&p, 2000));
+        let nearest = winner(&[near]).1;
+        assert!(nearest < winner(&[far]).1);
+        assert_eq!(winner(&[far, near]), (1, nearest));
+        assert_eq!(winner(&[near, far]), (0, nearest));
+        assert_eq!(winner(&[far, near, near]), (1, nearest));
+        let g = rasterize(&[], &p);
+        assert_eq!((g.triangle[px], g.depth[px]), (NO_TRIANGLE, u32::MAX));
+    }
 }
