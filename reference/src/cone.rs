@@ -29,36 +29,70 @@ fn unpack<const N: usize, const C: usize>(v: [u32; N]) -> [i32; C] {
     std::array::from_fn(|k| ((v[k / 4] >> (8 * (k % 4))) & 0xff) as i32)
 }
 
-/// The voxel grid as the CPU cone tracer reads it: the levels, and per level a flag for every
-/// interior footprint (the 2×2×2 texels from `(x, y, z)` on, indexed like its first texel)
-/// saying whether any of them is non-zero. An empty footprint interpolates to exactly zero,
-/// so the flag answers half of all samples with one load instead of eight. (The WGSL twin
-/// reads the eight texels.)
-pub struct TracedGrid<'a> {
-    grid: &'a VoxelGrid,
-    occupied: Vec<Vec<bool>>,
+/// The voxel grid as the CPU cone tracer reads it. Each level is copied inside a border of
+/// transparent texels (texel `(x, y, z)`, each coordinate in `-1..=side`, sits at
+/// `(x + 1, y + 1, z + 1)` of a `(side + 2)³` array), so that every footprint of a position
+/// inside the volume is read directly, without the bounds checks of the WGSL twin's `texel`.
+/// Beside it, a flag per footprint says whether any of its 2×2×2 texels is non-zero: an
+/// empty footprint interpolates to exactly zero, and half of all footprints are empty.
+pub struct TracedGrid {
+    levels: Vec<PaddedLevel>,
 }
 
-impl<'a> TracedGrid<'a> {
-    pub fn new(grid: &'a VoxelGrid) -> Self {
-        let occupied = (0..grid.levels.len())
-            .map(|l| footprint_flags(&grid.levels[l], grid.side(l) as usize))
+struct PaddedLevel {
+    /// `side + 2`: the distance between rows of the padded copy.
+    stride: usize,
+    texels: Vec<u32>,
+    /// Indexed like the footprint's first texel.
+    occupied: Vec<bool>,
+}
+
+impl TracedGrid {
+    pub fn new(grid: &VoxelGrid) -> Self {
+        let levels = grid
+            .levels
+            .iter()
+            .enumerate()
+            .map(|(l, level)| {
+                let side = grid.side(l) as usize;
+                let texels = padded(level, side);
+                let occupied = footprint_flags(&texels, side + 2);
+                PaddedLevel {
+                    stride: side + 2,
+                    texels,
+                    occupied,
+                }
+            })
             .collect();
-        TracedGrid { grid, occupied }
+        TracedGrid { levels }
     }
 }
 
-/// Whether each interior footprint of a level holds a non-zero texel: the OR of the four
-/// rows of each (y, z) then of neighbours along x. Flags on the last row, column or slice
-/// (not footprint origins) are false.
+/// A copy of a level of `side³` texels inside a border of zeros one texel wide.
+fn padded(level: &[u32], side: usize) -> Vec<u32> {
+    let stride = side + 2;
+    let mut out = vec![0u32; stride.pow(3)];
+    out.par_chunks_mut(stride * stride)
+        .skip(1)
+        .take(side)
+        .enumerate()
+        .for_each(|(z, slab)| {
+            for (y, row) in slab.chunks_exact_mut(stride).skip(1).take(side).enumerate() {
+                let start = voxel_index(side as u32, 0, y as u32, z as u32);
+                row[1..=side].copy_from_slice(&level[start..start + side]);
+            }
+        });
+    out
+}
+
+/// Whether each footprint of a `side³` array holds a non-zero texel: the OR of the four rows
+/// of each (y, z), then of neighbours along x. Flags on the last row, column or slice (no
+/// footprint starts there) are false.
 fn footprint_flags(level: &[u32], side: usize) -> Vec<bool> {
     let mut flags = vec![false; level.len()];
-    if side < 2 {
-        return flags;
-    }
     flags
         .par_chunks_mut(side * side)
-        .take(side - 1)
+        .take(side.saturating_sub(1))
         .enumerate()
         .for_each(|(z, slab)| {
             for (y, out) in slab.chunks_exact_mut(side).take(side - 1).enumerate() {
@@ -74,16 +108,6 @@ fn footprint_flags(level: &[u32], side: usize) -> Vec<bool> {
             }
         });
     flags
-}
-
-/// Texel `(x, y, z)` of a level, packed; outside the level, transparent black. (The WGSL
-/// twin unpacks it here; the CPU unpacks after the empty-footprint test below.)
-#[inline(always)]
-fn texel(level: &[u32], side: i32, x: i32, y: i32, z: i32) -> u32 {
-    if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
-        return 0;
-    }
-    level[voxel_index(side as u32, x as u32, y as u32, z as u32)]
 }
 
 /// `(a·(256 - f) + b·f) >> shift` lane by lane, written `(256·a + (b - a)·f) >> shift`: the
@@ -107,9 +131,7 @@ fn two_rows(lanes: &[i32; 16], a: usize, b: usize) -> [i32; 8] {
 /// 4-lane lerp, which vectorize.
 #[inline(always)]
 pub fn sample_level(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
-    let grid = traced.grid;
-    let side = grid.side(level as usize) as i32;
-    let data = &grid.levels[level as usize];
+    let padded = &traced.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
     let q = [
         (p[0] >> level) - ONE / 2,
@@ -123,32 +145,19 @@ pub fn sample_level(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
         (q[2] & (ONE - 1)) >> 4,
     ];
     // The eight texels: the left and the right one of each (y, z) row, rows in the order
-    // (0, 0), (1, 0), (0, 1), (1, 1). Inside the level they are read directly (the same
-    // values `texel` returns; the WGSL twin checks each texel).
+    // (0, 0), (1, 0), (0, 1), (1, 1), from the padded copy (for a position inside the volume,
+    // `i` is in `-1..side`).
+    let s = padded.stride;
+    let base = (i[0] + 1) as usize + s * ((i[1] + 1) as usize + s * (i[2] + 1) as usize);
+    if !padded.occupied[base] {
+        return [0; 4];
+    }
+    let footprint = &padded.texels[base..base + s * s + s + 2];
     let mut left = [0u32; 4];
     let mut right = [0u32; 4];
-    if i.iter().all(|&c| c >= 0 && c + 1 < side) {
-        let s = side as usize;
-        let base = voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32);
-        if !traced.occupied[level as usize][base] {
-            return [0; 4];
-        }
-        let footprint = &data[base..base + s * s + s + 2];
-        for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
-            left[k] = footprint[row];
-            right[k] = footprint[row + 1];
-        }
-    } else {
-        for k in 0..4 {
-            let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-            left[k] = texel(data, side, i[0], i[1] + dy, i[2] + dz);
-            right[k] = texel(data, side, i[0] + 1, i[1] + dy, i[2] + dz);
-        }
-    }
-    // An empty footprint interpolates to exactly zero: skip the arithmetic (empty space is
-    // about half of all samples).
-    if (left[0] | left[1] | left[2] | left[3] | right[0] | right[1] | right[2] | right[3]) == 0 {
-        return [0; 4];
+    for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
+        left[k] = footprint[row];
+        right[k] = footprint[row + 1];
     }
     let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0], 0);
     let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1], 8);
@@ -158,7 +167,7 @@ pub fn sample_level(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
 
 /// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
 pub fn sample_grid(grid: &TracedGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
-    let last = grid.grid.levels.len() as i32 - 1;
+    let last = grid.levels.len() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
     let f = lv & 255;
@@ -264,6 +273,30 @@ pub fn trace_cone(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_padded_copy_has_every_texel_inside_a_zero_border() {
+        let side = 4usize;
+        let level: Vec<u32> = (1..=side.pow(3) as u32).collect();
+        let copy = padded(&level, side);
+        let stride = side + 2;
+        for z in 0..stride {
+            for y in 0..stride {
+                for x in 0..stride {
+                    let got = copy[voxel_index(stride as u32, x as u32, y as u32, z as u32)];
+                    let inside = (1..=side).contains(&x)
+                        && (1..=side).contains(&y)
+                        && (1..=side).contains(&z);
+                    let want = if inside {
+                        level[voxel_index(side as u32, x as u32 - 1, y as u32 - 1, z as u32 - 1)]
+                    } else {
+                        0
+                    };
+                    assert_eq!(got, want, "({x}, {y}, {z})");
+                }
+            }
+        }
+    }
 
     #[test]
     fn footprint_flags_are_the_or_of_the_eight_texels() {
