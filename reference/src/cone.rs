@@ -237,7 +237,7 @@ impl ConeSchedule {
 }
 
 /// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
-/// `max_distance` voxels (`Q12`). With `occlusion_only`, colour is not sampled (shadow cones).
+/// `max_distance` voxels (`Q12`). With `occlusion_only`, only alpha accumulates (shadow cones).
 pub fn trace_cone(
     grid: &TracedGrid,
     p: &FrameParams,
