@@ -7,7 +7,8 @@
 
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 
 use conetrace::bench::{stage_time, with_triangles};
 use conetrace::gpu::{GpuRenderer, Readback};
@@ -57,12 +58,18 @@ fn label(r: u32, (w, h): (u32, u32), t: usize) -> String {
     format!("{r}^3/{w}x{h}/{}tris", t.max(562))
 }
 
-fn cpu_stages(c: &mut Criterion) {
-    let mut group = c.benchmark_group("cpu");
+/// A benchmark group sized for a 2-core machine: 10 samples in about 3 s each.
+fn short_group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
+    let mut group = c.benchmark_group(name);
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(500));
+    group
+}
+
+fn cpu_stages(c: &mut Criterion) {
+    let mut group = short_group(c, "cpu");
     for (r, size, t) in cases() {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
@@ -102,11 +109,7 @@ fn gpu_stages(c: &mut Criterion) {
             return;
         }
     };
-    let mut group = c.benchmark_group("gpu");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(3))
-        .warm_up_time(Duration::from_millis(500));
+    let mut group = short_group(c, "gpu");
     for (r, size, t) in cases() {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
@@ -139,10 +142,7 @@ fn truth_samples(c: &mut Criterion) {
     scene.camera.height = 90;
     let tracer = PathTracer::new(&scene).unwrap();
     let settings = TruthSettings::default();
-    let mut group = c.benchmark_group("truth");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(3));
+    let mut group = short_group(c, "truth");
     group.throughput(criterion::Throughput::Elements(160 * 90));
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
