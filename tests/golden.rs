@@ -1,0 +1,102 @@
+//! The CPU reference's exact output, pinned: a hash of the image, every mip level and the
+//! G-buffer of each built-in scene (and the default scene voxelized conservatively). The
+//! differential tests pin the GPU to the CPU; this pins the CPU to itself, so that a change
+//! meant to be a pure speed-up cannot change a byte unnoticed.
+//!
+//! When a change is *meant* to alter the algorithm's output, update the hashes here (the
+//! failure prints the new ones) and say so in the commit. The hashes hold for x86-64 Linux,
+//! where CI runs: the host-side preparation uses the platform's `libm`.
+
+mod common;
+
+use common::small;
+use conetrace::reference::render;
+use conetrace::shared::{Settings, VoxelizeMode};
+
+/// 64-bit FNV-1a over a sequence of words.
+fn fnv(words: impl IntoIterator<Item = u32>) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for w in words {
+        for b in w.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// `(image, grid, G-buffer)` hashes of a scene at 32³, 160×90.
+fn hashes(scene: &str, voxelize: VoxelizeMode) -> [u64; 3] {
+    let settings = Settings {
+        resolution: 32,
+        voxelize,
+        ..Settings::default()
+    };
+    let frame = render(&small(scene, 160, 90, &settings));
+    let g = &frame.gbuffer;
+    let gbuffer = g
+        .depth
+        .iter()
+        .chain(&g.triangle)
+        .chain(&g.material)
+        .copied()
+        .chain(
+            g.position
+                .iter()
+                .chain(&g.normal)
+                .flatten()
+                .map(|&c| c as u32),
+        );
+    [
+        fnv(frame.image.iter().copied()),
+        fnv(frame.grid.levels.iter().flatten().copied()),
+        fnv(gbuffer),
+    ]
+}
+
+#[test]
+fn the_reference_output_is_unchanged() {
+    let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
+        (
+            "cornell",
+            VoxelizeMode::Surface,
+            [0xd1a03c58e21e6b14, 0x4db71147521a3c4f, 0x32c559b59a4c6c85],
+        ),
+        (
+            "cornell",
+            VoxelizeMode::Conservative,
+            [0xdc55952c77eb329c, 0x5168701ce2d640a1, 0x32c559b59a4c6c85],
+        ),
+        (
+            "glossy",
+            VoxelizeMode::Surface,
+            [0xa3ebef0a5dd431db, 0xfc0916027c60e5b8, 0x502291034c09ace9],
+        ),
+        (
+            "glass",
+            VoxelizeMode::Surface,
+            [0x902f889d11b69b53, 0xb333ef9898666b8d, 0x642d0472f18c5817],
+        ),
+        (
+            "emissive",
+            VoxelizeMode::Surface,
+            [0x59dc50a8081f128d, 0xd3f9741974a71376, 0xab0f03c3c90b27aa],
+        ),
+    ];
+    let mut changed = Vec::new();
+    for (scene, mode, want) in expected {
+        let got = hashes(scene, mode);
+        if got != want {
+            changed.push(format!(
+                "(\"{scene}\", VoxelizeMode::{mode:?}, [{:#x}, {:#x}, {:#x}]),",
+                got[0], got[1], got[2]
+            ));
+        }
+    }
+    assert!(
+        changed.is_empty(),
+        "the CPU reference's output changed (image, grid, G-buffer hashes); if that is \
+         intended, the new entries are:\n{}",
+        changed.join("\n")
+    );
+}
