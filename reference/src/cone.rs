@@ -251,6 +251,7 @@ pub fn trace_cone(
     let mut t = 0;
     let mut k = 0;
     while t < max_distance && acc[3] < OPAQUE {
+        // (The WGSL twin computes these integers as `scale_unit`, without 64-bit products.)
         let q = add3(origin, scale_wide(dir, t));
         if !in_volume(p, q) {
             break;

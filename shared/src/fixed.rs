@@ -275,6 +275,17 @@ pub fn scale_wide(v: [i32; 3], s: i32) -> [i32; 3] {
     ]
 }
 
+/// `v·t` for a vector with components in `-1.0..=1.0` (`Q12`, a unit vector) and any `Q12`
+/// scalar `t`: the same integers as [`scale_wide`] (its low 32 bits, wrapping alike), from
+/// two 32-bit products per component, since `t = 4096·(t >> 12) + (t & 4095)` splits
+/// `floor(v·t / 4096)` into `v·(t >> 12) + floor(v·(t & 4095) / 4096)`, and the second
+/// product is below 2^24. (The cone tracers' step positions: WGSL computes them so, having no
+/// 64-bit products; the CPU's `scale_wide` is one `i64` product and gives the same integers.)
+pub fn scale_unit(v: [i32; 3], t: i32) -> [i32; 3] {
+    let (whole, frac) = (t >> Q12_BITS, t & (ONE - 1));
+    v.map(|c| c.wrapping_mul(whole).wrapping_add((c * frac) >> Q12_BITS))
+}
+
 /// `a + b`, componentwise.
 pub fn add3(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
@@ -457,6 +468,22 @@ mod tests {
                         "({a} * {b}) >> {shift}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn scale_unit_is_scale_wide_for_unit_components() {
+        let s = samples();
+        for (i, &t) in s.iter().enumerate() {
+            let v = [
+                s[(i * 3 + 1) % s.len()],
+                s[(i * 5 + 2) % s.len()],
+                s[(i * 7 + 3) % s.len()],
+            ]
+            .map(|c| c.rem_euclid(2 * ONE + 1) - ONE);
+            for v in [v, [ONE, -ONE, 0], [-ONE, ONE, 1]] {
+                assert_eq!(scale_unit(v, t), scale_wide(v, t), "{v:?} * {t}");
             }
         }
     }

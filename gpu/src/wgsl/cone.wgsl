@@ -63,7 +63,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i3
     var acc = vec4<i32>(0);
     var t = 0;
     while (t < max_distance && acc.w < OPAQUE) {
-        let q = origin + scale_wide(dir, t);
+        let q = origin + scale_unit(dir, t);
         if (!in_volume(q)) {
             break;
         }

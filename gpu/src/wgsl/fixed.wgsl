@@ -188,6 +188,13 @@ fn scale_wide(v: vec3<i32>, s: i32) -> vec3<i32> {
     return vec3<i32>(mul_shr(v.x, s, Q12_BITS), mul_shr(v.y, s, Q12_BITS), mul_shr(v.z, s, Q12_BITS));
 }
 
+// v·t for components of v in -1.0..=1.0 (Q12): scale_wide's value from 32-bit products.
+fn scale_unit(v: vec3<i32>, t: i32) -> vec3<i32> {
+    let whole = t >> Q12_BITS;
+    let frac = t & (ONE - 1);
+    return v * whole + ((v * frac) >> vec3<u32>(Q12_BITS));
+}
+
 fn cross12(a: vec3<i32>, b: vec3<i32>) -> vec3<i32> {
     return vec3<i32>(
         (a.y * b.z - a.z * b.y) >> Q12_BITS,
