@@ -3,9 +3,15 @@
 //! or pixel and both values.
 
 use std::fmt;
+use std::path::{Path, PathBuf};
 
+use conetrace_gpu::{GpuError, GpuRenderer, Readback};
+use conetrace_reference::{render, Frame};
 use conetrace_shared::fixed::channel8;
 use conetrace_shared::frame::{GBuffer, VoxelGrid};
+use conetrace_shared::Prepared;
+
+use crate::write_png;
 
 /// The differences of one stage.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -213,4 +219,96 @@ pub fn difference_image(expected: &[u32], actual: &[u32]) -> Vec<u32> {
             d[0] | (d[1] << 8) | (d[2] << 16) | 0xff00_0000
         })
         .collect()
+}
+
+/// One frame rendered by the CPU reference and by the GPU port, every product compared.
+pub struct Verification {
+    /// The mismatching stages; empty when every byte agrees.
+    pub report: Report,
+    /// What was compared: each stage with its element count, in pipeline order.
+    pub compared: Vec<(String, usize)>,
+    pub cpu: Frame,
+    pub gpu_image: Vec<u32>,
+}
+
+/// Renders `prep` on both backends (the CPU in the current rayon pool) and compares every mip
+/// level of the voxel grid, every G-buffer field and the image.
+pub fn verify(prep: &Prepared, gpu: &GpuRenderer) -> Result<Verification, GpuError> {
+    let cpu = render(prep);
+    let out = gpu.render(
+        prep,
+        Readback {
+            grid: true,
+            gbuffer: true,
+        },
+    )?;
+    let (grid, gbuffer) = match (&out.grid, &out.gbuffer) {
+        (Some(g), Some(b)) => (g, b),
+        _ => unreachable!("a readback of the grid and the G-buffer returns both"),
+    };
+    let mut report = compare_grids(&cpu.grid, grid);
+    report.0.extend(compare_gbuffers(&cpu.gbuffer, gbuffer).0);
+    report
+        .0
+        .extend(compare_images(&cpu.image, &out.image, cpu.width).0);
+    let pixels = cpu.image.len();
+    let mut compared: Vec<(String, usize)> = cpu
+        .grid
+        .levels
+        .iter()
+        .enumerate()
+        .map(|(l, level)| (format!("voxels level {l}"), level.len()))
+        .collect();
+    for field in ["depth", "triangle", "position", "normal", "material"] {
+        compared.push((format!("G-buffer {field}"), pixels));
+    }
+    compared.push(("image".into(), pixels));
+    Ok(Verification {
+        report,
+        compared,
+        cpu,
+        gpu_image: out.image,
+    })
+}
+
+impl Verification {
+    /// One line per compared stage (`identical`, or how many differ and the first), then any
+    /// mismatch outside those stages (a differing length or level count).
+    pub fn lines(&self) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .compared
+            .iter()
+            .map(
+                |(stage, count)| match self.report.0.iter().find(|m| &m.stage == stage) {
+                    None => format!("{stage:<18} {count:>10}  identical"),
+                    Some(m) => format!(
+                        "{stage:<18} {count:>10}  {} differ; first at {}: CPU {}, GPU {}",
+                        m.count, m.location, m.expected, m.actual
+                    ),
+                },
+            )
+            .collect();
+        for m in &self.report.0 {
+            if !self.compared.iter().any(|(stage, _)| stage == &m.stage) {
+                out.push(m.to_string());
+            }
+        }
+        out
+    }
+
+    /// Writes `NAME-cpu.png`, `NAME-gpu.png` and `NAME-diff.png` (see [`difference_image`])
+    /// into `dir`; returns the path of the difference picture.
+    pub fn write_pictures(&self, dir: &Path, name: &str) -> anyhow::Result<PathBuf> {
+        let (w, h) = (self.cpu.width, self.cpu.height);
+        write_png(&dir.join(format!("{name}-cpu.png")), w, h, &self.cpu.image)?;
+        write_png(&dir.join(format!("{name}-gpu.png")), w, h, &self.gpu_image)?;
+        let diff = dir.join(format!("{name}-diff.png"));
+        write_png(
+            &diff,
+            w,
+            h,
+            &difference_image(&self.cpu.image, &self.gpu_image),
+        )?;
+        Ok(diff)
+    }
 }

@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use conetrace::bench::{
     bench_case, format_case, memory_copy_bandwidth, with_triangles, BenchReport,
 };
+use conetrace::compare::verify;
 use conetrace::gpu::{list_adapters, GpuError, GpuRenderer, Readback};
 use conetrace::reference::truth::{PathTracer, TruthImage, TruthSettings};
 use conetrace::reference::{self, voxel_view::voxel_view};
@@ -51,6 +52,16 @@ enum Command {
         /// Only these levels (default: all).
         #[arg(long, value_delimiter = ',')]
         levels: Vec<u32>,
+    },
+    /// Render on the CPU reference and on the GPU, and compare every voxel of every mip level,
+    /// the G-buffer and the image byte for byte; exits with an error when they differ.
+    /// (`--backend` is ignored: both always run, and a missing adapter is an error.)
+    Verify {
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Folder for the CPU, GPU and difference pictures when the images differ.
+        #[arg(long, default_value = "verify")]
+        out_dir: PathBuf,
     },
     /// List the built-in scenes.
     Scenes,
@@ -644,6 +655,32 @@ fn run(cli: Cli) -> Result<()> {
             for a in adapters {
                 println!("{a}");
             }
+        }
+        Command::Verify { frame, out_dir } => {
+            let pool = thread_pool(frame.threads)?;
+            let prepared = prepare_frame(&frame, None)?;
+            let gpu = GpuRenderer::new()?;
+            let p = &prepared.params;
+            println!(
+                "CPU reference against {}: {} at {}³, {}×{}",
+                gpu.context.adapter.name, frame.scene, p.resolution, p.width, p.height
+            );
+            let v = pool.install(|| verify(&prepared, &gpu))?;
+            for line in v.lines() {
+                println!("{line}");
+            }
+            if !v.report.is_match() {
+                if v.report.0.iter().any(|m| m.stage == "image") {
+                    let diff = v.write_pictures(&out_dir, &frame.scene.replace('/', "_"))?;
+                    println!("pictures: {} (and -cpu.png, -gpu.png)", diff.display());
+                }
+                bail!(
+                    "the GPU differs from the CPU reference in {} of {} stages",
+                    v.report.0.len(),
+                    v.compared.len()
+                );
+            }
+            println!("identical: every byte of every stage");
         }
         Command::Scenes => {
             for (name, about) in BUILTIN_SCENES {

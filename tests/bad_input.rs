@@ -300,4 +300,19 @@ fn no_adapter_is_explained() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("backend: CPU"), "{stderr}");
+    // `verify` needs both backends: no adapter is an error, not a CPU-only "success".
+    let out = Command::new(bin)
+        .args([
+            "verify", "--width", "16", "--height", "16", "--voxels", "16",
+        ])
+        .arg("--out-dir")
+        .arg(&dir)
+        .env("VK_ICD_FILENAMES", &no_driver)
+        .env("VK_DRIVER_FILES", &no_driver)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("no GPU adapter"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }

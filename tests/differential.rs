@@ -8,12 +8,11 @@ use std::sync::OnceLock;
 
 use common::small;
 use conetrace::compare::{
-    compare_gbuffers, compare_grids, compare_images, difference_image, Report,
+    compare_gbuffers, compare_grids, compare_images, difference_image, verify, Report, Verification,
 };
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::render;
 use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
-use conetrace::write_png;
 
 /// The GPU shared by every test of this file, or `None` when skipped on purpose.
 fn gpu() -> Option<&'static GpuRenderer> {
@@ -37,37 +36,13 @@ fn differential(name: &str, prep: &Prepared) -> Report {
     let Some(gpu) = gpu() else {
         return Report::default();
     };
-    let cpu = render(prep);
-    let out = gpu
-        .render(
-            prep,
-            Readback {
-                grid: true,
-                gbuffer: true,
-            },
-        )
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
-    let mut report = compare_grids(&cpu.grid, out.grid.as_ref().unwrap());
-    report
-        .0
-        .extend(compare_gbuffers(&cpu.gbuffer, out.gbuffer.as_ref().unwrap()).0);
-    let images = compare_images(&cpu.image, &out.image, cpu.width);
-    if !images.is_match() {
+    let v = verify(prep, gpu).unwrap_or_else(|e| panic!("{name}: {e}"));
+    if v.report.0.iter().any(|m| m.stage == "image") {
         let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("differential");
-        let (w, h) = (cpu.width, cpu.height);
-        write_png(&dir.join(format!("{name}-cpu.png")), w, h, &cpu.image).unwrap();
-        write_png(&dir.join(format!("{name}-gpu.png")), w, h, &out.image).unwrap();
-        write_png(
-            &dir.join(format!("{name}-diff.png")),
-            w,
-            h,
-            &difference_image(&cpu.image, &out.image),
-        )
-        .unwrap();
+        v.write_pictures(&dir, name).unwrap();
         eprintln!("{name}: pictures in {}", dir.display());
     }
-    report.0.extend(images.0);
-    report
+    v.report
 }
 
 fn assert_identical(name: &str, prep: &Prepared) {
@@ -208,6 +183,42 @@ fn cli_backends_write_identical_files() {
     }
 }
 
+/// `conetrace verify` lists every stage it compared and says they are identical.
+#[test]
+fn cli_verify_reports_every_stage() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = common::scratch_dir("cli-verify");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args([
+            "verify", "--scene", "glass", "--width", "64", "--height", "36",
+        ])
+        .args(["--voxels", "32", "--out-dir", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for level in 0..=5 {
+        assert!(
+            stdout.contains(&format!("voxels level {level} ")),
+            "{stdout}"
+        );
+    }
+    for stage in ["G-buffer depth", "G-buffer normal", "image"] {
+        let line = stdout.lines().find(|l| l.starts_with(stage)).unwrap_or("");
+        assert!(line.ends_with("identical"), "{stage}: {stdout}");
+    }
+    assert!(
+        stdout.contains("identical: every byte of every stage"),
+        "{stdout}"
+    );
+}
+
 /// The harness itself: one perturbed voxel or pixel is reported exactly.
 #[test]
 fn the_harness_reports_a_single_difference_exactly() {
@@ -255,6 +266,25 @@ fn the_harness_reports_a_single_difference_exactly() {
         ),
         (1, "G-buffer normal", "pixel (8, 1)")
     );
+
+    // What `conetrace verify` prints and writes for that image.
+    let pixels = cpu.image.len();
+    let v = Verification {
+        report: compare_images(&cpu.image, &image, 32),
+        compared: vec![("G-buffer depth".into(), pixels), ("image".into(), pixels)],
+        cpu,
+        gpu_image: image,
+    };
+    let lines = v.lines();
+    assert!(lines[0].ends_with("identical"), "{lines:?}");
+    assert!(
+        lines[1].starts_with("image") && lines[1].contains("1 differ; first at pixel (17, 3)"),
+        "{lines:?}"
+    );
+    let dir = common::scratch_dir("harness-pictures");
+    let diff = v.write_pictures(&dir, "one-pixel").unwrap();
+    assert!(diff.is_file() && dir.join("one-pixel-cpu.png").is_file());
+    assert!(dir.join("one-pixel-gpu.png").is_file());
 }
 
 mod soups {
