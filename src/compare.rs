@@ -121,6 +121,22 @@ fn compare_rgba(
     })
 }
 
+/// The stage name of mip level `l`.
+fn level_stage(l: usize) -> String {
+    format!("voxels level {l}")
+}
+
+/// The stage name of the final image.
+const IMAGE_STAGE: &str = "image";
+
+/// The G-buffer fields, in the order they are compared.
+const GBUFFER_FIELDS: [&str; 5] = ["depth", "triangle", "position", "normal", "material"];
+
+/// The stage name of a G-buffer field.
+fn gbuffer_stage(field: &str) -> String {
+    format!("G-buffer {field}")
+}
+
 /// Every mip level of two voxel grids.
 pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
     let mut out = Vec::new();
@@ -146,7 +162,7 @@ pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
                 i / (side * side)
             )
         };
-        out.extend(compare_rgba(&format!("voxels level {l}"), a, b, locate));
+        out.extend(compare_rgba(&level_stage(l), a, b, locate));
     }
     Report(out)
 }
@@ -155,45 +171,22 @@ pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
 pub fn compare_gbuffers(expected: &GBuffer, actual: &GBuffer) -> Report {
     let w = expected.width as usize;
     let locate = |i: usize| format!("pixel ({}, {})", i % w, i / w);
-    let mut out = Vec::new();
-    out.extend(compare_slices(
-        "G-buffer depth",
-        &expected.depth,
-        &actual.depth,
-        locate,
-    ));
-    out.extend(compare_slices(
-        "G-buffer triangle",
-        &expected.triangle,
-        &actual.triangle,
-        locate,
-    ));
-    out.extend(compare_slices(
-        "G-buffer position",
-        &expected.position,
-        &actual.position,
-        locate,
-    ));
-    out.extend(compare_slices(
-        "G-buffer normal",
-        &expected.normal,
-        &actual.normal,
-        locate,
-    ));
-    out.extend(compare_slices(
-        "G-buffer material",
-        &expected.material,
-        &actual.material,
-        locate,
-    ));
-    Report(out)
+    let [depth, triangle, position, normal, material] = GBUFFER_FIELDS.map(gbuffer_stage);
+    let out = [
+        compare_slices(&depth, &expected.depth, &actual.depth, locate),
+        compare_slices(&triangle, &expected.triangle, &actual.triangle, locate),
+        compare_slices(&position, &expected.position, &actual.position, locate),
+        compare_slices(&normal, &expected.normal, &actual.normal, locate),
+        compare_slices(&material, &expected.material, &actual.material, locate),
+    ];
+    Report(out.into_iter().flatten().collect())
 }
 
 /// Two images of `width` pixels per row.
 pub fn compare_images(expected: &[u32], actual: &[u32], width: u32) -> Report {
     let w = width as usize;
     Report(
-        compare_rgba("image", expected, actual, |i| {
+        compare_rgba(IMAGE_STAGE, expected, actual, |i| {
             format!("pixel ({}, {})", i % w, i / w)
         })
         .into_iter()
@@ -257,12 +250,10 @@ pub fn verify(prep: &Prepared, gpu: &GpuRenderer) -> Result<Verification, GpuErr
         .levels
         .iter()
         .enumerate()
-        .map(|(l, level)| (format!("voxels level {l}"), level.len()))
+        .map(|(l, level)| (level_stage(l), level.len()))
         .collect();
-    for field in ["depth", "triangle", "position", "normal", "material"] {
-        compared.push((format!("G-buffer {field}"), pixels));
-    }
-    compared.push(("image".into(), pixels));
+    compared.extend(GBUFFER_FIELDS.map(|f| (gbuffer_stage(f), pixels)));
+    compared.push((IMAGE_STAGE.into(), pixels));
     Ok(Verification {
         report,
         compared,
@@ -272,6 +263,11 @@ pub fn verify(prep: &Prepared, gpu: &GpuRenderer) -> Result<Verification, GpuErr
 }
 
 impl Verification {
+    /// Whether the final images differ (then [`Self::write_pictures`] has something to show).
+    pub fn images_differ(&self) -> bool {
+        self.report.0.iter().any(|m| m.stage == IMAGE_STAGE)
+    }
+
     /// One line per compared stage (`identical`, or how many differ and the first), then any
     /// mismatch outside those stages (a differing length or level count).
     pub fn lines(&self) -> Vec<String> {

@@ -670,7 +670,7 @@ fn run(cli: Cli) -> Result<()> {
                 println!("{line}");
             }
             if !v.report.is_match() {
-                if v.report.0.iter().any(|m| m.stage == "image") {
+                if v.images_differ() {
                     let diff = v.write_pictures(&out_dir, &frame.scene.replace('/', "_"))?;
                     println!("pictures: {} (and -cpu.png, -gpu.png)", diff.display());
                 }

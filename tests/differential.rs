@@ -37,7 +37,7 @@ fn differential(name: &str, prep: &Prepared) -> Report {
         return Report::default();
     };
     let v = verify(prep, gpu).unwrap_or_else(|e| panic!("{name}: {e}"));
-    if v.report.0.iter().any(|m| m.stage == "image") {
+    if v.images_differ() {
         let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("differential");
         v.write_pictures(&dir, name).unwrap();
         eprintln!("{name}: pictures in {}", dir.display());

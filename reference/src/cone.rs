@@ -16,16 +16,16 @@ use conetrace_shared::prepare::FrameParams;
 
 use rayon::prelude::*;
 
-use crate::grid::{voxel_index, VoxelGrid};
+use crate::grid::{four_rows, voxel_index, VoxelGrid};
 
 pub use conetrace_shared::fixed::OPAQUE;
 
 /// Premultiplied RGBA in `Q12`.
 pub type Rgba = [i32; 4];
 
-/// The 8-bit channels of packed RGBA8 values, four per value in order.
+/// The 8-bit channels of four packed RGBA8 values, in order.
 #[inline(always)]
-fn unpack<const N: usize, const C: usize>(v: [u32; N]) -> [i32; C] {
+fn unpack(v: [u32; 4]) -> [i32; 16] {
     std::array::from_fn(|k| ((v[k / 4] >> (8 * (k % 4))) & 0xff) as i32)
 }
 
@@ -96,11 +96,7 @@ fn footprint_flags(level: &[u32], side: usize) -> Vec<bool> {
         .enumerate()
         .for_each(|(z, slab)| {
             for (y, out) in slab.chunks_exact_mut(side).take(side - 1).enumerate() {
-                let row = |dy: usize, dz: usize| {
-                    let start = voxel_index(side as u32, 0, (y + dy) as u32, (z + dz) as u32);
-                    &level[start..start + side]
-                };
-                let (r0, r1, r2, r3) = (row(0, 0), row(1, 0), row(0, 1), row(1, 1));
+                let [r0, r1, r2, r3] = four_rows(level, side, y, z);
                 let column = |x: usize| r0[x] | r1[x] | r2[x] | r3[x];
                 for x in 0..side - 1 {
                     out[x] = (column(x) | column(x + 1)) != 0;

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::grid::voxel_index;
+use crate::grid::four_rows;
 
 /// One parent voxel from its eight children (any order).
 #[inline(always)]
@@ -37,13 +37,8 @@ pub fn build_mips(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
             .enumerate()
             .for_each(|(z, slab)| {
                 for (y, out) in slab.chunks_exact_mut(half).enumerate() {
-                    let row = |dy: usize, dz: usize| {
-                        let start =
-                            voxel_index(side as u32, 0, (2 * y + dy) as u32, (2 * z + dz) as u32);
-                        &child[start..start + side]
-                    };
                     let [r0, r1, r2, r3] =
-                        [row(0, 0), row(1, 0), row(0, 1), row(1, 1)].map(|r| r.chunks_exact(2));
+                        four_rows(child, side, 2 * y, 2 * z).map(|r| r.chunks_exact(2));
                     let pairs = r0.zip(r1).zip(r2.zip(r3));
                     for (v, ((a, b), (c, d))) in out.iter_mut().zip(pairs) {
                         *v = mip_voxel([a[0], a[1], b[0], b[1], c[0], c[1], d[0], d[1]]);

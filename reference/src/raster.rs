@@ -101,6 +101,7 @@ fn for_each_covered(
 /// (WGSL has no 64-bit atomics). An uncovered pixel keeps `u64::MAX`: depth `u32::MAX` and
 /// `NO_TRIANGLE`, as there.
 pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
+    const _: () = assert!(NO_TRIANGLE == u32::MAX, "an uncovered pixel's low word");
     let pixels = (p.width * p.height) as usize;
     let nearest: Vec<AtomicU64> = (0..pixels)
         .into_par_iter()
