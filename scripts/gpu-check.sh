@@ -14,7 +14,7 @@ cargo build --release --quiet
 ./target/release/conetrace adapters | tee "$log/adapters.txt"
 
 set +e
-CONETRACE_PROPTEST_CASES=${CONETRACE_PROPTEST_CASES:-64} \
+PROPTEST_CASES=${PROPTEST_CASES:-64} \
   cargo test --release --test differential -- --nocapture 2>&1 | tee "$log/differential.txt"
 tests=${PIPESTATUS[0]}
 set -e

@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 
 pub mod bench;
 pub mod compare;
+pub mod output;
 pub mod report;
 
 pub use conetrace_gpu as gpu;
@@ -15,20 +16,24 @@ pub use conetrace_reference as reference;
 pub use conetrace_shared as shared;
 
 use conetrace_shared::scene_file::load_scene_file;
-use conetrace_shared::{builtin_scene, Scene, SceneError, Settings, BUILTIN_SCENES};
+pub use conetrace_shared::scene_file::LoadedScene;
+use conetrace_shared::{builtin_scene, SceneError, BUILTIN_SCENES};
 
 /// A built-in scene by name, or a TOML scene file by path (anything ending in `.toml` or
-/// containing a path separator), with the file's `[settings]` if it has them.
-pub fn load_scene(name_or_path: &str) -> Result<(Scene, Option<Settings>), SceneError> {
+/// containing a path separator), with the file's `[settings]` and warnings if it has them.
+pub fn load_scene(name_or_path: &str) -> Result<LoadedScene, SceneError> {
     if let Some(scene) = builtin_scene(name_or_path) {
-        return Ok((scene, None));
+        return Ok(LoadedScene {
+            scene,
+            settings: None,
+            warnings: vec![],
+        });
     }
     if name_or_path.ends_with(".toml")
         || name_or_path.contains(std::path::MAIN_SEPARATOR)
         || name_or_path.contains('/')
     {
-        let loaded = load_scene_file(Path::new(name_or_path))?;
-        return Ok((loaded.scene, loaded.settings));
+        return load_scene_file(Path::new(name_or_path));
     }
     let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
     Err(SceneError::UnknownScene(
@@ -37,14 +42,10 @@ pub fn load_scene(name_or_path: &str) -> Result<(Scene, Option<Settings>), Scene
     ))
 }
 
-/// Writes row-major packed RGBA8 pixels (red in the low byte) as a PNG.
+/// Writes row-major packed RGBA8 pixels (red in the low byte) as a PNG, atomically.
 pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[u32]) -> Result<()> {
     let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.to_le_bytes()).collect();
     let img = image::RgbaImage::from_raw(width, height, bytes)
         .context("image buffer has the wrong size")?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    img.save(path)
-        .with_context(|| format!("writing {}", path.display()))
+    output::write_image(path, &img.into(), image::ImageFormat::Png)
 }

@@ -1,6 +1,6 @@
 //! The `conetrace` command line.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
@@ -11,11 +11,13 @@ use conetrace::bench::{
 };
 use conetrace::compare::verify;
 use conetrace::gpu::{list_adapters, GpuError, GpuRenderer, Readback};
+use conetrace::output::{check_dir, check_file, write_atomic};
 use conetrace::reference::truth::{PathTracer, TruthImage, TruthSettings};
 use conetrace::reference::{self, voxel_view::voxel_view};
 use conetrace::report::{
     export_scene, metrics, plot, read_truth, write_report, write_truth, Metrics,
 };
+use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Settings, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::{load_scene, write_png};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -32,9 +34,16 @@ struct Cli {
     command: Command,
 }
 
+/// Most worker threads `--threads` accepts: beyond this, threads cost more than they give on
+/// any machine this runs on, and thousands exhaust the process's stack space.
+const MAX_THREADS: u64 = 512;
+/// Most triangles `bench --triangles` pads a scene to (about 1 GB of kernel inputs).
+const MAX_BENCH_TRIANGLES: u64 = 4_000_000;
+
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene to a PNG.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Render {
         #[command(flatten)]
         frame: FrameArgs,
@@ -43,6 +52,7 @@ enum Command {
         out: PathBuf,
     },
     /// Pictures of the voxel grid, one per mip level, seen from the camera.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Voxels {
         #[command(flatten)]
         frame: FrameArgs,
@@ -52,10 +62,15 @@ enum Command {
         /// Only these levels (default: all).
         #[arg(long, value_delimiter = ',')]
         levels: Vec<u32>,
+        /// Also write level 0 as a NumPy array `a[z, y, x, c]` of RGBA8 (`c`: red, green,
+        /// blue, opacity), and print the volume's world-space minimum corner and size.
+        #[arg(long)]
+        npy: Option<PathBuf>,
     },
     /// Render on the CPU reference and on the GPU, and compare every voxel of every mip level,
     /// the G-buffer and the image byte for byte; exits with an error when they differ.
     /// (`--backend` is ignored: both always run, and a missing adapter is an error.)
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Verify {
         #[command(flatten)]
         frame: FrameArgs,
@@ -68,6 +83,7 @@ enum Command {
     /// List the Vulkan adapters wgpu finds, with their limits.
     Adapters,
     /// Path-trace the Monte Carlo ground truth: linear EXR plus a PNG with the VCT's gamma.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Truth {
         #[command(flatten)]
         frame: FrameArgs,
@@ -78,6 +94,7 @@ enum Command {
         out: PathBuf,
     },
     /// Render with VCT and compare with the truth: metrics and a report folder with index.html.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Compare {
         #[command(flatten)]
         frame: FrameArgs,
@@ -90,6 +107,7 @@ enum Command {
         out_dir: PathBuf,
     },
     /// VCT error against one truth image over voxel resolutions (table, JSON and plot).
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Sweep {
         #[command(flatten)]
         frame: FrameArgs,
@@ -113,6 +131,7 @@ enum Command {
         out: PathBuf,
     },
     /// Time every stage on the CPU and the GPU, several runs each; prints a table and writes JSON.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
     Bench {
         /// A built-in scene or a TOML scene file.
         #[arg(long, default_value = "cornell")]
@@ -123,9 +142,10 @@ enum Command {
         /// Image sizes, `WxH`.
         #[arg(long, value_delimiter = ',', default_value = "1280x720")]
         size: Vec<String>,
-        /// Pad the scene with a subdivided sphere to about this many triangles (repeatable).
-        #[arg(long, value_delimiter = ',')]
-        triangles: Vec<usize>,
+        /// Pad the scene with a subdivided sphere to about this many triangles (repeatable),
+        /// 1..=4000000.
+        #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=MAX_BENCH_TRIANGLES))]
+        triangles: Vec<u64>,
         /// Timed runs per backend and case (after one warm-up run), at least 1.
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
         runs: u32,
@@ -135,9 +155,9 @@ enum Command {
         /// Where to write the results as JSON.
         #[arg(long, default_value = "bench.json")]
         json: PathBuf,
-        /// Worker threads of the CPU reference (default: one per core).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads of the CPU reference, 1..=512 (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+        threads: Option<u64>,
     },
 }
 
@@ -202,9 +222,9 @@ struct FrameArgs {
     disable: Vec<Term>,
     #[arg(long, value_enum, default_value = "cpu")]
     backend: Backend,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Worker threads, 1..=512 (default: one per core).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    threads: Option<u64>,
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
@@ -259,12 +279,27 @@ fn disable_terms(settings: &mut Settings, terms: &[Term]) {
     }
 }
 
-/// The scene and settings of the frame arguments, with the command line's overrides.
+/// A scene by name or file with its warnings printed (unless `quiet`).
+fn load_scene_warn(
+    name: &str,
+    quiet: bool,
+) -> Result<(conetrace::shared::Scene, Option<Settings>)> {
+    let loaded = load_scene(name)?;
+    if !quiet {
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    Ok((loaded.scene, loaded.settings))
+}
+
+/// The scene and settings of the frame arguments, with the command line's overrides, checked
+/// (the cheap checks; `prepare` does the rest).
 fn frame_scene(
     args: &FrameArgs,
     default_size: Option<(u32, u32)>,
 ) -> Result<(conetrace::shared::Scene, Settings)> {
-    let (mut scene, file_settings) = load_scene(&args.scene)?;
+    let (mut scene, file_settings) = load_scene_warn(&args.scene, args.quiet)?;
     let mut settings = file_settings.unwrap_or_default();
     if let Some(path) = &args.settings {
         settings = conetrace::shared::scene_file::load_settings_file(path)?;
@@ -286,6 +321,8 @@ fn frame_scene(
         settings.voxelize = mode;
     }
     disable_terms(&mut settings, &args.disable);
+    settings.validate()?;
+    scene.validate()?;
     Ok((scene, settings))
 }
 
@@ -353,29 +390,16 @@ fn render_vct(
     })
 }
 
-/// The truth from a file (checked against the image size) or rendered now.
+/// The truth from a file read earlier (see [`read_truth_for`]) or rendered now.
 fn load_or_render_truth(
     scene: &conetrace::shared::Scene,
     settings: &Settings,
-    file: &Option<PathBuf>,
+    file: Option<TruthImage>,
     args: &TruthArgs,
     quiet: bool,
 ) -> Result<TruthImage> {
     match file {
-        Some(path) => {
-            let truth = read_truth(path)?;
-            if (truth.width, truth.height) != (scene.camera.width, scene.camera.height) {
-                bail!(
-                    "{} is {}x{}, but the VCT image is {}x{}: pass the same --width and --height",
-                    path.display(),
-                    truth.width,
-                    truth.height,
-                    scene.camera.width,
-                    scene.camera.height
-                );
-            }
-            Ok(truth)
-        }
+        Some(truth) => Ok(truth),
         None => render_truth_cli(scene, settings, args, quiet),
     }
 }
@@ -442,15 +466,28 @@ fn today() -> String {
     format!("{y:04}-{m:02}-{d:02}")
 }
 
-fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+fn thread_pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        if n == 0 {
-            bail!("--threads must be at least 1");
-        }
-        b = b.num_threads(n);
+        b = b.num_threads(n as usize);
     }
     b.build().context("starting the worker threads")
+}
+
+/// Reads a truth EXR for `--truth`, checked against the image size, before any rendering.
+fn read_truth_for(path: &Path, scene: &conetrace::shared::Scene) -> Result<TruthImage> {
+    let truth = read_truth(path)?;
+    if (truth.width, truth.height) != (scene.camera.width, scene.camera.height) {
+        bail!(
+            "{} is {}x{}, but the VCT image is {}x{}: pass the same --width and --height",
+            path.display(),
+            truth.width,
+            truth.height,
+            scene.camera.width,
+            scene.camera.height
+        );
+    }
+    Ok(truth)
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -465,17 +502,30 @@ fn run(cli: Cli) -> Result<()> {
             json,
             threads,
         } => {
-            let pool = thread_pool(threads)?;
-            let gpu = choose_backend(backend, false)?;
+            // Everything the matrix needs is checked before the first allocation.
+            check_file(&json, &["json"], "--json")?;
             let sizes = size
                 .iter()
                 .map(|s| parse_size(s))
                 .collect::<Result<Vec<_>>>()?;
-            let (base, file_settings) = load_scene(&scene)?;
+            for &r in &voxels {
+                validate_resolution(r).context("--voxels")?;
+            }
+            let (base, file_settings) = load_scene_warn(&scene, false)?;
+            for &(w, h) in &sizes {
+                let mut s = base.clone();
+                s.camera.width = w;
+                s.camera.height = h;
+                s.camera
+                    .validate()
+                    .with_context(|| format!("--size {w}x{h}"))?;
+            }
+            let pool = thread_pool(threads)?;
+            let gpu = choose_backend(backend, false)?;
             let counts: Vec<Option<usize>> = if triangles.is_empty() {
                 vec![None]
             } else {
-                triangles.into_iter().map(Some).collect()
+                triangles.into_iter().map(|n| Some(n as usize)).collect()
             };
             let cases = voxels.len() * sizes.len() * counts.len();
             let runs = runs as usize;
@@ -525,12 +575,14 @@ fn run(cli: Cli) -> Result<()> {
                 report.memory_copy_bytes_per_s / 1e9,
                 report.cpu_threads
             );
-            std::fs::write(&json, serde_json::to_string_pretty(&report)?)
-                .with_context(|| format!("writing {}", json.display()))?;
+            write_atomic(&json, serde_json::to_string_pretty(&report)?.as_bytes())?;
             println!("wrote {}", json.display());
         }
         Command::Truth { frame, truth, out } => {
+            check_file(&out, &["exr"], "--out")?;
             let (scene, settings) = frame_scene(&frame, None)?;
+            // The deep checks (volume, degenerate-only scenes) before the long render.
+            prepare(&scene, &settings)?;
             let pool = thread_pool(frame.threads)?;
             let image =
                 pool.install(|| render_truth_cli(&scene, &settings, &truth, frame.quiet))?;
@@ -550,18 +602,23 @@ fn run(cli: Cli) -> Result<()> {
             truth_file,
             out_dir,
         } => {
+            check_dir(&out_dir, "--out-dir")?;
             let (scene, settings) = frame_scene(&frame, None)?;
-            // The truth first, so that a bad truth file fails before any rendering.
+            check_metric_size(scene.camera.width, scene.camera.height)?;
+            prepare(&scene, &settings)?;
+            let file = truth_file
+                .as_deref()
+                .map(|p| read_truth_for(p, &scene))
+                .transpose()?;
             let pool = thread_pool(frame.threads)?;
-            let image = pool.install(|| {
-                load_or_render_truth(&scene, &settings, &truth_file, &truth, frame.quiet)
-            })?;
+            let image = pool
+                .install(|| load_or_render_truth(&scene, &settings, file, &truth, frame.quiet))?;
             let vct = render_vct(&scene, &settings, &frame)?;
-            let m = metrics(&vct, &image, settings.gamma);
+            let m = metrics(&vct, &image, settings.gamma)?;
             print_metrics(&m);
             let notes = format!(
                 "Scene <code>{}</code>, {}³ voxels ({:?}), {}×{}; truth with {} bounces.",
-                scene.name,
+                conetrace::report::escape_html(&scene.name),
                 settings.resolution,
                 settings.voxelize,
                 scene.camera.width,
@@ -586,13 +643,26 @@ fn run(cli: Cli) -> Result<()> {
             resolutions,
             out_dir,
         } => {
+            check_dir(&out_dir, "--out-dir")?;
             let (scene, settings) = frame_scene(&frame, Some((320, 180)))?;
+            check_metric_size(scene.camera.width, scene.camera.height)?;
+            for &r in &resolutions {
+                validate_resolution(r).context("--resolutions")?;
+                prepare(
+                    &scene,
+                    &Settings {
+                        resolution: r,
+                        ..settings.clone()
+                    },
+                )?;
+            }
+            let file = truth_file
+                .as_deref()
+                .map(|p| read_truth_for(p, &scene))
+                .transpose()?;
             let pool = thread_pool(frame.threads)?;
-            let image = pool.install(|| {
-                load_or_render_truth(&scene, &settings, &truth_file, &truth, frame.quiet)
-            })?;
-            std::fs::create_dir_all(&out_dir)
-                .with_context(|| format!("creating {}", out_dir.display()))?;
+            let image = pool
+                .install(|| load_or_render_truth(&scene, &settings, file, &truth, frame.quiet))?;
             write_truth(&out_dir.join("truth.exr"), &image, settings.gamma)?;
             println!("| voxels | RMSE | relative MSE | PSNR dB | SSIM | brightness VCT/truth |\n|---:|---:|---:|---:|---:|---:|");
             let mut rows = Vec::new();
@@ -608,7 +678,7 @@ fn run(cli: Cli) -> Result<()> {
                     scene.camera.height,
                     &vct,
                 )?;
-                let m = metrics(&vct, &image, settings.gamma);
+                let m = metrics(&vct, &image, settings.gamma)?;
                 println!(
                     "| {r} | {:.4} | {:.4} | {:.2} | {:.4} | {:.3} |",
                     m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio
@@ -636,14 +706,17 @@ fn run(cli: Cli) -> Result<()> {
                 .iter()
                 .map(|(r, m)| serde_json::json!({ "voxels": r, "metrics": m }))
                 .collect();
-            std::fs::write(
-                out_dir.join("sweep.json"),
-                serde_json::to_string_pretty(&json)?,
+            write_atomic(
+                &out_dir.join("sweep.json"),
+                serde_json::to_string_pretty(&json)?.as_bytes(),
             )?;
             println!("wrote {} (blue: RMSE; orange: brightness ratio, scaled to meet RMSE at the first resolution)", out_dir.join("plot.png").display());
         }
         Command::Export { scene, out } => {
-            let (scene, _) = load_scene(&scene)?;
+            check_dir(&out, "--out")?;
+            let (scene, settings) = load_scene_warn(&scene, false)?;
+            // Exactly what `render` would accept: the same scene, settings and volume checks.
+            prepare(&scene, &settings.unwrap_or_default())?;
             export_scene(&scene, &out)?;
             println!("wrote {}", out.display());
         }
@@ -657,9 +730,12 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Verify { frame, out_dir } => {
+            check_dir(&out_dir, "--out-dir")?;
             let pool = thread_pool(frame.threads)?;
             let prepared = prepare_frame(&frame, None)?;
             let gpu = GpuRenderer::new()?;
+            // The adapter's limits before the CPU reference spends its time and memory.
+            gpu.check(&prepared)?;
             let p = &prepared.params;
             println!(
                 "CPU reference against {}: {} at {}³, {}×{}",
@@ -688,6 +764,7 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Render { frame, out } => {
+            check_file(&out, &["png"], "--out")?;
             let pool = thread_pool(frame.threads)?;
             let prepared = prepare_frame(&frame, None)?;
             let (image, timings) = match choose_backend(frame.backend, frame.quiet)? {
@@ -710,20 +787,38 @@ fn run(cli: Cli) -> Result<()> {
             frame,
             out_dir,
             levels,
+            npy,
         } => {
+            check_dir(&out_dir, "--out-dir")?;
+            if let Some(path) = &npy {
+                check_file(path, &["npy"], "--npy")?;
+            }
             let pool = thread_pool(frame.threads)?;
             let prepared = prepare_frame(&frame, Some((640, 360)))?;
+            let count = prepared.params.levels;
+            if let Some(&level) = levels.iter().find(|&&l| l >= count) {
+                bail!(
+                    "--levels: level {level} does not exist: the grid has levels 0..={}",
+                    count - 1
+                );
+            }
             let mut timings = Vec::new();
             let grid = pool.install(|| reference::build_grid(&prepared, &mut timings));
-            let all: Vec<u32> = (0..grid.levels.len() as u32).collect();
+            if let Some(path) = &npy {
+                write_atomic(path, &voxels_npy(&grid)?)?;
+                let v = &prepared.volume;
+                println!(
+                    "wrote {}: {n}³ voxels, a[z, y, x, c] RGBA8; volume min corner {:?}, size {} (voxel {})",
+                    path.display(),
+                    v.min_corner().to_array(),
+                    v.size,
+                    v.voxel_size(),
+                    n = grid.resolution,
+                );
+            }
+            let all: Vec<u32> = (0..count).collect();
             let levels = if levels.is_empty() { all } else { levels };
             for level in levels {
-                if level as usize >= grid.levels.len() {
-                    bail!(
-                        "level {level} does not exist: the grid has levels 0..={}",
-                        grid.levels.len() - 1
-                    );
-                }
                 let t = Instant::now();
                 let pixels = pool.install(|| voxel_view(&prepared, &grid, level));
                 let path = out_dir.join(format!("level{level}.png"));
@@ -747,6 +842,33 @@ fn run(cli: Cli) -> Result<()> {
                 print_timings(&timings);
             }
         }
+    }
+    Ok(())
+}
+
+/// Level 0 of the grid as a `.npy` file: shape `(N, N, N, 4)`, `u8`, C order, so `a[z, y, x]`
+/// is the voxel at `x + N·(y + N·z)`, the grid's own layout.
+fn voxels_npy(grid: &reference::VoxelGrid) -> Result<Vec<u8>> {
+    use npyz::WriterBuilder;
+    let n = grid.resolution as u64;
+    let mut bytes = Vec::new();
+    let mut writer = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&[n, n, n, 4])
+        .writer(&mut bytes)
+        .begin_nd()?;
+    writer.extend(grid.levels[0].iter().flat_map(|v| v.to_le_bytes()))?;
+    writer.finish()?;
+    Ok(bytes)
+}
+
+/// The metrics need images of at least SSIM's window; said before any rendering.
+fn check_metric_size(width: u32, height: u32) -> Result<()> {
+    let min = conetrace::report::MIN_METRIC_SIDE;
+    if width < min || height < min {
+        bail!(
+            "comparing needs images of at least {min}×{min} pixels (the SSIM window), got {width}×{height}"
+        );
     }
     Ok(())
 }

@@ -8,7 +8,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use serde::Serialize;
 
 use conetrace_reference::truth::{display_rgba8, TruthImage};
@@ -16,7 +16,11 @@ use conetrace_shared::fixed::channel8;
 use conetrace_shared::prepare::specular_exponent;
 use conetrace_shared::Scene;
 
+use crate::output::{write_atomic, write_image};
 use crate::write_png;
+
+/// Smallest image side the metrics accept: one SSIM window.
+pub const MIN_METRIC_SIDE: u32 = 8;
 
 /// Errors of one VCT image against the truth.
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -74,8 +78,23 @@ fn ssim(a: &[f64], b: &[f64], width: usize, height: usize) -> f64 {
     total / windows.max(1) as f64
 }
 
-/// Metrics of a VCT display image against the truth.
-pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Metrics {
+/// Metrics of a VCT display image against the truth; an error, never a NaN, when they cannot
+/// be computed (images under [`MIN_METRIC_SIDE`], a truth that is black everywhere).
+pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Result<Metrics> {
+    if truth.width < MIN_METRIC_SIDE || truth.height < MIN_METRIC_SIDE {
+        bail!(
+            "comparing needs images of at least {MIN_METRIC_SIDE}×{MIN_METRIC_SIDE} pixels, got {}×{}",
+            truth.width,
+            truth.height
+        );
+    }
+    if vct.len() != truth.pixels.len() {
+        bail!(
+            "the VCT image has {} pixels, the truth {}",
+            vct.len(),
+            truth.pixels.len()
+        );
+    }
     let v = decode_display(vct, gamma);
     let t: Vec<[f32; 3]> = truth
         .pixels
@@ -101,7 +120,10 @@ pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Metrics {
         v.iter().map(|&p| luminance(p)).sum::<f64>(),
         t.iter().map(|&p| luminance(p)).sum::<f64>(),
     );
-    Metrics {
+    if lt <= 0.0 {
+        bail!("the truth is black everywhere: the brightness ratio is undefined");
+    }
+    let m = Metrics {
         rmse: mse.sqrt(),
         rel_mse: rel / n,
         psnr_db: 10.0 * (1.0 / mse.max(1e-12)).log10(),
@@ -111,8 +133,13 @@ pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Metrics {
             truth.width as usize,
             truth.height as usize,
         ),
-        brightness_ratio: lv / lt.max(1e-12),
+        brightness_ratio: lv / lt,
+    };
+    let all = [m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio];
+    if !all.iter().all(|v| v.is_finite()) {
+        bail!("a metric is not finite: {m:?}");
     }
+    Ok(m)
 }
 
 /// A perceptually ordered ramp black → purple → orange → yellow → white, for `x` in `0..=1`.
@@ -157,11 +184,7 @@ pub fn write_truth(exr: &Path, truth: &TruthImage, gamma: f32) -> Result<std::pa
     let data: Vec<f32> = truth.pixels.iter().flatten().copied().collect();
     let img = image::Rgb32FImage::from_raw(truth.width, truth.height, data)
         .context("truth image size")?;
-    if let Some(dir) = exr.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    img.save(exr)
-        .with_context(|| format!("writing {}", exr.display()))?;
+    write_image(exr, &img.into(), image::ImageFormat::OpenExr)?;
     let png = exr.with_extension("png");
     write_png(
         &png,
@@ -172,17 +195,64 @@ pub fn write_truth(exr: &Path, truth: &TruthImage, gamma: f32) -> Result<std::pa
     Ok(png)
 }
 
-/// Reads a linear EXR written by [`write_truth`] (or any RGB EXR).
+/// Reads a linear EXR written by [`write_truth`] (or any RGB EXR): a file that is not an
+/// OpenEXR image (a PNG is display-encoded, not radiance), one larger than the rasterizer's
+/// 2048² or one with a negative, NaN or infinite pixel is an error naming the file.
 pub fn read_truth(path: &Path) -> Result<TruthImage> {
-    let img = image::open(path)
+    use conetrace_shared::input::{limits, read_capped};
+    use conetrace_shared::scene::MAX_IMAGE_SIDE;
+    let bytes = read_capped(path, limits::EXR, "an EXR image")?;
+    let format = image::guess_format(&bytes).ok();
+    if format != Some(image::ImageFormat::OpenExr) {
+        bail!(
+            "{}: not an OpenEXR image ({}): the truth must be linear radiance, as `conetrace truth` writes it",
+            path.display(),
+            match format {
+                Some(f) => format!("it is {f:?}"),
+                None => "unknown format".into(),
+            }
+        );
+    }
+    let mut reader =
+        image::ImageReader::with_format(std::io::Cursor::new(&bytes), image::ImageFormat::OpenExr);
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(256 << 20);
+    reader.limits(limits);
+    // The EXR decoder is a dependency: a panic on a malformed file becomes an error too.
+    let decoded = std::panic::catch_unwind(move || reader.decode())
+        .map_err(|_| anyhow::anyhow!("{}: the EXR decoder failed on this file", path.display()))?
         .with_context(|| format!("reading {}", path.display()))?
         .to_rgb32f();
+    let (width, height) = decoded.dimensions();
+    let pixels: Vec<[f32; 3]> = decoded.pixels().map(|p| p.0).collect();
+    if let Some(i) = pixels
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite() && *c >= 0.0))
+    {
+        bail!(
+            "{}: pixel ({}, {}) is {:?}: radiance must be finite and non-negative",
+            path.display(),
+            i as u32 % width,
+            i as u32 / width,
+            pixels[i]
+        );
+    }
     Ok(TruthImage {
-        width: img.width(),
-        height: img.height(),
-        pixels: img.pixels().map(|p| p.0).collect(),
+        width,
+        height,
+        pixels,
         spp: 0,
     })
+}
+
+/// `&`, `<`, `>` and `"` as HTML entities, for text from the user (a scene's name).
+pub fn escape_html(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The report folder: `vct.png`, `truth.png`, `error.png` and an `index.html` with the numbers.
@@ -201,6 +271,7 @@ pub fn write_report(
     write_png(&dir.join("truth.png"), w, h, &display_rgba8(truth, gamma))?;
     let (heat, scale) = heatmap(vct, truth, gamma);
     write_png(&dir.join("error.png"), w, h, &heat)?;
+    let title = escape_html(title);
     let mut html = String::new();
     let _ = write!(
         html,
@@ -226,8 +297,7 @@ img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{borde
         ssim = m.ssim,
         bright = m.brightness_ratio,
     );
-    std::fs::write(dir.join("index.html"), html)
-        .with_context(|| format!("writing {}", dir.join("index.html").display()))
+    write_atomic(&dir.join("index.html"), html.as_bytes())
 }
 
 /// Writes the scene as `scene.obj` + `scene.mtl` + `camera.json` in world units.
@@ -314,11 +384,11 @@ pub fn export_scene(scene: &Scene, dir: &Path) -> Result<()> {
             })
             .collect(),
     };
-    std::fs::write(dir.join("scene.obj"), obj)?;
-    std::fs::write(dir.join("scene.mtl"), mtl)?;
-    std::fs::write(
-        dir.join("camera.json"),
-        serde_json::to_string_pretty(&camera)?,
+    write_atomic(&dir.join("scene.obj"), obj.as_bytes())?;
+    write_atomic(&dir.join("scene.mtl"), mtl.as_bytes())?;
+    write_atomic(
+        &dir.join("camera.json"),
+        serde_json::to_string_pretty(&camera)?.as_bytes(),
     )?;
     Ok(())
 }

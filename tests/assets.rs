@@ -37,7 +37,7 @@ fn scene_file(test: &str, object: &str) -> String {
 fn mcguire_cornell_box_loads_with_its_materials() {
     let obj = assets().join("cornellbox_mcguire/CornellBox-Original.obj");
     let path = scene_file("mcguire", &format!("obj = {:?}", obj.to_str().unwrap()));
-    let (scene, _) = load_scene(&path).unwrap();
+    let scene = load_scene(&path).unwrap().scene;
     assert_eq!(scene.triangle_count(), 36);
     // The light's `Ke 1 1 1` becomes emission; the walls keep their `Kd`.
     assert!(scene.materials.iter().any(|m| m.emissivity == 1.0));
@@ -74,7 +74,7 @@ fn missing_mtl_is_named_unless_the_material_is_given() {
             obj.to_str().unwrap()
         ),
     );
-    let (scene, _) = load_scene(&path).unwrap();
+    let scene = load_scene(&path).unwrap().scene;
     assert_eq!(scene.triangle_count(), 224);
 }
 
@@ -91,7 +91,7 @@ fn meshes_without_normals_get_computed_ones() {
             "no-normals",
             &format!("obj = {:?}\nmaterial = {{}}", obj.to_str().unwrap()),
         );
-        let (scene, _) = load_scene(&path).unwrap();
+        let scene = load_scene(&path).unwrap().scene;
         scene.validate().unwrap();
         let prep = prepare(
             &scene,

@@ -20,8 +20,8 @@ fn load(test: &str, files: &[(&str, &str)]) -> Result<conetrace::shared::Prepare
         std::fs::write(dir.join(name), text).unwrap();
     }
     let path = dir.join("scene.toml");
-    let (scene, settings) = load_scene(path.to_str().unwrap()).map_err(|e| e.to_string())?;
-    prepare(&scene, &settings.unwrap_or_default()).map_err(|e| e.to_string())
+    let loaded = load_scene(path.to_str().unwrap()).map_err(|e| e.to_string())?;
+    prepare(&loaded.scene, &loaded.settings.unwrap_or_default()).map_err(|e| e.to_string())
 }
 
 fn scene_with_obj(extra: &str) -> String {
@@ -64,7 +64,7 @@ fn malformed_obj_names_file_and_line() {
             "bad-obj",
             &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
         ),
-        &["mesh.obj", "line 3", "v 0 one 0"],
+        &["mesh.obj", "line 3", "`one` is not a number"],
     );
 }
 
@@ -126,7 +126,7 @@ fn non_finite_vertices_are_rejected() {
             "nan",
             &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
         ),
-        &["vertex 0", "not finite"],
+        &["mesh.obj", "line 1", "not finite"],
     );
     let obj = "v inf 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
     expect_error(
@@ -134,7 +134,7 @@ fn non_finite_vertices_are_rejected() {
             "inf",
             &[("scene.toml", &scene_with_obj("")), ("mesh.obj", obj)],
         ),
-        &["vertex 0", "not finite"],
+        &["mesh.obj", "line 1", "not finite"],
     );
 }
 
@@ -315,4 +315,102 @@ fn no_adapter_is_explained() {
     assert!(!out.status.success());
     assert!(stderr.contains("no GPU adapter"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// A scene of one cube at `scale`, seen from `distance` cube edges away, voxelized at 16³.
+fn scaled_cube(
+    test: &str,
+    scale: &str,
+    eye_z: &str,
+) -> Result<conetrace::shared::Prepared, String> {
+    let text = format!(
+        "[camera]\neye = [0.0, 0.0, {eye_z}]\ntarget = [0.0, 0.0, 0.0]\nwidth = 16\nheight = 16\n\
+         [[objects]]\nshape = \"cube\"\nscale = {scale}\n[settings]\nresolution = 16\n"
+    );
+    load(test, &[("scene.toml", &text)])
+}
+
+/// A micrometre or 1e20 units across, the same cube voxelizes to the same voxels; a scene
+/// whose bounds overflow `f32` is an error saying so, not a blamed `[volume]`.
+#[test]
+fn extreme_scales_voxelize_like_unit_scale() {
+    let occupied = |prep: conetrace::shared::Prepared| {
+        conetrace::reference::inject::coverage_pass(&prep)
+            .count
+            .iter()
+            .filter(|&&c| c > 0)
+            .count()
+    };
+    let unit = occupied(scaled_cube("unit", "1.0", "3.0").unwrap());
+    assert!(unit > 0);
+    for (scale, eye) in [("1e-6", "3e-6"), ("1e20", "3e20"), ("1e30", "3e30")] {
+        let prep = scaled_cube(&format!("scale-{scale}"), scale, eye).unwrap();
+        assert_eq!(prep.stats.degenerate_triangles, 0, "scale {scale}");
+        assert_eq!(occupied(prep), unit, "scale {scale}");
+    }
+    let text = format!(
+        "{CAMERA}[[objects]]\nshape = \"cube\"\ntranslate = [3e38, 0, 0]\n\
+         [[objects]]\nshape = \"cube\"\ntranslate = [-3e38, 0, 0]\n"
+    );
+    expect_error(load("huge", &[("scene.toml", &text)]), &["too large"]);
+}
+
+/// The README's own `[volume]` example table works, and a bad one names its field.
+#[test]
+fn a_volume_table_is_used() {
+    let text = format!(
+        "{CAMERA}[volume]\ncenter = [0.0, 0.0, 0.0]\nsize = 4.0\n[[objects]]\nshape = \"cube\"\n"
+    );
+    let prep = load("volume", &[("scene.toml", &text)]).unwrap();
+    assert_eq!(prep.volume.size, 4.0);
+    assert_eq!(prep.volume.resolution, 64);
+    let bad = text.replace("size = 4.0", "size = -4.0");
+    expect_error(
+        load("volume-bad", &[("scene.toml", &bad)]),
+        &["scene.toml", "`size`"],
+    );
+}
+
+/// `voxels --npy` writes level 0 as a `(N, N, N, 4)` u8 array in the grid's own order.
+#[test]
+fn voxels_npy_is_the_level_zero_grid() {
+    let dir = scratch_dir("npy");
+    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args([
+            "voxels", "--voxels", "16", "--levels", "0", "--npy", "g.npy", "--quiet",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("min corner") && stdout.contains("size"),
+        "{stdout}"
+    );
+    let bytes = std::fs::read(dir.join("g.npy")).unwrap();
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    assert_eq!(npy.shape(), &[16, 16, 16, 4]);
+    let data: Vec<u8> = npy.into_vec().unwrap();
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.width = 640;
+    scene.camera.height = 360;
+    let prep = prepare(
+        &scene,
+        &Settings {
+            resolution: 16,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let grid = conetrace::reference::build_grid(&prep, &mut Vec::new());
+    let expected: Vec<u8> = grid.levels[0]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    assert_eq!(data, expected);
 }

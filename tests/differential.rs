@@ -400,9 +400,9 @@ mod soups {
         }
     }
 
-    /// Cases per run: 24, or `CONETRACE_PROPTEST_CASES`.
+    /// Cases per run: 24 (each renders on both backends), or `PROPTEST_CASES` when set.
     fn case_count() -> u32 {
-        std::env::var("CONETRACE_PROPTEST_CASES")
+        std::env::var("PROPTEST_CASES")
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(24)

@@ -322,7 +322,7 @@ fn every_builtin_scene_has_a_truth_and_metrics() {
             )
             .unwrap(),
         );
-        let m = metrics(&vct.image, &truth, 2.2);
+        let m = metrics(&vct.image, &truth, 2.2).unwrap();
         assert!(
             m.rmse.is_finite() && m.psnr_db.is_finite() && (-1.0..=1.0).contains(&m.ssim),
             "{name}: {m:?}"

@@ -89,7 +89,7 @@ mod tests {
                     x ^= x >> 17;
                     x ^= x << 5;
                     // A third of the triangles have no rows.
-                    if x % 3 == 0 {
+                    if x.is_multiple_of(3) {
                         0
                     } else {
                         x % 9

@@ -89,6 +89,25 @@ pub struct GpuFrame {
     pub buffer_bytes: u64,
 }
 
+/// The buffers and dispatches of one frame, before anything exists on the device.
+struct Plan {
+    voxels: u64,
+    pixels: u64,
+    level_offsets: Vec<u32>,
+    grid_words: u64,
+    params_words: Vec<u32>,
+    vtri_words: Vec<u32>,
+    rtri_words: Vec<u32>,
+    material_words: Vec<u32>,
+    light_words: Vec<u32>,
+    voxel_table: JobTable,
+    raster_table: JobTable,
+    voxel_jobs: (u32, u32),
+    voxel_each: (u32, u32),
+    raster_jobs: (u32, u32),
+    pixel_each: (u32, u32),
+}
+
 /// The compiled pipelines on one device.
 pub struct GpuRenderer {
     pub context: GpuContext,
@@ -220,12 +239,11 @@ impl GpuRenderer {
         Ok((x as u32, y as u32))
     }
 
-    /// Renders a prepared frame.
-    pub fn render(&self, prep: &Prepared, readback: Readback) -> Result<GpuFrame, GpuError> {
+    /// What a frame needs: every buffer's contents or size and every dispatch's workgroups,
+    /// checked against the adapter's limits before anything is made on the device.
+    fn plan(&self, prep: &Prepared) -> Result<Plan, GpuError> {
         let ctx = &self.context;
-        let device = &ctx.device;
         let p = &prep.params;
-        let start = Instant::now();
         let voxels = (p.resolution as u64).pow(3);
         let pixels = (p.width * p.height) as u64;
         let mut level_offsets = Vec::new();
@@ -293,6 +311,54 @@ impl GpuRenderer {
         let voxel_each = self.groups(voxels, "voxel resolve")?;
         let raster_jobs = self.groups(raster_table.jobs() as u64, "rasterization")?;
         let pixel_each = self.groups(pixels, "shading")?;
+        Ok(Plan {
+            voxels,
+            pixels,
+            level_offsets,
+            grid_words,
+            params_words,
+            vtri_words,
+            rtri_words,
+            material_words,
+            light_words,
+            voxel_table,
+            raster_table,
+            voxel_jobs,
+            voxel_each,
+            raster_jobs,
+            pixel_each,
+        })
+    }
+
+    /// Whether this adapter can render the frame (buffer sizes and workgroup counts), without
+    /// rendering it: `verify` asks before spending the CPU reference's time.
+    pub fn check(&self, prep: &Prepared) -> Result<(), GpuError> {
+        self.plan(prep).map(|_| ())
+    }
+
+    /// Renders a prepared frame.
+    pub fn render(&self, prep: &Prepared, readback: Readback) -> Result<GpuFrame, GpuError> {
+        let ctx = &self.context;
+        let device = &ctx.device;
+        let p = &prep.params;
+        let start = Instant::now();
+        let Plan {
+            voxels,
+            pixels,
+            level_offsets,
+            grid_words,
+            params_words,
+            vtri_words,
+            rtri_words,
+            material_words,
+            light_words,
+            voxel_table,
+            raster_table,
+            voxel_jobs,
+            voxel_each,
+            raster_jobs,
+            pixel_each,
+        } = self.plan(prep)?;
 
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let storage = wgpu::BufferUsages::STORAGE

@@ -305,7 +305,7 @@ mod tests {
                 x ^= x << 13;
                 x ^= x >> 17;
                 x ^= x << 5;
-                if x % 11 == 0 {
+                if x.is_multiple_of(11) {
                     x >> 8
                 } else {
                     0

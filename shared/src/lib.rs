@@ -11,6 +11,7 @@ pub mod clip;
 pub mod error;
 pub mod fixed;
 pub mod frame;
+pub mod input;
 pub mod obj;
 pub mod prepare;
 pub mod scene;

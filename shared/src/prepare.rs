@@ -263,7 +263,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             resolution: settings.resolution,
             ..v.clone()
         },
-        None => Volume::fit(bounds, settings.resolution, settings.volume_margin),
+        None => Volume::fit(bounds, settings.resolution, settings.volume_margin)?,
     };
     volume.validate()?;
 
@@ -279,16 +279,26 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             let idx = [t[0], t[1], t[2]].map(|i| i as usize);
             let p = idx.map(|i| mesh.positions[i]);
             let n = idx.map(|i| mesh.normals[i]);
-            let face = (p[1] - p[0]).cross(p[2] - p[0]);
-            let longest = (p[1] - p[0])
+            // Degenerate in f64, where neither a micrometre nor 1e20 units under- or overflow.
+            let d = p.map(|q| q.as_dvec3());
+            let face64 = (d[1] - d[0]).cross(d[2] - d[0]);
+            let longest = (d[1] - d[0])
                 .length_squared()
-                .max((p[2] - p[1]).length_squared())
-                .max((p[0] - p[2]).length_squared());
-            if face.length() <= 1e-7 * longest || longest == 0.0 {
+                .max((d[2] - d[1]).length_squared())
+                .max((d[0] - d[2]).length_squared());
+            if face64.length() <= 1e-7 * longest || longest == 0.0 {
                 stats.degenerate_triangles += 1;
                 continue;
             }
-            // Lighting normal: the winding's normal, turned to the side the vertex normals face.
+            // Lighting normal: the winding's normal, turned to the side the vertex normals
+            // face; from the f32 cross product where that is finite and non-zero (the bytes
+            // of ordinary scenes depend on it), else from the f64 one.
+            let face32 = (p[1] - p[0]).cross(p[2] - p[0]);
+            let face = if face32.is_finite() && face32 != Vec3::ZERO {
+                face32
+            } else {
+                face64.normalize().as_vec3()
+            };
             let vertex_side = n[0] + n[1] + n[2];
             let face_n = if face.dot(vertex_side) < 0.0 {
                 -face
@@ -380,6 +390,14 @@ fn grid_q12(volume: &Volume, p: Vec3) -> [i32; 3] {
         .clamp(DVec3::splat(-n), DVec3::splat(2.0 * n));
     g.to_array().map(to_q12)
 }
+
+/// How far, in voxel-coordinate units, `conservative` grows every voxel's box before testing
+/// it against a snapped triangle. Snapping rounds each coordinate to the nearest unit, so every
+/// point of the input triangle lies within 1/2 unit per axis of the snapped triangle (a convex
+/// combination of the vertices' errors); a whole unit also covers the `f64` error of
+/// `Volume::to_grid`. A voxel that the input triangle touches therefore always passes, and a
+/// marked voxel is at most 1.5 units (1/16 voxel at 512³) from the input triangle.
+pub const SNAP_DILATION: i32 = 1;
 
 /// Voxel coordinates of a grid point (`coord_bits` fraction bits).
 fn snap_voxel(g: DVec3, coord_bits: u32) -> [i32; 3] {

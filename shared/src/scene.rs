@@ -2,18 +2,29 @@
 //! and floating point. Nothing here runs in a kernel; `prepare.rs` turns it into kernel inputs.
 
 use glam::Vec3;
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
 
 use crate::error::SceneError;
+
+/// Deserializes exactly three numbers: serde's `[f32; 3]` would let TOML's `[0, 1, 3.9, 7]`
+/// through and drop the extra elements.
+pub fn array3<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    let v = Vec::<f32>::deserialize(d)?;
+    <[f32; 3]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!("expected 3 numbers, got {}: {v:?}", v.len()))
+    })
+}
 
 /// Surface description, with the fields of the report (Präntare & Johansson's course report).
 /// Colours are linear RGB in `0..=1`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Material {
+    #[serde(deserialize_with = "array3")]
     pub diffuse_color: [f32; 3],
     /// Scales `diffuse_color`; `0..=1`.
     pub diffuse_reflectivity: f32,
+    #[serde(deserialize_with = "array3")]
     pub specular_color: [f32; 3],
     /// Scales `specular_color`; `0..=1`.
     pub specular_reflectivity: f32,
@@ -22,6 +33,7 @@ pub struct Material {
     pub specular_diffusion: f32,
     /// Emitted radiance is `emissivity × emissive_color`.
     pub emissivity: f32,
+    #[serde(deserialize_with = "array3")]
     pub emissive_color: [f32; 3],
     /// `0..=1`: 0 is opaque, 1 fully transparent (refraction only).
     pub transparency: f32,
@@ -54,14 +66,15 @@ impl Material {
         }
     }
 
-    /// Checks that every field is finite and within its documented range.
-    pub fn validate(&self, name: &str) -> Result<(), SceneError> {
+    /// Checks that every field is finite and within its documented range; `at` says where
+    /// the material comes from (`objects[2].material`, `material #3`).
+    pub fn validate(&self, at: &str) -> Result<(), SceneError> {
         let unit = |field: &str, v: f32| {
             if v.is_finite() && (0.0..=1.0).contains(&v) {
                 Ok(())
             } else {
                 Err(SceneError::Invalid(format!(
-                    "material `{name}`: `{field}` must be in 0..=1, got {v}"
+                    "{at}: `{field}` must be in 0..=1, got {v}"
                 )))
             }
         };
@@ -82,13 +95,13 @@ impl Material {
         }
         if !(self.emissivity.is_finite() && (0.0..=8.0).contains(&self.emissivity)) {
             return Err(SceneError::Invalid(format!(
-                "material `{name}`: `emissivity` must be in 0..=8, got {}",
+                "{at}: `emissivity` must be in 0..=8, got {}",
                 self.emissivity
             )));
         }
         if !(self.refractive_index.is_finite() && (1.0..=4.0).contains(&self.refractive_index)) {
             return Err(SceneError::Invalid(format!(
-                "material `{name}`: `refractive_index` must be in 1..=4, got {}",
+                "{at}: `refractive_index` must be in 1..=4, got {}",
                 self.refractive_index
             )));
         }
@@ -118,11 +131,37 @@ impl Mesh {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointLight {
+    #[serde(deserialize_with = "array3")]
     pub position: [f32; 3],
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "array3")]
     pub color: [f32; 3],
     #[serde(default = "one")]
     pub intensity: f32,
+}
+
+impl PointLight {
+    /// Checks each field; `at` names the light (`lights[2]`).
+    pub fn validate(&self, at: &str) -> Result<(), SceneError> {
+        if !self.position.iter().all(|v| v.is_finite()) {
+            return Err(SceneError::Invalid(format!(
+                "{at}: `position` must be finite, got {:?}",
+                self.position
+            )));
+        }
+        if !self.color.iter().all(|c| (0.0..=1.0).contains(c)) {
+            return Err(SceneError::Invalid(format!(
+                "{at}: `color` must be in 0..=1, got {:?}",
+                self.color
+            )));
+        }
+        if !(0.0..=64.0).contains(&self.intensity) {
+            return Err(SceneError::Invalid(format!(
+                "{at}: `intensity` must be in 0..=64, got {}",
+                self.intensity
+            )));
+        }
+        Ok(())
+    }
 }
 
 fn white() -> [f32; 3] {
@@ -136,9 +175,11 @@ fn one() -> f32 {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Camera {
+    #[serde(deserialize_with = "array3")]
     pub eye: [f32; 3],
+    #[serde(deserialize_with = "array3")]
     pub target: [f32; 3],
-    #[serde(default = "up")]
+    #[serde(default = "up", deserialize_with = "array3")]
     pub up: [f32; 3],
     #[serde(default = "fov")]
     pub fov_deg: f32,
@@ -174,21 +215,22 @@ impl Camera {
                 "camera: eye, target and up must be finite".into(),
             ));
         }
-        if (target - eye).length() < 1e-6 {
+        // In f64 and exact, so that a scene a micrometre across can still be looked at.
+        let (eye, target, up) = (eye.as_dvec3(), target.as_dvec3(), up.as_dvec3());
+        if target == eye {
             return Err(SceneError::Invalid(format!(
                 "camera: `eye` and `target` are the same point {:?}",
                 self.eye
             )));
         }
-        if up.cross(target - eye).length() < 1e-6 * up.length().max(1e-30) * (target - eye).length()
-        {
+        if up.cross(target - eye).length() <= 1e-6 * up.length() * (target - eye).length() {
             return Err(SceneError::Invalid(
                 "camera: `up` is zero or parallel to the view direction".into(),
             ));
         }
-        if !(self.fov_deg.is_finite() && self.fov_deg > 0.1 && self.fov_deg < 179.0) {
+        if !(self.fov_deg.is_finite() && (0.1..=179.0).contains(&self.fov_deg)) {
             return Err(SceneError::Invalid(format!(
-                "camera: `fov_deg` must be between 0.1 and 179 degrees, got {}",
+                "camera: `fov_deg` must be in 0.1..=179 degrees, got {}",
                 self.fov_deg
             )));
         }
@@ -227,14 +269,24 @@ pub fn validate_resolution(resolution: u32) -> Result<(), SceneError> {
 
 impl Volume {
     /// The cube around the scene's bounds with `margin` (a fraction of the size) on each side.
-    pub fn fit(bounds: (Vec3, Vec3), resolution: u32, margin: f32) -> Volume {
+    /// Any scale works (a micrometre or a light year across) as long as the volume's size is
+    /// a finite `f32`.
+    pub fn fit(bounds: (Vec3, Vec3), resolution: u32, margin: f32) -> Result<Volume, SceneError> {
         let (lo, hi) = bounds;
-        let extent = (hi - lo).max_element().max(1e-3);
-        Volume {
+        let extent = (hi - lo).max_element().max(f32::MIN_POSITIVE);
+        let volume = Volume {
             center: (lo + hi) * 0.5,
             size: extent * (1.0 + 2.0 * margin),
             resolution,
+        };
+        if !(volume.size.is_finite() && (volume.center.abs() + volume.size).is_finite()) {
+            return Err(SceneError::Invalid(format!(
+                "the scene's bounds {:?}..{:?} are too large to voxelize (the volume's size \
+                 overflows f32): scale the objects down",
+                bounds.0, bounds.1
+            )));
         }
+        Ok(volume)
     }
 
     pub fn voxel_size(&self) -> f32 {
@@ -252,15 +304,29 @@ impl Volume {
         (p.as_dvec3() - self.min_corner().as_dvec3()) * scale
     }
 
-    pub fn validate(&self) -> Result<(), SceneError> {
-        validate_resolution(self.resolution)?;
-        if !(self.center.is_finite() && self.size.is_finite() && self.size > 0.0) {
+    /// Checks the region alone; the resolution comes from the settings and is checked there.
+    pub fn validate_extent(&self) -> Result<(), SceneError> {
+        if !self.center.is_finite() {
             return Err(SceneError::Invalid(format!(
-                "volume: centre must be finite and size positive, got centre {:?} size {}",
-                self.center, self.size
+                "volume: `center` must be finite, got {:?}",
+                self.center
+            )));
+        }
+        if !(self.size.is_finite()
+            && self.size > 0.0
+            && (self.center.abs() + self.size).is_finite())
+        {
+            return Err(SceneError::Invalid(format!(
+                "volume: `size` must be positive and finite, got {}",
+                self.size
             )));
         }
         Ok(())
+    }
+
+    pub fn validate(&self) -> Result<(), SceneError> {
+        validate_resolution(self.resolution)?;
+        self.validate_extent()
     }
 }
 
@@ -298,18 +364,10 @@ impl Scene {
             )));
         }
         for (i, m) in self.materials.iter().enumerate() {
-            m.validate(&format!("#{i}"))?;
+            m.validate(&format!("material #{i}"))?;
         }
         for (i, l) in self.lights.iter().enumerate() {
-            let ok = l.position.iter().chain(&l.color).all(|v| v.is_finite())
-                && l.intensity.is_finite()
-                && (0.0..=64.0).contains(&l.intensity)
-                && l.color.iter().all(|&c| (0.0..=1.0).contains(&c));
-            if !ok {
-                return Err(SceneError::Invalid(format!(
-                    "light #{i}: position must be finite, color in 0..=1 and intensity in 0..=64"
-                )));
-            }
+            l.validate(&format!("lights[{i}]"))?;
         }
         for mesh in &self.meshes {
             if mesh.material >= self.materials.len() {
@@ -354,7 +412,7 @@ impl Scene {
             }
         }
         if let Some(v) = &self.volume {
-            v.validate()?;
+            v.validate_extent()?;
         }
         Ok(())
     }

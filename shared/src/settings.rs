@@ -82,6 +82,7 @@ pub struct Settings {
     /// Display gamma of the final image.
     pub gamma: f32,
     /// Colour of pixels that hit nothing, linear RGB.
+    #[serde(deserialize_with = "crate::scene::array3")]
     pub background: [f32; 3],
 }
 

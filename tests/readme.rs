@@ -1,0 +1,148 @@
+//! Every example in the README runs: each `conetrace …` line of its `sh` blocks (at a small
+//! size, in order, in one folder, so that `compare --truth truth.exr` finds the truth that the
+//! line before wrote), the scene-file example (with the shared assets' bunny as its mesh) and
+//! the `--settings` example.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn readme() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap()
+}
+
+/// The fenced blocks of one language, in order.
+fn blocks(text: &str, lang: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut current: Option<String> = None;
+    for line in text.lines() {
+        match (&mut current, line.trim_start().strip_prefix("```")) {
+            (None, Some(l)) if l.trim() == lang => current = Some(String::new()),
+            (Some(_), Some("")) => out.push(current.take().unwrap()),
+            (Some(b), _) => {
+                b.push_str(line);
+                b.push('\n');
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+fn assets() -> PathBuf {
+    std::env::var("CONETRACE_ASSETS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets"))
+}
+
+/// Runs the binary in `dir`, with later flags overriding earlier ones; panics on failure.
+fn conetrace(dir: &Path, args: &[String]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "conetrace {} failed:\n{}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Small-size overrides for a command, appended after the README's own flags.
+fn small(command: &str) -> Vec<String> {
+    let mut extra: Vec<&str> = match command {
+        "render" | "voxels" | "verify" | "truth" | "compare" | "sweep" => {
+            vec!["--width", "32", "--height", "18", "--voxels", "16"]
+        }
+        _ => vec![],
+    };
+    match command {
+        "truth" | "compare" | "sweep" => extra.extend(["--spp", "2", "--bounces", "1"]),
+        "voxels" => extra.extend(["--levels", "0"]),
+        "bench" => extra.extend([
+            "--voxels",
+            "16",
+            "--size",
+            "32x18",
+            "--runs",
+            "1",
+            "--backend",
+            "cpu",
+        ]),
+        _ => {}
+    }
+    if command == "sweep" {
+        extra.retain(|a| *a != "--voxels" && *a != "16");
+        extra.extend(["--resolutions", "16,32"]);
+    }
+    extra.iter().map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn every_readme_command_line_runs() {
+    let dir = common::scratch_dir("readme-commands");
+    let mut ran = 0;
+    for block in blocks(&readme(), "sh") {
+        for line in block.lines() {
+            let line = line.split(" #").next().unwrap().trim();
+            let words: Vec<String> = line.split_whitespace().map(String::from).collect();
+            let args = match words.first().map(String::as_str) {
+                Some("conetrace") => words[1..].to_vec(),
+                Some("cargo") if line.starts_with("cargo run --release --") => words[4..].to_vec(),
+                _ => continue,
+            };
+            let mut args = args;
+            args.extend(small(&args[0]));
+            conetrace(&dir, &args);
+            ran += 1;
+        }
+    }
+    assert!(ran >= 5, "only {ran} command lines found in the README");
+}
+
+#[test]
+fn the_readme_scene_and_settings_files_work() {
+    let dir = common::scratch_dir("readme-files");
+    let tomls = blocks(&readme(), "toml");
+    let scene = tomls
+        .iter()
+        .find(|b| b.contains("[camera]"))
+        .expect("a scene-file example");
+    let settings = tomls
+        .iter()
+        .find(|b| !b.contains("[camera]"))
+        .expect("a settings-file example");
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::copy(
+        assets().join("friduric/bunny.obj"),
+        dir.join("meshes/bunny.obj"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    std::fs::write(dir.join("settings.toml"), settings).unwrap();
+    let args = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let small = args(&["--width", "32", "--height", "18", "--quiet"]);
+    for command in [
+        args(&["render", "--scene", "scene.toml", "--out", "scene.png"]),
+        args(&["voxels", "--scene", "scene.toml", "--levels", "0"]),
+        args(&[
+            "render",
+            "--settings",
+            "settings.toml",
+            "--out",
+            "settings.png",
+        ]),
+        args(&[
+            "render",
+            "--scene",
+            "scene.toml",
+            "--settings",
+            "settings.toml",
+        ]),
+    ] {
+        conetrace(&dir, &[command, small.clone()].concat());
+    }
+}
