@@ -65,7 +65,9 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Conservative,
-            [0xdc55952c77eb329c, 0x5168701ce2d640a1, 0x32c559b59a4c6c85],
+            // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
+            // holds for the input triangles, not only for their snapped vertices.
+            [0xfe32505de018963f, 0xb82d92dae5f813a2, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",

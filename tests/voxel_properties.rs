@@ -1,10 +1,13 @@
-//! Property tests of voxelization coverage and of the mips (proptest; `CONETRACE_PROPTEST_CASES`
-//! sets the number of cases, default 256). The oracle here is written independently of the
-//! kernels, in exact `i128` arithmetic on the snapped voxel coordinates.
+//! Property tests of voxelization coverage and of the mips (proptest; `PROPTEST_CASES` sets the
+//! number of cases, default 256). The oracles here are written independently of the kernels:
+//! exact `i128` arithmetic on the snapped voxel coordinates, and `f64` with a safety margin on
+//! the input (unsnapped) triangles.
 //!
 //! Conventions under test:
-//! * `conservative` marks exactly the voxels whose **closed** box meets the triangle: a triangle
-//!   that only touches a face, an edge or a corner of a voxel marks it.
+//! * `conservative` marks exactly the voxels whose **closed** box, grown by `SNAP_DILATION`
+//!   units, meets the snapped triangle: a triangle that only touches a face, an edge or a corner
+//!   of a voxel marks it. So it marks every voxel that the **input** triangle touches, at every
+//!   resolution, and only voxels within 1.5 units of it.
 //! * `surface` marks a subset of that, at most one voxel per column of the dominant-axis
 //!   projection, and every marked voxel contains a point of the triangle, so its centre lies
 //!   within `√3/2` voxel of the triangle.
@@ -19,7 +22,9 @@ use conetrace::reference::inject::coverage_pass;
 use conetrace::reference::mips::build_mips;
 use conetrace::reference::voxelize::voxelize_triangle;
 use conetrace::shared::fixed::channel8;
-use conetrace::shared::prepare::{prepare, voxel_triangle, FrameParams, VoxelTriangle};
+use conetrace::shared::prepare::{
+    prepare, voxel_triangle, FrameParams, VoxelTriangle, SNAP_DILATION,
+};
 use conetrace::shared::shapes::{cuboid, sphere};
 use conetrace::shared::{
     builtin_scene, Camera, Material, Mesh, Scene, Settings, Volume, VoxelizeMode,
@@ -36,11 +41,9 @@ fn regressions() -> Option<Box<dyn proptest::test_runner::FailurePersistence>> {
     ))
 }
 
+/// The case count: `PROPTEST_CASES` (which proptest reads into its default config) or 256.
 fn cases() -> u32 {
-    std::env::var("CONETRACE_PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(256)
+    ProptestConfig::default().cases
 }
 
 fn params(resolution: u32, voxelize: VoxelizeMode) -> FrameParams {
@@ -62,11 +65,12 @@ fn voxels_of(tri: &VoxelTriangle, p: &FrameParams) -> BTreeSet<[i32; 3]> {
     out
 }
 
-/// Closed box/triangle overlap by the 13 separating axes, exactly.
-fn sat_overlaps(v: [[i32; 3]; 3], voxel: [i32; 3], bits: u32) -> bool {
-    let s = 1i128 << bits;
+/// Overlap of the triangle and the closed box of `voxel` grown by `grow` units, by the 13
+/// separating axes, exactly.
+fn sat_overlaps(v: [[i32; 3]; 3], voxel: [i32; 3], bits: u32, grow: i32) -> bool {
+    let s = (1i128 << bits) + 2 * grow as i128;
     let v = v.map(|p| p.map(|c| c as i128));
-    let b = voxel.map(|c| c as i128 * s);
+    let b = voxel.map(|c| (c as i128) * (1i128 << bits) - grow as i128);
     let sub = |a: [i128; 3], c: [i128; 3]| [a[0] - c[0], a[1] - c[1], a[2] - c[2]];
     let cross = |a: [i128; 3], c: [i128; 3]| {
         [
@@ -240,12 +244,26 @@ fn resolution() -> impl Strategy<Value = u32> {
     prop::sample::select(vec![16u32, 32, 64, 512])
 }
 
+/// A snapped triangle for an `n`³ grid whose bounding box spans at most 34 voxels per axis,
+/// so that the exact oracle's work is bounded without rejecting cases: a 16³-sized window of
+/// triangles of every kind, placed anywhere in the coordinate range.
+fn bounded_triangle(n: u32) -> impl Strategy<Value = [[i32; 3]; 3]> {
+    let bits = 13 - n.trailing_zeros();
+    let window = n.min(16) as i32;
+    let s = 1i32 << bits;
+    let n = n as i32;
+    // Window coordinates lie in [-w/2, 3w/2] voxels; the offset keeps them in [-n/2, 3n/2].
+    let room = (window / 2 - n / 2)..=(3 * n / 2 - 3 * window / 2);
+    (snapped_triangle(window, bits), prop::array::uniform3(room))
+        .prop_map(move |(t, o)| t.map(|v| [0, 1, 2].map(|i| v[i] + o[i] * s)))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: regressions(), ..ProptestConfig::default() })]
 
     #[test]
     fn conservative_marks_exactly_the_overlapping_voxels(
-        (resolution, tri) in resolution().prop_flat_map(|n| (Just(n), snapped_triangle(n as i32, 13 - n.trailing_zeros())))
+        (resolution, tri) in resolution().prop_flat_map(|n| (Just(n), bounded_triangle(n)))
     ) {
         let p = params(resolution, VoxelizeMode::Conservative);
         let marked = voxels_of(&voxel_triangle(tri, [0, 0, 4096], 0), &p);
@@ -257,12 +275,11 @@ proptest! {
             (lo.max(0), hi.min(n - 1))
         };
         let (bx, by, bz) = (bound(0), bound(1), bound(2));
-        prop_assume!((bx.1 - bx.0 + 1) as i64 * (by.1 - by.0 + 1) as i64 * (bz.1 - bz.0 + 1) as i64 <= 40_000);
         let mut expected = BTreeSet::new();
         for x in bx.0..=bx.1 {
             for y in by.0..=by.1 {
                 for z in bz.0..=bz.1 {
-                    if bx.0 <= bx.1 && sat_overlaps(tri, [x, y, z], p.coord_bits) {
+                    if bx.0 <= bx.1 && sat_overlaps(tri, [x, y, z], p.coord_bits, SNAP_DILATION) {
                         expected.insert([x, y, z]);
                     }
                 }
@@ -273,13 +290,12 @@ proptest! {
 
     #[test]
     fn surface_is_within_conservative_and_near_the_triangle(
-        (resolution, tri) in resolution().prop_flat_map(|n| (Just(n), snapped_triangle(n as i32, 13 - n.trailing_zeros())))
+        (resolution, tri) in resolution().prop_flat_map(|n| (Just(n), bounded_triangle(n)))
     ) {
         let ps = params(resolution, VoxelizeMode::Surface);
         let pc = params(resolution, VoxelizeMode::Conservative);
         let t = voxel_triangle(tri, [0, 0, 4096], 0);
         let surface = voxels_of(&t, &ps);
-        prop_assume!(surface.len() <= 40_000);
         let conservative = voxels_of(&t, &pc);
         prop_assert!(surface.is_subset(&conservative));
         prop_assert_eq!(&surface, &surface_oracle(tri, resolution as i32, ps.coord_bits));
@@ -502,9 +518,16 @@ proptest! {
         shape in prop::sample::select(vec![Shape::Ellipsoid, Shape::Cuboid, Shape::Torus]),
         scale in prop::array::uniform3(0.35f32..0.6),
         angles in prop::array::uniform3(0.0f32..6.3),
-        offset in prop::array::uniform3(-0.3f32..0.3),
-        resolution in prop::sample::select(vec![32u32, 64]),
+        offset in prop::array::uniform3(-1.0f32..1.0),
+        coarse in any::<bool>(),
     ) {
+        // The torus's tube is thin: only 64³ is sure to have voxels safely inside it.
+        let resolution = if coarse && !matches!(shape, Shape::Torus) { 32u32 } else { 64 };
+        // The offset is a fraction of the room left around the shape's bounding sphere, so
+        // that every shape lies inside the volume (else the flood fill enters through the cut).
+        let radius = scale.iter().cloned().fold(0.0, f32::max)
+            * match shape { Shape::Cuboid => 3f32.sqrt(), _ => 1.0 };
+        let offset = offset.map(|f| f * (1.04 - radius).max(0.0));
         let rotation = Quat::from_euler(glam::EulerRot::XYZ, angles[0], angles[1], angles[2]);
         let transform = Mat4::from_scale_rotation_translation(Vec3::from(scale), rotation, Vec3::from(offset));
         let base = match shape {
@@ -515,9 +538,7 @@ proptest! {
         let inverse = transform.inverse();
         let mut mesh = base.clone();
         mesh.positions = base.positions.iter().map(|&p| transform.transform_point3(p)).collect();
-        // Separation is about closed shells: the shape must lie inside the volume, else the
-        // flood fill enters through the cut at the border.
-        prop_assume!(mesh.positions.iter().all(|p| p.abs().max_element() < 1.05));
+        prop_assert!(mesh.positions.iter().all(|p| p.abs().max_element() < 1.05));
         let n = resolution as usize;
         let voxel = 2.2 / n as f32;
         // Inside, with a margin of a voxel so that tessellation and voxel size cannot matter.
@@ -544,7 +565,118 @@ proptest! {
                 prop_assert!(!from_border, "{:?}: interior voxel {} reached from the border", shape, i);
             }
         }
-        // A thin shape at a coarse resolution may have no voxel safely inside.
-        prop_assume!(interior > 0);
+        prop_assert!(interior > 0, "{:?} at {}³ has no voxel safely inside", shape, resolution);
+    }
+}
+
+/// Overlap of a triangle and the axis-aligned cube `[lo, lo + size]³` in `f64` by the 13
+/// separating axes (Akenine-Möller's formulation: box centre at the origin).
+fn sat_overlaps_f64(t: [glam::DVec3; 3], lo: glam::DVec3, size: f64) -> bool {
+    use glam::DVec3;
+    let h = size / 2.0;
+    let c = lo + DVec3::splat(h);
+    let v = t.map(|p| p - c);
+    let edges = [v[1] - v[0], v[2] - v[1], v[0] - v[2]];
+    let mut axes = vec![DVec3::X, DVec3::Y, DVec3::Z, edges[0].cross(edges[1])];
+    for e in edges {
+        for u in [DVec3::X, DVec3::Y, DVec3::Z] {
+            axes.push(e.cross(u));
+        }
+    }
+    axes.iter().all(|a| {
+        let p = v.map(|q| a.dot(q));
+        let r = h * (a.x.abs() + a.y.abs() + a.z.abs());
+        p.iter().cloned().fold(f64::MAX, f64::min) <= r
+            && p.iter().cloned().fold(f64::MIN, f64::max) >= -r
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: regressions(), ..ProptestConfig::default() })]
+
+    /// `conservative` holds for the triangles the user gave, not only for their snapped
+    /// coordinates: every voxel that an input triangle touches is marked (checked with the box
+    /// shrunk by 1e-6 voxel, so that `f64` rounding cannot decide), and every marked voxel is
+    /// within 1.5 snapping units of it (the box grown by that, plus 1e-6 voxel). Triangles go
+    /// through the whole host path (`f32` world coordinates, a volume anywhere, `prepare`).
+    #[test]
+    fn conservative_covers_the_input_triangles(
+        resolution in prop::sample::select(vec![16u32, 32, 64, 128, 256, 512]),
+        anchor in prop::array::uniform3(-0.2f64..1.2),
+        offsets in prop::array::uniform3(prop::array::uniform3(-6.0f64..6.0)),
+        on_faces in prop::array::uniform3(any::<bool>()),
+        tiny in -1e-4f64..1e-4,
+        center in prop::array::uniform3(-100.0f32..100.0),
+        size in 0.01f32..1000.0,
+        samples in prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), 32),
+    ) {
+        use glam::DVec3;
+        let n = resolution as f64;
+        let volume = Volume { center: Vec3::from(center), size, resolution };
+        // Grid-space vertices near `anchor`; some pushed to within `tiny` of a voxel face.
+        let grid: Vec<DVec3> = (0..3).map(|i| {
+            let g = DVec3::from(anchor) * n + DVec3::from(offsets[i]);
+            if on_faces[i] { g.round() + DVec3::splat(tiny) } else { g }
+        }).collect();
+        let scale = size as f64 / n;
+        let world: Vec<Vec3> = grid.iter().map(|g| (volume.min_corner().as_dvec3() + *g * scale).as_vec3()).collect();
+        let input = [0, 1, 2].map(|i| volume.to_grid(world[i]));
+        let scene = Scene {
+            name: "one triangle".into(),
+            meshes: vec![Mesh {
+                name: "t".into(),
+                positions: world.clone(),
+                normals: vec![Vec3::Z; 3],
+                indices: vec![0, 1, 2],
+                material: 0,
+            }],
+            materials: vec![Material::default()],
+            lights: vec![],
+            camera: Camera {
+                eye: (volume.center + Vec3::new(0.0, 0.0, 2.0 * size)).to_array(),
+                target: center,
+                up: [0.0, 1.0, 0.0],
+                fov_deg: 40.0,
+                width: 8,
+                height: 8,
+            },
+            volume: Some(volume.clone()),
+        };
+        let settings = Settings { resolution, voxelize: VoxelizeMode::Conservative, ..Settings::default() };
+        // A sliver that prepare skips as degenerate has no voxels to check.
+        let Ok(prep) = prepare(&scene, &settings) else { return Ok(()) };
+        let mut marked = BTreeSet::new();
+        for t in &prep.voxel_triangles {
+            voxelize_triangle(t, &prep.params, |v| { marked.insert(v); });
+        }
+        let unit = 1.0 / (1u32 << prep.params.coord_bits) as f64;
+        let eps = 1e-6;
+        let lo = input.iter().fold(DVec3::MAX, |a, b| a.min(*b)).floor() - DVec3::splat(2.0);
+        let hi = input.iter().fold(DVec3::MIN, |a, b| a.max(*b)).floor() + DVec3::splat(2.0);
+        let clamp = |v: f64| v.clamp(0.0, n - 1.0) as i32;
+        for v in &marked {
+            prop_assert!((0..3).all(|i| (clamp(lo[i])..=clamp(hi[i])).contains(&v[i])), "voxel {:?} far from the triangle", v);
+            let near = sat_overlaps_f64(input, DVec3::from(v.map(|c| c as f64)) - DVec3::splat(1.5 * unit + eps), 1.0 + 3.0 * unit + 2.0 * eps);
+            prop_assert!(near, "voxel {:?} is marked but more than 1.5 units from the input triangle", v);
+        }
+        for x in clamp(lo.x)..=clamp(hi.x) {
+            for y in clamp(lo.y)..=clamp(hi.y) {
+                for z in clamp(lo.z)..=clamp(hi.z) {
+                    let c = DVec3::new(x as f64, y as f64, z as f64);
+                    if sat_overlaps_f64(input, c + DVec3::splat(eps), 1.0 - 2.0 * eps) {
+                        prop_assert!(marked.contains(&[x, y, z]), "the input triangle touches voxel {:?}, which is not marked", [x, y, z]);
+                    }
+                }
+            }
+        }
+        // Points on the input triangle lie in marked voxels (when inside the grid).
+        for (a, b) in samples {
+            let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+            let p = input[0] + (input[1] - input[0]) * a + (input[2] - input[0]) * b;
+            let v = p.floor();
+            if v.min_element() >= 0.0 && v.max_element() < n {
+                prop_assert!(marked.contains(&[v.x as i32, v.y as i32, v.z as i32]), "point {:?} of the input triangle is in no marked voxel", p);
+            }
+        }
     }
 }

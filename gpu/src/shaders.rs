@@ -4,7 +4,7 @@
 
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS};
 use conetrace_shared::frame::NO_TRIANGLE;
-use conetrace_shared::prepare::{flags, DEPTH_BITS, DIFFUSE_CONES, SUBPIXEL_BITS};
+use conetrace_shared::prepare::{flags, DEPTH_BITS, DIFFUSE_CONES, SNAP_DILATION, SUBPIXEL_BITS};
 
 /// Invocations per workgroup of every kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -47,7 +47,12 @@ pub fn constants() -> String {
     ] {
         u32c(name, bit);
     }
-    for (name, v) in [("ONE", ONE), ("ONE_Q15", ONE_Q15), ("OPAQUE", OPAQUE)] {
+    for (name, v) in [
+        ("ONE", ONE),
+        ("ONE_Q15", ONE_Q15),
+        ("OPAQUE", OPAQUE),
+        ("SNAP_DILATION", SNAP_DILATION),
+    ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }
     out

@@ -2,9 +2,11 @@
 //! coordinates of `prepare.rs`. The work is split into columns of the triangle's dominant-axis
 //! projection; each column tests a few candidate voxels along the dominant axis.
 //!
-//! * `conservative`: voxel `(x, y, z)` is marked when the triangle touches its **closed** box
-//!   `[x·S, (x+1)·S] × …` (`S = 2^coord_bits`), so a triangle that only touches a face, edge or
-//!   corner marks the voxels on both sides. The test is exact: the bounding boxes overlap, the
+//! * `conservative`: voxel `(x, y, z)` is marked when the snapped triangle touches its
+//!   **closed** box grown by `g = SNAP_DILATION` units, `[x·S − g, (x+1)·S + g] × …`
+//!   (`S = 2^coord_bits`), so a triangle that only touches a face, edge or corner marks the
+//!   voxels on both sides, and every voxel that the *input* (unsnapped) triangle touches is
+//!   marked despite the snapping (see `SNAP_DILATION`). The test is exact: the bounding boxes overlap, the
 //!   triangle's plane meets the box (two critical corners), and in each of the three axis
 //!   projections the projected box meets the projected triangle (edge functions at the corner
 //!   farthest inside; Schwarz & Seidel 2010). Together these are the 13 separating axes.
@@ -14,7 +16,7 @@
 //!   triangle, so every surface voxel is also a conservative voxel, and its centre lies within
 //!   `√3/2` voxel of the triangle. Triangles that snap to zero area mark nothing in this mode.
 
-use conetrace_shared::bounds::{closed_range, voxel_bounds};
+use conetrace_shared::bounds::{box_growth, closed_range, voxel_bounds};
 use conetrace_shared::fixed::{wide_add, wide_mul, wide_sign, Wide};
 use conetrace_shared::prepare::{flags, projection_axes, FrameParams, VoxelTriangle};
 
@@ -34,6 +36,8 @@ pub struct TriangleSetup {
     pub lo: [i32; 3],
     pub hi: [i32; 3],
     pub depth_slope: [i32; 2],
+    /// Units by which each voxel's box grows before the overlap test (`box_growth`).
+    pub grow: i32,
 }
 
 pub fn triangle_setup(tri: &VoxelTriangle, p: &FrameParams) -> TriangleSetup {
@@ -69,6 +73,7 @@ pub fn triangle_setup(tri: &VoxelTriangle, p: &FrameParams) -> TriangleSetup {
         lo,
         hi,
         depth_slope: tri.depth_slope,
+        grow: box_growth(p),
     }
 }
 
@@ -95,11 +100,15 @@ fn projection_overlaps(s: &TriangleSetup, a: usize, bu: i32, bv: i32, size: i32)
     true
 }
 
-/// The exact closed triangle/box overlap test of the conservative mode (the bounding boxes
-/// are known to overlap).
+/// The exact closed triangle/box overlap test of the conservative mode, on the voxel's box
+/// grown by `s.grow` on every side (the bounding boxes are known to overlap).
 pub fn voxel_overlaps(s: &TriangleSetup, voxel: [i32; 3], bits: u32) -> bool {
-    let size = 1 << bits;
-    let b = [voxel[0] << bits, voxel[1] << bits, voxel[2] << bits];
+    let size = (1 << bits) + 2 * s.grow;
+    let b = [
+        (voxel[0] << bits) - s.grow,
+        (voxel[1] << bits) - s.grow,
+        (voxel[2] << bits) - s.grow,
+    ];
     let mut c_lo = b;
     let mut c_hi = b;
     for i in 0..3 {
@@ -123,7 +132,9 @@ pub fn voxel_overlaps(s: &TriangleSetup, voxel: [i32; 3], bits: u32) -> bool {
 
 /// Candidate voxel range `[k_lo, k_hi]` along the dominant axis for column `(iu, it)`: the
 /// plane's depth range over the column's square (from the host's depth slopes, which bound it
-/// because `|slope| <= 1`), widened by a margin for their rounding, within the bounding box.
+/// because `|slope| <= 1`), widened by a margin for their rounding and by `3·grow` for the
+/// grown box (`grow` along the column, at most `grow` per unit slope across it), within the
+/// bounding box.
 fn column_candidates(s: &TriangleSetup, iu: i32, it: i32, bits: u32) -> (i32, i32) {
     if s.n[s.w] == 0 {
         return (s.lo[s.w], s.hi[s.w]);
@@ -134,7 +145,9 @@ fn column_candidates(s: &TriangleSetup, iu: i32, it: i32, bits: u32) -> (i32, i3
     let du = cu - s.v[0][s.u];
     let dt = ct - s.v[0][s.t];
     let depth = s.v[0][s.w] + ((s.depth_slope[0] * du + s.depth_slope[1] * dt) >> 15);
-    let spread = (((s.depth_slope[0].abs() + s.depth_slope[1].abs()) << bits) >> 16) + 4;
+    // Half the column's width times the summed slopes (Q15, so >> 15, halved: >> 16).
+    let spread =
+        (((s.depth_slope[0].abs() + s.depth_slope[1].abs()) << bits) >> 16) + 4 + 3 * s.grow;
     let (a, b) = closed_range(depth - spread, depth + spread, bits);
     (a.max(s.lo[s.w]), b.min(s.hi[s.w]))
 }

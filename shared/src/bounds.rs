@@ -2,7 +2,19 @@
 //! pixels a raster triangle's rows span. Voxelization and rasterization start from them, and
 //! the GPU counts each triangle's jobs (one per row) with them. Twin: `bounds.wgsl`.
 
-use crate::prepare::{FrameParams, RasterTriangle, VoxelTriangle, SUBPIXEL_BITS};
+use crate::prepare::{
+    flags, FrameParams, RasterTriangle, VoxelTriangle, SNAP_DILATION, SUBPIXEL_BITS,
+};
+
+/// How much voxelization grows each voxel's box: [`SNAP_DILATION`] in `conservative` mode,
+/// nothing in `surface` mode.
+pub fn box_growth(p: &FrameParams) -> i32 {
+    if p.has(flags::CONSERVATIVE) {
+        SNAP_DILATION
+    } else {
+        0
+    }
+}
 
 /// First and last voxel index whose closed interval `[i·S, (i+1)·S]` meets `[min, max]`
 /// (`S = 2^bits`).
@@ -10,17 +22,18 @@ pub fn closed_range(min: i32, max: i32, bits: u32) -> (i32, i32) {
     (-((-min) >> bits) - 1, max >> bits)
 }
 
-/// Closed bounding box `(lo, hi)` of a triangle in voxel indices, clamped to the grid; empty
-/// along an axis when `lo > hi` there.
+/// Closed bounding box `(lo, hi)` of a triangle in voxel indices, grown by [`box_growth`] and
+/// clamped to the grid; empty along an axis when `lo > hi` there.
 pub fn voxel_bounds(tri: &VoxelTriangle, p: &FrameParams) -> ([i32; 3], [i32; 3]) {
     let v = tri.v;
     let last = p.resolution as i32 - 1;
+    let grow = box_growth(p);
     let mut lo = [0; 3];
     let mut hi = [0; 3];
     for i in 0..3 {
         let min = v[0][i].min(v[1][i]).min(v[2][i]);
         let max = v[0][i].max(v[1][i]).max(v[2][i]);
-        let (a, b) = closed_range(min, max, p.coord_bits);
+        let (a, b) = closed_range(min - grow, max + grow, p.coord_bits);
         lo[i] = a.max(0);
         hi[i] = b.min(last);
     }

@@ -9,13 +9,18 @@ struct VoxelBounds {
     hi: vec3<i32>,
 }
 
+fn box_growth() -> i32 {
+    return select(0, SNAP_DILATION, has_flag(FLAG_CONSERVATIVE));
+}
+
 fn voxel_bounds(tri: VoxelTriangle) -> VoxelBounds {
     let last = i32(params.resolution) - 1;
+    let grow = box_growth();
     var b: VoxelBounds;
     for (var i = 0u; i < 3u; i++) {
         let min_c = min(min(tri.v[0][i], tri.v[1][i]), tri.v[2][i]);
         let max_c = max(max(tri.v[0][i], tri.v[1][i]), tri.v[2][i]);
-        let r = closed_range(min_c, max_c, params.coord_bits);
+        let r = closed_range(min_c - grow, max_c + grow, params.coord_bits);
         b.lo[i] = max(r.x, 0);
         b.hi[i] = min(r.y, last);
     }

@@ -12,6 +12,7 @@ struct TriangleSetup {
     lo: vec3<i32>,
     hi: vec3<i32>,
     depth_slope: vec2<i32>,
+    grow: i32,
 }
 
 fn projection_axes(w: u32) -> vec2<u32> {
@@ -51,6 +52,7 @@ fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
     s.u = p.x;
     s.t = p.y;
     s.depth_slope = tri.depth_slope;
+    s.grow = box_growth();
     return s;
 }
 
@@ -75,8 +77,8 @@ fn projection_overlaps(s: ptr<function, TriangleSetup>, a: u32, bu: i32, bv: i32
 }
 
 fn voxel_overlaps(s: ptr<function, TriangleSetup>, voxel: vec3<i32>, bits: u32) -> bool {
-    let size = 1 << bits;
-    let b = voxel << vec3<u32>(bits);
+    let size = (1 << bits) + 2 * (*s).grow;
+    let b = (voxel << vec3<u32>(bits)) - vec3<i32>((*s).grow);
     var c_lo = b;
     var c_hi = b;
     for (var i = 0u; i < 3u; i++) {
@@ -108,7 +110,7 @@ fn column_candidates(s: ptr<function, TriangleSetup>, iu: i32, it: i32, bits: u3
     let du = cu - (*s).v[0][(*s).u];
     let dt = ct - (*s).v[0][(*s).t];
     let depth = (*s).v[0][(*s).w] + (((*s).depth_slope.x * du + (*s).depth_slope.y * dt) >> 15u);
-    let spread = (((abs((*s).depth_slope.x) + abs((*s).depth_slope.y)) << bits) >> 16u) + 4;
+    let spread = (((abs((*s).depth_slope.x) + abs((*s).depth_slope.y)) << bits) >> 16u) + 4 + 3 * (*s).grow;
     let r = closed_range(depth - spread, depth + spread, bits);
     return vec2<i32>(max(r.x, (*s).lo[(*s).w]), min(r.y, (*s).hi[(*s).w]));
 }
