@@ -146,3 +146,28 @@ fn the_readme_scene_and_settings_files_work() {
         conetrace(&dir, &[command, small.clone()].concat());
     }
 }
+
+/// Every scene file in `examples/` (which the README points to) renders.
+#[test]
+fn every_example_scene_renders() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = common::scratch_dir("readme-examples");
+    let mut count = 0;
+    for entry in std::fs::read_dir(root.join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let args: Vec<String> = ["render", "--scene", path.to_str().unwrap()]
+                .iter()
+                .map(|s| s.to_string())
+                .chain(small("render"))
+                .chain([
+                    "--out".into(),
+                    dir.join("example.png").display().to_string(),
+                ])
+                .collect();
+            conetrace(&dir, &args);
+            count += 1;
+        }
+    }
+    assert!(count >= 1);
+}
