@@ -396,7 +396,7 @@ fn grid_q12(volume: &Volume, p: Vec3) -> [i32; 3] {
 /// point of the input triangle lies within 1/2 unit per axis of the snapped triangle (a convex
 /// combination of the vertices' errors); a whole unit also covers the `f64` error of
 /// `Volume::to_grid`. A voxel that the input triangle touches therefore always passes, and a
-/// marked voxel is at most 1.5 units (1/16 voxel at 512³) from the input triangle.
+/// marked voxel is at most 1.5 units (3/32 voxel at 512³) from the input triangle.
 pub const SNAP_DILATION: i32 = 1;
 
 /// Voxel coordinates of a grid point (`coord_bits` fraction bits).
