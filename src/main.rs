@@ -15,7 +15,7 @@ use conetrace::output::{check_dir, check_file, write_atomic};
 use conetrace::reference::truth::{PathTracer, TruthImage, TruthSettings};
 use conetrace::reference::{self, voxel_view::voxel_view};
 use conetrace::report::{
-    export_scene, metrics, plot, read_truth, write_report, write_truth, Metrics,
+    check_metric_size, export_scene, metrics, plot, read_truth, write_report, write_truth, Metrics,
 };
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Settings, VoxelizeMode, BUILTIN_SCENES};
@@ -293,8 +293,8 @@ fn load_scene_warn(
     Ok((loaded.scene, loaded.settings))
 }
 
-/// The scene and settings of the frame arguments, with the command line's overrides, checked
-/// (the cheap checks; `prepare` does the rest).
+/// The scene and settings of the frame arguments, with the command line's overrides; every
+/// caller runs `prepare` on them next, which checks both before any expensive work.
 fn frame_scene(
     args: &FrameArgs,
     default_size: Option<(u32, u32)>,
@@ -321,8 +321,6 @@ fn frame_scene(
         settings.voxelize = mode;
     }
     disable_terms(&mut settings, &args.disable);
-    settings.validate()?;
-    scene.validate()?;
     Ok((scene, settings))
 }
 
@@ -373,18 +371,13 @@ fn render_truth_cli(
     Ok(image)
 }
 
-/// The VCT image of a scene on the chosen backend.
-fn render_vct(
-    scene: &conetrace::shared::Scene,
-    settings: &Settings,
-    args: &FrameArgs,
-) -> Result<Vec<u32>> {
-    let prepared = prepare(scene, settings)?;
+/// The VCT image of a prepared frame on the chosen backend.
+fn render_vct(prepared: &conetrace::shared::Prepared, args: &FrameArgs) -> Result<Vec<u32>> {
     Ok(match choose_backend(args.backend, args.quiet)? {
-        Some(gpu) => gpu.render(&prepared, Readback::default())?.image,
+        Some(gpu) => gpu.render(prepared, Readback::default())?.image,
         None => {
             thread_pool(args.threads)?
-                .install(|| reference::render(&prepared))
+                .install(|| reference::render(prepared))
                 .image
         }
     })
@@ -605,7 +598,7 @@ fn run(cli: Cli) -> Result<()> {
             check_dir(&out_dir, "--out-dir")?;
             let (scene, settings) = frame_scene(&frame, None)?;
             check_metric_size(scene.camera.width, scene.camera.height)?;
-            prepare(&scene, &settings)?;
+            let prepared = prepare(&scene, &settings)?;
             let file = truth_file
                 .as_deref()
                 .map(|p| read_truth_for(p, &scene))
@@ -613,7 +606,7 @@ fn run(cli: Cli) -> Result<()> {
             let pool = thread_pool(frame.threads)?;
             let image = pool
                 .install(|| load_or_render_truth(&scene, &settings, file, &truth, frame.quiet))?;
-            let vct = render_vct(&scene, &settings, &frame)?;
+            let vct = render_vct(&prepared, &frame)?;
             let m = metrics(&vct, &image, settings.gamma)?;
             print_metrics(&m);
             let notes = format!(
@@ -648,14 +641,9 @@ fn run(cli: Cli) -> Result<()> {
             check_metric_size(scene.camera.width, scene.camera.height)?;
             for &r in &resolutions {
                 validate_resolution(r).context("--resolutions")?;
-                prepare(
-                    &scene,
-                    &Settings {
-                        resolution: r,
-                        ..settings.clone()
-                    },
-                )?;
             }
+            // The rest of preparation's checks do not depend on the resolution.
+            prepare(&scene, &settings)?;
             let file = truth_file
                 .as_deref()
                 .map(|p| read_truth_for(p, &scene))
@@ -671,7 +659,7 @@ fn run(cli: Cli) -> Result<()> {
                     resolution: r,
                     ..settings.clone()
                 };
-                let vct = render_vct(&scene, &s, &frame)?;
+                let vct = render_vct(&prepare(&scene, &s)?, &frame)?;
                 write_png(
                     &out_dir.join(format!("vct{r}.png")),
                     scene.camera.width,
@@ -860,17 +848,6 @@ fn voxels_npy(grid: &reference::VoxelGrid) -> Result<Vec<u8>> {
     writer.extend(grid.levels[0].iter().flat_map(|v| v.to_le_bytes()))?;
     writer.finish()?;
     Ok(bytes)
-}
-
-/// The metrics need images of at least SSIM's window; said before any rendering.
-fn check_metric_size(width: u32, height: u32) -> Result<()> {
-    let min = conetrace::report::MIN_METRIC_SIDE;
-    if width < min || height < min {
-        bail!(
-            "comparing needs images of at least {min}×{min} pixels (the SSIM window), got {width}×{height}"
-        );
-    }
-    Ok(())
 }
 
 fn main() -> std::process::ExitCode {

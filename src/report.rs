@@ -22,6 +22,17 @@ use crate::write_png;
 /// Smallest image side the metrics accept: one SSIM window.
 pub const MIN_METRIC_SIDE: u32 = 8;
 
+/// Whether images of this size can be compared; `compare` and `sweep` ask before rendering.
+pub fn check_metric_size(width: u32, height: u32) -> Result<()> {
+    let min = MIN_METRIC_SIDE;
+    if width < min || height < min {
+        bail!(
+            "comparing needs images of at least {min}×{min} pixels (the SSIM window), got {width}×{height}"
+        );
+    }
+    Ok(())
+}
+
 /// Errors of one VCT image against the truth.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Metrics {
@@ -81,13 +92,7 @@ fn ssim(a: &[f64], b: &[f64], width: usize, height: usize) -> f64 {
 /// Metrics of a VCT display image against the truth; an error, never a NaN, when they cannot
 /// be computed (images under [`MIN_METRIC_SIDE`], a truth that is black everywhere).
 pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Result<Metrics> {
-    if truth.width < MIN_METRIC_SIDE || truth.height < MIN_METRIC_SIDE {
-        bail!(
-            "comparing needs images of at least {MIN_METRIC_SIDE}×{MIN_METRIC_SIDE} pixels, got {}×{}",
-            truth.width,
-            truth.height
-        );
-    }
+    check_metric_size(truth.width, truth.height)?;
     if vct.len() != truth.pixels.len() {
         bail!(
             "the VCT image has {} pixels, the truth {}",
