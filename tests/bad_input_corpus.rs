@@ -575,6 +575,7 @@ fn fix_compare(args: Vec<String>) -> Vec<String> {
 
 /// Bad command lines of every command: `(args, needle)`.
 fn cli_cases(out: &mut Vec<Case>) {
+    let line = |l: &str| strings(&l.split_whitespace().collect::<Vec<_>>());
     let render = |extra: &[&str]| {
         let mut a = with_outputs("render", "cornell");
         a.extend(strings(extra));
@@ -601,99 +602,37 @@ fn cli_cases(out: &mut Vec<Case>) {
         (render(&["--scene", "nosuch.toml"]), "nosuch.toml"),
         (render(&["--scene", "/dev/zero"]), "not a regular file"),
         (render(&["--bogus"]), "--bogus"),
-        (strings(&["render", "--out", "keep.jpg"]), "--out"),
-        (strings(&["render", "--out", "keep.exr"]), "--out"),
-        (strings(&["render", "--out", "keep"]), "--out"),
-        (strings(&["render", "--out", KEEP_DIR]), "folder"),
+        (line("render --out keep.jpg"), "--out"),
+        (line("render --out keep.exr"), "--out"),
+        (line("render --out keep"), "--out"),
+        (line("render --out keepdir"), "folder"),
+        (line("render --out keep.png/x.png"), "not a folder"),
         (
-            strings(&["render", "--out", "keep.png/x.png"]),
-            "not a folder",
-        ),
-        (
-            strings(&[
-                "voxels",
-                "--levels",
-                "42",
-                "--voxels",
-                "16",
-                "--out-dir",
-                KEEP_DIR,
-            ]),
+            line("voxels --levels 42 --voxels 16 --out-dir keepdir"),
             "level 42",
         ),
+        (line("voxels --npy keep.png --out-dir keepdir"), "--npy"),
+        (line("voxels --out-dir keep.png"), "not a folder"),
+        (line("verify --voxels 7 --out-dir keepdir"), "7"),
+        (line("verify --out-dir keep.json"), "not a folder"),
+        (line("truth --spp 0 --out keep.exr"), "--spp"),
+        (line("truth --spp -5 --out keep.exr"), "--spp"),
+        (line("truth --out keep.png"), "--out"),
+        (line("truth --bounces -1 --out keep.exr"), "--bounces"),
+        (line("truth --seed x --out keep.exr"), "--seed"),
+        (line("truth --width 0 --out keep.exr"), "width"),
         (
-            strings(&["voxels", "--npy", "keep.png", "--out-dir", KEEP_DIR]),
-            "--npy",
-        ),
-        (
-            strings(&["voxels", "--out-dir", "keep.png"]),
-            "not a folder",
-        ),
-        (
-            strings(&["verify", "--voxels", "7", "--out-dir", KEEP_DIR]),
-            "7",
-        ),
-        (
-            strings(&["verify", "--out-dir", "keep.json"]),
-            "not a folder",
-        ),
-        (
-            strings(&["truth", "--spp", "0", "--out", "keep.exr"]),
-            "--spp",
-        ),
-        (
-            strings(&["truth", "--spp", "-5", "--out", "keep.exr"]),
-            "--spp",
-        ),
-        (strings(&["truth", "--out", "keep.png"]), "--out"),
-        (
-            strings(&["truth", "--bounces", "-1", "--out", "keep.exr"]),
-            "--bounces",
-        ),
-        (
-            strings(&["truth", "--seed", "x", "--out", "keep.exr"]),
-            "--seed",
-        ),
-        (
-            strings(&["truth", "--width", "0", "--out", "keep.exr"]),
-            "width",
-        ),
-        (
-            strings(&["compare", "--truth", "missing.exr", "--out-dir", KEEP_DIR]),
+            line("compare --truth missing.exr --out-dir keepdir"),
             "missing.exr",
         ),
         (
-            strings(&[
-                "compare",
-                "--width",
-                "4",
-                "--height",
-                "4",
-                "--spp",
-                "1",
-                "--out-dir",
-                KEEP_DIR,
-            ]),
+            line("compare --width 4 --height 4 --spp 1 --out-dir keepdir"),
             "8×8",
         ),
+        (line("compare --out-dir keep.png"), "not a folder"),
+        (line("compare --truth keepdir --out-dir keepdir"), KEEP_DIR),
         (
-            strings(&["compare", "--out-dir", "keep.png"]),
-            "not a folder",
-        ),
-        (
-            strings(&["compare", "--truth", KEEP_DIR, "--out-dir", KEEP_DIR]),
-            KEEP_DIR,
-        ),
-        (
-            strings(&[
-                "sweep",
-                "--resolutions",
-                "16,7",
-                "--spp",
-                "1",
-                "--out-dir",
-                KEEP_DIR,
-            ]),
+            line("sweep --resolutions 16,7 --spp 1 --out-dir keepdir"),
             "7",
         ),
         (
@@ -701,91 +640,38 @@ fn cli_cases(out: &mut Vec<Case>) {
             "--resolutions",
         ),
         (
-            strings(&["sweep", "--resolutions", "16,x", "--out-dir", KEEP_DIR]),
+            line("sweep --resolutions 16,x --out-dir keepdir"),
             "--resolutions",
         ),
-        (strings(&["sweep", "--out-dir", "keep.npy"]), "not a folder"),
+        (line("sweep --out-dir keep.npy"), "not a folder"),
+        (line("export --scene nosuch --out keepdir"), "nosuch"),
+        (line("export --out keep.json"), "not a folder"),
+        (line("export"), "--out"),
+        (line("bench --runs 0 --json keep.json"), "--runs"),
+        (line("bench --size 640by360 --json keep.json"), "640by360"),
         (
-            strings(&["export", "--scene", "nosuch", "--out", KEEP_DIR]),
-            "nosuch",
-        ),
-        (strings(&["export", "--out", "keep.json"]), "not a folder"),
-        (strings(&["export"]), "--out"),
-        (
-            strings(&["bench", "--runs", "0", "--json", "keep.json"]),
-            "--runs",
-        ),
-        (
-            strings(&["bench", "--size", "640by360", "--json", "keep.json"]),
-            "640by360",
-        ),
-        (
-            strings(&[
-                "bench",
-                "--size",
-                "0x0",
-                "--json",
-                "keep.json",
-                "--backend",
-                "cpu",
-            ]),
+            line("bench --size 0x0 --json keep.json --backend cpu"),
             "0x0",
         ),
         (
-            strings(&[
-                "bench",
-                "--size",
-                "9999x10",
-                "--json",
-                "keep.json",
-                "--backend",
-                "cpu",
-            ]),
+            line("bench --size 9999x10 --json keep.json --backend cpu"),
             "9999x10",
         ),
+        (line("bench --triangles 0 --json keep.json"), "--triangles"),
         (
-            strings(&["bench", "--triangles", "0", "--json", "keep.json"]),
+            line("bench --triangles 20000000000 --json keep.json"),
             "--triangles",
         ),
+        (line("bench --voxels 7 --json keep.json --backend cpu"), "7"),
+        (line("bench --json keep.txt --backend cpu"), "--json"),
+        (line("bench --threads 0 --json keep.json"), "--threads"),
         (
-            strings(&["bench", "--triangles", "20000000000", "--json", "keep.json"]),
-            "--triangles",
-        ),
-        (
-            strings(&[
-                "bench",
-                "--voxels",
-                "7",
-                "--json",
-                "keep.json",
-                "--backend",
-                "cpu",
-            ]),
-            "7",
-        ),
-        (
-            strings(&["bench", "--json", "keep.txt", "--backend", "cpu"]),
-            "--json",
-        ),
-        (
-            strings(&["bench", "--threads", "0", "--json", "keep.json"]),
-            "--threads",
-        ),
-        (
-            strings(&[
-                "bench",
-                "--scene",
-                "nosuch",
-                "--json",
-                "keep.json",
-                "--backend",
-                "cpu",
-            ]),
+            line("bench --scene nosuch --json keep.json --backend cpu"),
             "nosuch",
         ),
-        (strings(&["scenes", "extra"]), "extra"),
-        (strings(&["adapters", "--all"]), "--all"),
-        (strings(&["nosuchcommand"]), "nosuchcommand"),
+        (line("scenes extra"), "extra"),
+        (line("adapters --all"), "--all"),
+        (line("nosuchcommand"), "nosuchcommand"),
     ];
     for (k, (args, needle)) in cases.drain(..).enumerate() {
         out.push(Case {

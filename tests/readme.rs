@@ -53,32 +53,16 @@ fn conetrace(dir: &Path, args: &[String]) {
 
 /// Small-size overrides for a command, appended after the README's own flags.
 fn small(command: &str) -> Vec<String> {
-    let mut extra: Vec<&str> = match command {
-        "render" | "voxels" | "verify" | "truth" | "compare" | "sweep" => {
-            vec!["--width", "32", "--height", "18", "--voxels", "16"]
-        }
-        _ => vec![],
+    let image = "--width 32 --height 18";
+    let extra = match command {
+        "render" | "verify" => format!("{image} --voxels 16"),
+        "voxels" => format!("{image} --voxels 16 --levels 0"),
+        "truth" | "compare" => format!("{image} --voxels 16 --spp 2 --bounces 1"),
+        "sweep" => format!("{image} --spp 2 --bounces 1 --resolutions 16,32"),
+        "bench" => "--voxels 16 --size 32x18 --runs 1 --backend cpu".into(),
+        _ => String::new(),
     };
-    match command {
-        "truth" | "compare" | "sweep" => extra.extend(["--spp", "2", "--bounces", "1"]),
-        "voxels" => extra.extend(["--levels", "0"]),
-        "bench" => extra.extend([
-            "--voxels",
-            "16",
-            "--size",
-            "32x18",
-            "--runs",
-            "1",
-            "--backend",
-            "cpu",
-        ]),
-        _ => {}
-    }
-    if command == "sweep" {
-        extra.retain(|a| *a != "--voxels" && *a != "16");
-        extra.extend(["--resolutions", "16,32"]);
-    }
-    extra.iter().map(|s| s.to_string()).collect()
+    extra.split_whitespace().map(String::from).collect()
 }
 
 #[test]
