@@ -10,9 +10,10 @@ use std::time::Duration;
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 
-use conetrace::bench::{stage_time, with_triangles};
+use conetrace::bench::{row_name, row_time, rows, with_triangles};
 use conetrace::gpu::{GpuRenderer, Readback};
-use conetrace::reference::{inject, mips, raster, render, shade};
+use conetrace::reference::{inject, mips, render, shade, visibility, voxelize};
+use conetrace::shared::Stage;
 use conetrace::shared::{builtin_scene, prepare, Prepared, Settings};
 
 fn full() -> bool {
@@ -73,27 +74,27 @@ fn cpu_stages(c: &mut Criterion) {
     for (r, size, t) in cases() {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
-        let coverage = inject::coverage_pass(&prep);
+        let coverage = voxelize::coverage_pass(&prep);
         let level0 = inject::radiance_pass(&prep, &coverage);
         let levels = mips::build_mips(level0.clone(), r);
         let grid = conetrace::shared::frame::VoxelGrid {
             resolution: r,
             levels,
         };
-        let gbuffer = raster::rasterize(&prep.raster_triangles, &prep.params);
-        group.bench_function(BenchmarkId::new("voxelize", &id), |b| {
-            b.iter(|| inject::coverage_pass(&prep))
+        let gbuffer = visibility::rasterize(&prep.raster_triangles, &prep.params);
+        group.bench_function(BenchmarkId::new(Stage::Voxelize.name(), &id), |b| {
+            b.iter(|| voxelize::coverage_pass(&prep))
         });
-        group.bench_function(BenchmarkId::new("inject", &id), |b| {
+        group.bench_function(BenchmarkId::new(Stage::Inject.name(), &id), |b| {
             b.iter(|| inject::radiance_pass(&prep, &coverage))
         });
-        group.bench_function(BenchmarkId::new("mips", &id), |b| {
+        group.bench_function(BenchmarkId::new(Stage::Mips.name(), &id), |b| {
             b.iter(|| mips::build_mips(level0.clone(), r))
         });
-        group.bench_function(BenchmarkId::new("visibility", &id), |b| {
-            b.iter(|| raster::rasterize(&prep.raster_triangles, &prep.params))
+        group.bench_function(BenchmarkId::new(Stage::Visibility.name(), &id), |b| {
+            b.iter(|| visibility::rasterize(&prep.raster_triangles, &prep.params))
         });
-        group.bench_function(BenchmarkId::new("cone trace", &id), |b| {
+        group.bench_function(BenchmarkId::new(Stage::Shade.name(), &id), |b| {
             b.iter(|| shade::shade_image(&prep, &grid, &gbuffer))
         });
         group.bench_function(BenchmarkId::new("frame", &id), |b| b.iter(|| render(&prep)));
@@ -113,21 +114,18 @@ fn gpu_stages(c: &mut Criterion) {
     for (r, size, t) in cases() {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
-        for stage in conetrace::reference::STAGES {
-            group.bench_function(
-                BenchmarkId::new(if stage == "total" { "frame" } else { stage }, &id),
-                |b| {
-                    b.iter_custom(|iters| {
-                        (0..iters)
-                            .map(|_| {
-                                let frame =
-                                    gpu.render(&prep, Readback::default()).expect("GPU frame");
-                                stage_time(&frame.timings, stage)
-                            })
-                            .sum()
-                    })
-                },
-            );
+        for row in rows() {
+            let name = row.map_or("frame", |_| row_name(row));
+            group.bench_function(BenchmarkId::new(name, &id), |b| {
+                b.iter_custom(|iters| {
+                    (0..iters)
+                        .map(|_| {
+                            let frame = gpu.render(&prep, Readback::default()).expect("GPU frame");
+                            row_time(&frame.timings, row)
+                        })
+                        .sum()
+                })
+            });
         }
     }
     group.finish();

@@ -8,9 +8,9 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use conetrace_gpu::{GpuRenderer, Readback, TimingSource};
+use conetrace_gpu::{GpuRenderer, Readback};
 use conetrace_shared::shapes::sphere;
-use conetrace_shared::{prepare, Prepared, Scene, Settings};
+use conetrace_shared::{prepare, Prepared, Scene, Settings, Stage, StageTimes};
 
 /// One stage of one case.
 #[derive(Clone, Debug, Serialize)]
@@ -78,13 +78,19 @@ pub fn with_triangles(mut scene: Scene, triangles: usize) -> Scene {
     scene
 }
 
-/// The time of `stage` in a frame's stage timings (zero if it has none).
-pub fn stage_time(timings: &[(&str, Duration)], stage: &str) -> Duration {
-    timings
-        .iter()
-        .find(|(n, _)| *n == stage)
-        .map(|t| t.1)
-        .unwrap_or_default()
+/// The rows of a bench table: every stage, then the whole frame (`None`).
+pub fn rows() -> impl Iterator<Item = Option<Stage>> {
+    Stage::ALL.into_iter().map(Some).chain([None])
+}
+
+/// The time of a row in a frame's timings.
+pub fn row_time(timings: &StageTimes, row: Option<Stage>) -> Duration {
+    row.map_or(timings.total, |s| timings.get(s))
+}
+
+/// The label of a row.
+pub fn row_name(row: Option<Stage>) -> &'static str {
+    row.map_or("total", Stage::name)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -127,11 +133,14 @@ pub fn memory_copy_bandwidth() -> f64 {
 }
 
 /// Work done by a stage, in its throughput unit.
-fn work(prep: &Prepared, stage: &str) -> (f64, &'static str) {
+fn work(prep: &Prepared, row: Option<Stage>) -> (f64, &'static str) {
     let p = &prep.params;
+    let Some(stage) = row else {
+        return (1.0, "frames/s");
+    };
     match stage {
-        "voxelize" | "inject" => (prep.voxel_triangles.len() as f64, "triangles/s"),
-        "mips" => {
+        Stage::Voxelize | Stage::Inject => (prep.voxel_triangles.len() as f64, "triangles/s"),
+        Stage::Mips => {
             // Bytes read (every level but the last) and written (every level but the first).
             let voxels: f64 = (0..p.levels)
                 .map(|l| ((p.resolution >> l) as f64).powi(3))
@@ -139,9 +148,8 @@ fn work(prep: &Prepared, stage: &str) -> (f64, &'static str) {
             let level0 = (p.resolution as f64).powi(3);
             ((voxels - 1.0) * 4.0 + (voxels - level0) * 4.0, "bytes/s")
         }
-        "visibility" => (prep.raster_triangles.len() as f64, "triangles/s"),
-        "cone trace" => ((p.width * p.height) as f64, "pixels/s"),
-        _ => (1.0, "frames/s"),
+        Stage::Visibility => (prep.raster_triangles.len() as f64, "triangles/s"),
+        Stage::Shade => ((p.width * p.height) as f64, "pixels/s"),
     }
 }
 
@@ -154,7 +162,7 @@ pub fn bench_case(
     progress: &dyn Fn(),
 ) -> Result<BenchCase> {
     let prep = prepare(scene, settings)?;
-    let stages = conetrace_reference::STAGES;
+    let stages: Vec<Option<Stage>> = rows().collect();
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     reset_peak_rss();
@@ -162,7 +170,7 @@ pub fn bench_case(
         let frame = conetrace_reference::render(&prep);
         if run > 0 {
             for (i, stage) in stages.iter().enumerate() {
-                cpu[i].push(ms(stage_time(&frame.timings, stage)));
+                cpu[i].push(ms(row_time(&frame.timings, *stage)));
             }
         }
         progress();
@@ -177,14 +185,11 @@ pub fn bench_case(
                 Ok(frame) => {
                     if run > 0 {
                         for (i, stage) in stages.iter().enumerate() {
-                            times[i].push(ms(stage_time(&frame.timings, stage)));
+                            times[i].push(ms(row_time(&frame.timings, *stage)));
                         }
                     }
                     gpu_buffer_bytes = Some(frame.buffer_bytes);
-                    gpu_timing = Some(match frame.timing_source {
-                        TimingSource::Timestamps => "timestamps".to_string(),
-                        TimingSource::WallClock => "wall clock".to_string(),
-                    });
+                    gpu_timing = Some(frame.timing_source.name().to_string());
                 }
                 Err(e) => {
                     gpu_error = Some(e.to_string());
@@ -201,11 +206,11 @@ pub fn bench_case(
         .iter()
         .enumerate()
         .map(|(i, stage)| {
-            let (amount, unit) = work(&prep, stage);
+            let (amount, unit) = work(&prep, *stage);
             let cpu_ms = median(cpu[i].clone());
             let gpu_ms = gpu_times.as_ref().map(|g| median(g[i].clone()));
             StageRow {
-                stage: stage.to_string(),
+                stage: row_name(*stage).to_string(),
                 cpu_ms: Some(cpu_ms),
                 gpu_ms,
                 speedup: gpu_ms.map(|g| cpu_ms / g),

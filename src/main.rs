@@ -18,7 +18,7 @@ use conetrace::report::{
     check_metric_size, export_scene, metrics, plot, read_truth, write_report, write_truth, Metrics,
 };
 use conetrace::shared::scene::validate_resolution;
-use conetrace::shared::{prepare, Settings, VoxelizeMode, BUILTIN_SCENES};
+use conetrace::shared::{prepare, Settings, StageTimes, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::{load_scene, write_png};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -404,10 +404,19 @@ fn print_metrics(m: &Metrics) {
     );
 }
 
-fn print_timings(timings: &[(&str, Duration)]) {
+/// Each stage's time, then the host's own steps (the GPU's upload and readback), then the total.
+fn print_timings(timings: &StageTimes, host: &[(&str, Duration)]) {
     eprintln!("{:<12} {:>10}", "stage", "ms");
-    for (name, d) in timings {
+    let stages = timings.stages.iter().map(|(s, d)| (s.name(), *d));
+    for (name, d) in stages.chain(host.iter().copied()) {
         eprintln!("{:<12} {:>10.2}", name, d.as_secs_f64() * 1e3);
+    }
+    if timings.total > Duration::ZERO {
+        eprintln!(
+            "{:<12} {:>10.2}",
+            "total",
+            timings.total.as_secs_f64() * 1e3
+        );
     }
 }
 
@@ -755,19 +764,20 @@ fn run(cli: Cli) -> Result<()> {
             check_file(&out, &["png"], "--out")?;
             let pool = thread_pool(frame.threads)?;
             let prepared = prepare_frame(&frame, None)?;
-            let (image, timings) = match choose_backend(frame.backend, frame.quiet)? {
+            let (image, timings, host) = match choose_backend(frame.backend, frame.quiet)? {
                 Some(gpu) => {
                     let result = gpu.render(&prepared, Readback::default())?;
-                    (result.image, result.timings)
+                    let host = vec![("upload", result.upload), ("readback", result.readback)];
+                    (result.image, result.timings, host)
                 }
                 None => {
                     let result = pool.install(|| reference::render(&prepared));
-                    (result.image, result.timings)
+                    (result.image, result.timings, vec![])
                 }
             };
             write_png(&out, prepared.params.width, prepared.params.height, &image)?;
             if !frame.quiet {
-                print_timings(&timings);
+                print_timings(&timings, &host);
                 eprintln!("wrote {}", out.display());
             }
         }
@@ -790,7 +800,7 @@ fn run(cli: Cli) -> Result<()> {
                     count - 1
                 );
             }
-            let mut timings = Vec::new();
+            let mut timings = StageTimes::default();
             let grid = pool.install(|| reference::build_grid(&prepared, &mut timings));
             if let Some(path) = &npy {
                 write_atomic(path, &voxels_npy(&grid)?)?;
@@ -827,7 +837,7 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if !frame.quiet {
-                print_timings(&timings);
+                print_timings(&timings, &[]);
             }
         }
     }

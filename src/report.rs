@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use conetrace_reference::truth::{display_rgba8, TruthImage};
 use conetrace_shared::fixed::channel8;
-use conetrace_shared::prepare::specular_exponent;
+use conetrace_shared::material::specular_exponent;
 use conetrace_shared::Scene;
 
 use crate::output::{write_atomic, write_image};

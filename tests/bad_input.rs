@@ -335,7 +335,7 @@ fn scaled_cube(
 #[test]
 fn extreme_scales_voxelize_like_unit_scale() {
     let occupied = |prep: conetrace::shared::Prepared| {
-        conetrace::reference::inject::coverage_pass(&prep)
+        conetrace::reference::voxelize::coverage_pass(&prep)
             .count
             .iter()
             .filter(|&&c| c > 0)
@@ -407,7 +407,7 @@ fn voxels_npy_is_the_level_zero_grid() {
         },
     )
     .unwrap();
-    let grid = conetrace::reference::build_grid(&prep, &mut Vec::new());
+    let grid = conetrace::reference::build_grid(&prep, &mut Default::default());
     let expected: Vec<u8> = grid.levels[0]
         .iter()
         .flat_map(|v| v.to_le_bytes())

@@ -48,7 +48,7 @@ fn triangle_order_changes_nothing() {
     // Rotating the vertices of each triangle changes neither its coverage nor its lighting.
     for t in &mut reversed.voxel_triangles {
         t.v.rotate_left(1);
-        *t = conetrace::shared::prepare::voxel_triangle(t.v, t.normal, t.material);
+        *t = conetrace::shared::snap::voxel_triangle(t.v, t.normal, t.material);
     }
     assert_eq!(render(&prep).grid, render(&reversed).grid);
 }

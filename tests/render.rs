@@ -4,7 +4,7 @@
 mod common;
 
 use common::small;
-use conetrace::reference::{raster::NO_TRIANGLE, render, Frame};
+use conetrace::reference::{render, visibility::NO_TRIANGLE, Frame};
 use conetrace::shared::fixed::channel8;
 use conetrace::shared::{Settings, BUILTIN_SCENES};
 

@@ -18,14 +18,14 @@
 
 use std::collections::{BTreeSet, VecDeque};
 
-use conetrace::reference::inject::coverage_pass;
+use conetrace::reference::fragments::voxelize_triangle;
 use conetrace::reference::mips::build_mips;
-use conetrace::reference::voxelize::voxelize_triangle;
+use conetrace::reference::voxelize::coverage_pass;
 use conetrace::shared::fixed::channel8;
-use conetrace::shared::prepare::{
-    prepare, voxel_triangle, FrameParams, VoxelTriangle, SNAP_DILATION,
-};
+use conetrace::shared::prepare::prepare;
 use conetrace::shared::shapes::{cuboid, sphere};
+use conetrace::shared::snap::{voxel_triangle, SNAP_DILATION};
+use conetrace::shared::types::{FrameParams, VoxelTriangle};
 use conetrace::shared::{
     builtin_scene, Camera, Material, Mesh, Scene, Settings, Volume, VoxelizeMode,
 };
@@ -196,7 +196,7 @@ fn surface_oracle(tri: [[i32; 3]; 3], n: i32, bits: u32) -> BTreeSet<[i32; 3]> {
     } else {
         2
     };
-    let (u, t) = conetrace::shared::prepare::projection_axes(w as u32);
+    let (u, t) = conetrace::shared::bounds::projection_axes(w as u32);
     let mut out = BTreeSet::new();
     if nn[w] == 0 {
         return out;
@@ -306,7 +306,7 @@ proptest! {
             let centre = v.map(|c| c as f64 + 0.5);
             let d = point_triangle_distance(centre, tf);
             prop_assert!(d <= 3f64.sqrt() / 2.0 + 1e-9, "voxel {:?} is {} voxels from the triangle", v, d);
-            let (u, w) = conetrace::shared::prepare::projection_axes(t.axis);
+            let (u, w) = conetrace::shared::bounds::projection_axes(t.axis);
             prop_assert!(columns.insert([v[u], v[w]]), "two voxels in one column at {:?}", v);
         }
     }

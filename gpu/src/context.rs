@@ -3,9 +3,6 @@
 
 use crate::error::GpuError;
 
-/// Bindings of the largest module (`inject.wgsl`).
-const STORAGE_BUFFERS_NEEDED: u32 = 9;
-
 /// A description of one adapter and the limits that matter here.
 #[derive(Clone, Debug)]
 pub struct AdapterSummary {
@@ -81,8 +78,9 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// The high-performance Vulkan adapter, with its own limits requested.
-    pub fn new() -> Result<GpuContext, GpuError> {
+    /// The high-performance Vulkan adapter, with its own limits requested; it must allow
+    /// `storage_buffers` storage buffers per shader stage.
+    pub fn new(storage_buffers: u32) -> Result<GpuContext, GpuError> {
         let instance = instance();
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
@@ -90,11 +88,11 @@ impl GpuContext {
         }))
         .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
         let summary = AdapterSummary::of(&adapter);
-        if summary.max_storage_buffers_per_shader_stage < STORAGE_BUFFERS_NEEDED {
+        if summary.max_storage_buffers_per_shader_stage < storage_buffers {
             return Err(GpuError::Limit {
                 limit: "max_storage_buffers_per_shader_stage",
                 have: summary.max_storage_buffers_per_shader_stage as u64,
-                need: STORAGE_BUFFERS_NEEDED as u64,
+                need: storage_buffers as u64,
             });
         }
         let limits = adapter.limits();

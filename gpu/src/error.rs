@@ -34,6 +34,8 @@ pub enum GpuError {
     },
     #[error("{what} needs {total} jobs (rows of triangles), over the 2^32 a job index can count")]
     TooManyJobs { what: &'static str, total: u64 },
+    #[error("the {stage} stage's WGSL binds `{name}`, a buffer the renderer does not make")]
+    Binding { stage: &'static str, name: String },
     #[error("wgpu reported an error during {during}: {message}")]
     Wgpu { during: String, message: String },
 }

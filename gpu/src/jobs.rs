@@ -1,16 +1,16 @@
 //! The GPU's job tables. Voxelization and rasterization run one invocation per row of a
 //! triangle's bounding box (rows along the grid's `u` axis, or pixel rows); triangle `i`'s
 //! rows are the jobs `starts[i]..starts[i + 1]`, an exclusive prefix sum of the row counts.
-//! An invocation finds its triangle and row by binary search (`find_job`, twin in
-//! `jobs.wgsl`), so every invocation has a row to do, however small the triangles. (A grid of
+//! An invocation finds its triangle and row by binary search ([`find_job`], twin of
+//! `gpu/shader/jobs.wgsl`), so every invocation has a row to do, however small the triangles. (A grid of
 //! `triangles × N` invocations left most of them idle at 100k+ triangles.)
 //!
 //! The table is host-side integer bookkeeping: it decides which invocation does a row, never
 //! what the row computes, and the rows are the CPU's (`for_each_fragment`,
 //! `for_each_covered`).
 
-use conetrace_shared::bounds::{pixel_bounds, voxel_bounds};
-use conetrace_shared::prepare::{projection_axes, FrameParams, RasterTriangle, VoxelTriangle};
+use conetrace_shared::bounds::{pixel_bounds, projection_axes, voxel_bounds};
+use conetrace_shared::types::{FrameParams, RasterTriangle, VoxelTriangle};
 
 use crate::error::GpuError;
 
@@ -60,24 +60,24 @@ pub fn pixel_rows(t: &RasterTriangle, p: &FrameParams) -> u32 {
     }
 }
 
+/// `(triangle, row)` of job `job < jobs()`: the last triangle whose start is at most `job`.
+pub fn find_job(starts: &[u32], job: u32) -> (u32, u32) {
+    let mut lo = 0usize;
+    let mut hi = starts.len() - 1;
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if starts[mid] <= job {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo as u32, job - starts[lo])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Twin of `find_job` in `jobs.wgsl`: `(triangle, row)` of job `job < jobs()`.
-    fn find_job(starts: &[u32], job: u32) -> (u32, u32) {
-        let mut lo = 0usize;
-        let mut hi = starts.len() - 1;
-        while hi - lo > 1 {
-            let mid = (lo + hi) / 2;
-            if starts[mid] <= job {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        (lo as u32, job - starts[lo])
-    }
 
     #[test]
     fn every_row_is_exactly_one_job() {

@@ -1,167 +1,350 @@
-//! Kernel inputs as the 32-bit words of WGSL storage-buffer structs (`types.wgsl`): scalars
-//! take one word, `vec2` aligns to 2 words, `vec3` aligns to 4 words and takes 3, a struct
-//! ends padded to its alignment.
+//! The kernel inputs as WGSL lays them out in storage buffers (`gpu/shader/types.wgsl`): one
+//! `#[repr(C)]` struct per WGSL struct, fields in the same order under the same names, and
+//! explicit padding where WGSL aligns (`vec3<i32>` and arrays of it to 16 bytes, a struct's
+//! size to its alignment). Every field is 4-byte aligned, so `repr(C)` adds no padding of its
+//! own and `bytemuck` can check each struct is plain bytes. The test compares every offset
+//! and size with naga's layout of the WGSL.
 
-use conetrace_shared::prepare::{
+use bytemuck::{Pod, Zeroable};
+
+use conetrace_shared::types::{
     FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
 };
 
 use crate::shaders::MAX_LEVELS;
 
-#[derive(Default)]
-pub struct Words(pub Vec<u32>);
+/// A `vec3<i32>` followed by another 16-byte-aligned member (or in an array): 16 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Vec3Padded {
+    pub v: [i32; 3],
+    pub _pad: u32,
+}
 
-impl Words {
-    fn align(&mut self, words: usize) {
-        while !self.0.len().is_multiple_of(words) {
-            self.0.push(0);
+fn padded(v: [i32; 3]) -> Vec3Padded {
+    Vec3Padded { v, _pad: 0 }
+}
+
+/// `FrameParams` in WGSL: the shared parameters plus the light count and the word offset of
+/// each mip level in the grid buffer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuFrameParams {
+    pub resolution: u32,
+    pub levels: u32,
+    pub coord_bits: u32,
+    pub width: u32,
+    pub height: u32,
+    pub flags: u32,
+    pub attenuation_k: i32,
+    pub ambient: i32,
+    pub indirect_diffuse_strength: i32,
+    pub indirect_specular_strength: i32,
+    pub cone_start: i32,
+    pub cone_step: i32,
+    pub cone_max_distance: i32,
+    pub diffuse_aperture: i32,
+    pub shadow_aperture: i32,
+    pub light_count: u32,
+    pub eye: Vec3Padded,
+    pub forward: Vec3Padded,
+    pub right: Vec3Padded,
+    pub up: Vec3Padded,
+    pub background: Vec3Padded,
+    pub diffuse_dirs: [Vec3Padded; conetrace_shared::types::DIFFUSE_CONES],
+    pub diffuse_weights: [i32; conetrace_shared::types::DIFFUSE_CONES],
+    pub level_offsets: [u32; MAX_LEVELS],
+    pub _pad: u32,
+}
+
+impl GpuFrameParams {
+    pub fn new(p: &FrameParams, light_count: u32, level_offsets: &[u32]) -> Self {
+        let mut offsets = [0; MAX_LEVELS];
+        offsets[..level_offsets.len()].copy_from_slice(level_offsets);
+        GpuFrameParams {
+            resolution: p.resolution,
+            levels: p.levels,
+            coord_bits: p.coord_bits,
+            width: p.width,
+            height: p.height,
+            flags: p.flags,
+            attenuation_k: p.attenuation_k,
+            ambient: p.ambient,
+            indirect_diffuse_strength: p.indirect_diffuse_strength,
+            indirect_specular_strength: p.indirect_specular_strength,
+            cone_start: p.cone_start,
+            cone_step: p.cone_step,
+            cone_max_distance: p.cone_max_distance,
+            diffuse_aperture: p.diffuse_aperture,
+            shadow_aperture: p.shadow_aperture,
+            light_count,
+            eye: padded(p.eye),
+            forward: padded(p.forward),
+            right: padded(p.right),
+            up: padded(p.up),
+            background: padded(p.background),
+            diffuse_dirs: p.diffuse_dirs.map(padded),
+            diffuse_weights: p.diffuse_weights,
+            level_offsets: offsets,
+            _pad: 0,
         }
     }
-    fn u32(&mut self, v: u32) {
-        self.0.push(v);
-    }
-    fn i32(&mut self, v: i32) {
-        self.0.push(v as u32);
-    }
-    fn vec2(&mut self, v: [i32; 2]) {
-        self.align(2);
-        v.iter().for_each(|&c| self.i32(c));
-    }
-    fn vec3(&mut self, v: [i32; 3]) {
-        self.align(4);
-        v.iter().for_each(|&c| self.i32(c));
-    }
-    /// Ends a struct whose largest member alignment is `words`.
-    fn end(&mut self, words: usize) {
-        self.align(words);
-    }
 }
 
-/// `FrameParams` plus the light count and each mip level's word offset in the grid buffer.
-pub fn params(p: &FrameParams, light_count: u32, level_offsets: &[u32]) -> Vec<u32> {
-    let mut w = Words::default();
-    for v in [
-        p.resolution,
-        p.levels,
-        p.coord_bits,
-        p.width,
-        p.height,
-        p.flags,
-    ] {
-        w.u32(v);
-    }
-    for v in [
-        p.attenuation_k,
-        p.ambient,
-        p.indirect_diffuse_strength,
-        p.indirect_specular_strength,
-        p.cone_start,
-        p.cone_step,
-        p.cone_max_distance,
-        p.diffuse_aperture,
-        p.shadow_aperture,
-    ] {
-        w.i32(v);
-    }
-    w.u32(light_count);
-    for v in [p.eye, p.forward, p.right, p.up, p.background] {
-        w.vec3(v);
-    }
-    for d in p.diffuse_dirs {
-        w.vec3(d);
-    }
-    w.align(4);
-    for v in p.diffuse_weights {
-        w.i32(v);
-    }
-    for l in 0..MAX_LEVELS {
-        w.u32(level_offsets.get(l).copied().unwrap_or(0));
-    }
-    w.end(4);
-    w.0
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuVoxelTriangle {
+    pub v: [Vec3Padded; 3],
+    /// `axis` fills the 4 bytes after the `vec3`.
+    pub normal: [i32; 3],
+    pub axis: u32,
+    pub depth_slope: [i32; 2],
+    pub material: u32,
+    pub _pad: u32,
 }
 
-pub fn voxel_triangles(tris: &[VoxelTriangle]) -> Vec<u32> {
-    let mut w = Words::default();
-    for t in tris {
-        t.v.iter().for_each(|&v| w.vec3(v));
-        w.vec3(t.normal);
-        w.u32(t.axis);
-        w.vec2(t.depth_slope);
-        w.u32(t.material);
-        w.end(4);
-    }
-    w.0
-}
-
-pub fn raster_triangles(tris: &[RasterTriangle]) -> Vec<u32> {
-    let mut w = Words::default();
-    for t in tris {
-        t.xy.iter().for_each(|&v| w.vec2(v));
-        w.u32(t.material);
-        w.vec3(t.depth);
-        w.vec3(t.inv_w);
-        t.position.iter().for_each(|&v| w.vec3(v));
-        t.normal.iter().for_each(|&v| w.vec3(v));
-        w.end(4);
-    }
-    w.0
-}
-
-pub fn materials(ms: &[KernelMaterial]) -> Vec<u32> {
-    let mut w = Words::default();
-    for m in ms {
-        for v in [m.diffuse, m.specular, m.emission, m.refraction_tint] {
-            w.vec3(v);
+impl From<&VoxelTriangle> for GpuVoxelTriangle {
+    fn from(t: &VoxelTriangle) -> Self {
+        GpuVoxelTriangle {
+            v: t.v.map(padded),
+            normal: t.normal,
+            axis: t.axis,
+            depth_slope: t.depth_slope,
+            material: t.material,
+            _pad: 0,
         }
-        w.i32(m.transparency);
-        w.u32(m.opacity8);
-        w.i32(m.eta);
-        w.u32(m.specular_exponent);
-        w.i32(m.specular_aperture);
-        w.end(4);
     }
-    w.0
 }
 
-/// The lights; one zeroed light when there are none (bindings cannot be empty).
-pub fn lights(ls: &[KernelLight]) -> Vec<u32> {
-    let mut w = Words::default();
-    for l in ls {
-        w.vec3(l.position);
-        w.vec3(l.color);
-        w.end(4);
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuRasterTriangle {
+    pub xy: [[i32; 2]; 3],
+    pub material: u32,
+    pub _pad: u32,
+    pub depth: Vec3Padded,
+    pub inv_w: Vec3Padded,
+    pub position: [Vec3Padded; 3],
+    pub normal: [Vec3Padded; 3],
+}
+
+impl From<&RasterTriangle> for GpuRasterTriangle {
+    fn from(t: &RasterTriangle) -> Self {
+        GpuRasterTriangle {
+            xy: t.xy,
+            material: t.material,
+            _pad: 0,
+            depth: padded(t.depth),
+            inv_w: padded(t.inv_w),
+            position: t.position.map(padded),
+            normal: t.normal.map(padded),
+        }
     }
-    if ls.is_empty() {
-        w.0 = vec![0; 8];
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub diffuse: Vec3Padded,
+    pub specular: Vec3Padded,
+    pub emission: Vec3Padded,
+    /// `transparency` fills the 4 bytes after the `vec3`.
+    pub refraction_tint: [i32; 3],
+    pub transparency: i32,
+    pub opacity8: u32,
+    pub eta: i32,
+    pub specular_exponent: u32,
+    pub specular_aperture: i32,
+}
+
+impl From<&KernelMaterial> for GpuMaterial {
+    fn from(m: &KernelMaterial) -> Self {
+        GpuMaterial {
+            diffuse: padded(m.diffuse),
+            specular: padded(m.specular),
+            emission: padded(m.emission),
+            refraction_tint: m.refraction_tint,
+            transparency: m.transparency,
+            opacity8: m.opacity8,
+            eta: m.eta,
+            specular_exponent: m.specular_exponent,
+            specular_aperture: m.specular_aperture,
+        }
     }
-    w.0
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuLight {
+    pub position: Vec3Padded,
+    pub color: [i32; 3],
+    pub _pad: u32,
+}
+
+impl From<&KernelLight> for GpuLight {
+    fn from(l: &KernelLight) -> Self {
+        GpuLight {
+            position: padded(l.position),
+            color: l.color,
+            _pad: 0,
+        }
+    }
+}
+
+/// `GPixel`: one G-buffer entry as the visibility stage writes it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuPixel {
+    pub position: [i32; 3],
+    pub material: u32,
+    pub normal: [i32; 3],
+    pub triangle: u32,
+}
+
+/// `MipJob`, a uniform: which level the mips pass reads. Uniform bindings are padded to
+/// 16 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuMipJob {
+    pub child_level: u32,
+    pub _pad: [u32; 3],
+}
+
+/// The array of a storage binding, with one zeroed element when `items` is empty (a binding
+/// cannot be empty).
+pub fn array<'a, T: 'a, G: Pod + From<&'a T>>(items: &'a [T]) -> Vec<G> {
+    if items.is_empty() {
+        vec![G::zeroed()]
+    } else {
+        items.iter().map(G::from).collect()
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shaders::parse;
+    use conetrace_shared::Stage;
+    use std::mem::{offset_of, size_of};
 
-    /// Struct sizes in words as WGSL lays them out (see `types.wgsl`).
+    /// A Rust struct as (WGSL name, size, named fields with offsets); `_pad` fields are left
+    /// out, since WGSL's padding is implicit.
+    macro_rules! layout {
+        ($wgsl:literal, $t:ty { $($field:ident),* $(,)? }) => {
+            ($wgsl, size_of::<$t>(), vec![$((stringify!($field), offset_of!($t, $field))),*])
+        };
+    }
+
+    /// Every struct's size and every field's name, order and offset, as naga lays out the
+    /// WGSL (`gpu/shader/types.wgsl`, `mips.wgsl`).
     #[test]
-    fn struct_sizes_match_wgsl() {
-        let vt = VoxelTriangle {
-            v: [[0; 3]; 3],
-            normal: [0; 3],
-            axis: 0,
-            depth_slope: [0; 2],
-            material: 0,
-        };
-        assert_eq!(voxel_triangles(&[vt]).len(), 80 / 4);
-        let rt = RasterTriangle {
-            xy: [[0; 2]; 3],
-            depth: [0; 3],
-            inv_w: [0; 3],
-            position: [[0; 3]; 3],
-            normal: [[0; 3]; 3],
-            material: 0,
-        };
-        assert_eq!(raster_triangles(&[rt]).len(), 160 / 4);
-        assert_eq!(lights(&[]).len(), 32 / 4);
+    fn layouts_match_naga() {
+        let ours = [
+            layout!(
+                "FrameParams",
+                GpuFrameParams {
+                    resolution,
+                    levels,
+                    coord_bits,
+                    width,
+                    height,
+                    flags,
+                    attenuation_k,
+                    ambient,
+                    indirect_diffuse_strength,
+                    indirect_specular_strength,
+                    cone_start,
+                    cone_step,
+                    cone_max_distance,
+                    diffuse_aperture,
+                    shadow_aperture,
+                    light_count,
+                    eye,
+                    forward,
+                    right,
+                    up,
+                    background,
+                    diffuse_dirs,
+                    diffuse_weights,
+                    level_offsets,
+                }
+            ),
+            layout!(
+                "VoxelTriangle",
+                GpuVoxelTriangle {
+                    v,
+                    normal,
+                    axis,
+                    depth_slope,
+                    material
+                }
+            ),
+            layout!(
+                "RasterTriangle",
+                GpuRasterTriangle {
+                    xy,
+                    material,
+                    depth,
+                    inv_w,
+                    position,
+                    normal,
+                }
+            ),
+            layout!(
+                "KernelMaterial",
+                GpuMaterial {
+                    diffuse,
+                    specular,
+                    emission,
+                    refraction_tint,
+                    transparency,
+                    opacity8,
+                    eta,
+                    specular_exponent,
+                    specular_aperture,
+                }
+            ),
+            layout!("KernelLight", GpuLight { position, color }),
+            layout!(
+                "GPixel",
+                GpuPixel {
+                    position,
+                    material,
+                    normal,
+                    triangle
+                }
+            ),
+            layout!("MipJob", GpuMipJob { child_level }),
+        ];
+        let mut seen = Vec::new();
+        for stage in Stage::ALL {
+            let module = parse(stage).unwrap();
+            for (_, ty) in module.types.iter() {
+                let naga::TypeInner::Struct { members, span } = &ty.inner else {
+                    continue;
+                };
+                let Some((name, size, fields)) =
+                    ours.iter().find(|(n, _, _)| Some(*n) == ty.name.as_deref())
+                else {
+                    continue;
+                };
+                let naga_fields: Vec<(&str, usize)> = members
+                    .iter()
+                    .map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize))
+                    .collect();
+                assert_eq!(&naga_fields, fields, "{name} in the {stage} module");
+                // Uniforms bind whole 16-byte blocks; storage structs are exactly the span.
+                let expected = if *name == "MipJob" {
+                    16
+                } else {
+                    *span as usize
+                };
+                assert_eq!(*size, expected, "size of {name} in the {stage} module");
+                seen.push(*name);
+            }
+        }
+        for (name, _, _) in &ours {
+            assert!(seen.contains(name), "no WGSL module declares {name}");
+        }
     }
 }

@@ -1,30 +1,35 @@
-//! The conetrace kernels in WGSL, driven through wgpu compute pipelines.
+//! The conetrace kernels in WGSL (`gpu/shader/`), driven through wgpu compute pipelines.
 //!
-//! Every WGSL file in `src/wgsl/` is the twin of a Rust module of the CPU reference, with the
-//! same function names and the same integer operations in the same order:
+//! Every WGSL file is the twin of the Rust file with the same stem, which the GPU's output
+//! is checked against byte for byte (`tests/differential.rs`):
 //!
-//! | WGSL | Rust twin |
+//! | WGSL (`gpu/shader/`) | Rust twin |
 //! |---|---|
-//! | `fixed.wgsl` | `shared/src/fixed.rs` (`normalize3`, `length3` for `normalize`, `length`) |
-//! | `types.wgsl` | `shared/src/prepare.rs` (kernel input structs), `frame.rs` |
+//! | `fixed.wgsl` | `shared/src/fixed.rs` (the integer primitives) |
+//! | `types.wgsl` | `shared/src/types.rs` (kernel inputs), `frame.rs` (`GPixel`, `voxel_index`) |
 //! | `bounds.wgsl` | `shared/src/bounds.rs` |
 //! | `jobs.wgsl` | `gpu/src/jobs.rs` (the job tables) |
-//! | `voxelize.wgsl` | `reference/src/voxelize.rs` |
-//! | `coverage.wgsl`, `inject.wgsl` | `reference/src/inject.rs` |
+//! | `fragments.wgsl` | `reference/src/fragments.rs` |
+//! | `voxelize.wgsl` | `reference/src/voxelize.rs` (stage 1) |
 //! | `light.wgsl` | `reference/src/light.rs` |
-//! | `mips.wgsl` | `reference/src/mips.rs` |
-//! | `raster.wgsl` | `reference/src/raster.rs` |
+//! | `inject.wgsl` | `reference/src/inject.rs` (stage 2) |
+//! | `mips.wgsl` | `reference/src/mips.rs` (stage 3) |
+//! | `visibility.wgsl` | `reference/src/visibility.rs` (stage 4) |
 //! | `cone.wgsl` | `reference/src/cone.rs` |
-//! | `shade.wgsl` | `reference/src/shade.rs` |
+//! | `shade.wgsl` | `reference/src/shade.rs` (stage 5) |
 //!
-//! Where Rust passes a slice, WGSL reads the module's binding of the same name.
+//! Where Rust passes a slice, WGSL reads the binding of the same name. The Rust twins compute
+//! the same values; three of them are organised for the CPU rather than transcribed line by
+//! line (`mips.rs` sums two channels per word, `visibility.rs` fuses the two depth passes
+//! into one 64-bit atomic, `cone.rs` precomputes each aperture's steps and pads the grid),
+//! and each says where and why in its header.
 
 pub mod context;
 pub mod error;
-pub mod jobs;
-pub mod layout;
-pub mod render;
 pub mod shaders;
+pub mod layout;
+pub mod jobs;
+pub mod render;
 
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use error::GpuError;

@@ -1,28 +1,48 @@
-//! WGSL sources: each pipeline's module is the generated constant block, then the shared
-//! pieces (`fixed.wgsl`, `types.wgsl`), then its stage files. Constants come from the Rust
-//! definitions, so the two sides cannot drift.
+//! WGSL sources and what the host reads from them. Each stage's module is the generated
+//! constant block, then the shared pieces (`fixed.wgsl`, `types.wgsl`), then the stage's
+//! helpers and its own file (`gpu/shader/<stage>.wgsl`). Constants come from the Rust
+//! definitions, so the two sides cannot drift; bindings come from the WGSL, read by naga, so
+//! they are written once.
 
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS};
 use conetrace_shared::frame::NO_TRIANGLE;
-use conetrace_shared::prepare::{flags, DEPTH_BITS, DIFFUSE_CONES, SNAP_DILATION, SUBPIXEL_BITS};
+use conetrace_shared::snap::SNAP_DILATION;
+use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, SUBPIXEL_BITS};
+use conetrace_shared::Stage;
 
 /// Invocations per workgroup of every kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Mip levels the parameter block has room for: 512³ down to 1³.
 pub const MAX_LEVELS: usize = 10;
 
-const FIXED: &str = include_str!("wgsl/fixed.wgsl");
-const TYPES: &str = include_str!("wgsl/types.wgsl");
-const BOUNDS: &str = include_str!("wgsl/bounds.wgsl");
-const JOBS: &str = include_str!("wgsl/jobs.wgsl");
-const VOXELIZE: &str = include_str!("wgsl/voxelize.wgsl");
-const COVERAGE: &str = include_str!("wgsl/coverage.wgsl");
-const LIGHT: &str = include_str!("wgsl/light.wgsl");
-const INJECT: &str = include_str!("wgsl/inject.wgsl");
-const MIPS: &str = include_str!("wgsl/mips.wgsl");
-const RASTER: &str = include_str!("wgsl/raster.wgsl");
-const CONE: &str = include_str!("wgsl/cone.wgsl");
-const SHADE: &str = include_str!("wgsl/shade.wgsl");
+/// The WGSL files, by stem (each the twin of the Rust file of the same stem).
+const FILES: [(&str, &str); 12] = [
+    ("fixed", include_str!("../shader/fixed.wgsl")),
+    ("types", include_str!("../shader/types.wgsl")),
+    ("bounds", include_str!("../shader/bounds.wgsl")),
+    ("jobs", include_str!("../shader/jobs.wgsl")),
+    ("fragments", include_str!("../shader/fragments.wgsl")),
+    ("voxelize", include_str!("../shader/voxelize.wgsl")),
+    ("light", include_str!("../shader/light.wgsl")),
+    ("inject", include_str!("../shader/inject.wgsl")),
+    ("mips", include_str!("../shader/mips.wgsl")),
+    ("visibility", include_str!("../shader/visibility.wgsl")),
+    ("cone", include_str!("../shader/cone.wgsl")),
+    ("shade", include_str!("../shader/shade.wgsl")),
+];
+
+/// Every WGSL file stem, for the twin-pair test.
+pub fn file_stems() -> impl Iterator<Item = &'static str> {
+    FILES.iter().map(|(stem, _)| *stem)
+}
+
+fn file(stem: &str) -> &'static str {
+    FILES
+        .iter()
+        .find(|(s, _)| *s == stem)
+        .map(|(_, text)| *text)
+        .expect("every WGSL file is listed")
+}
 
 /// The WGSL constant block, generated from the Rust constants.
 pub fn constants() -> String {
@@ -58,41 +78,122 @@ pub fn constants() -> String {
     out
 }
 
-/// The shader modules, one per group of pipelines that share bindings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Module {
-    Coverage,
-    Radiance,
-    Mips,
-    Raster,
-    Shade,
+/// The files of a stage's module after `fixed` and `types`, its own file last.
+fn parts(stage: Stage) -> &'static [&'static str] {
+    match stage {
+        Stage::Voxelize => &["bounds", "jobs", "fragments", "voxelize"],
+        Stage::Inject => &["bounds", "jobs", "fragments", "light", "inject"],
+        Stage::Mips => &["mips"],
+        Stage::Visibility => &["bounds", "jobs", "visibility"],
+        Stage::Shade => &["light", "cone", "shade"],
+    }
 }
 
-impl Module {
-    pub fn name(self) -> &'static str {
-        match self {
-            Module::Coverage => "coverage",
-            Module::Radiance => "radiance",
-            Module::Mips => "mips",
-            Module::Raster => "raster",
-            Module::Shade => "shade",
+/// The complete WGSL source of a stage's module.
+pub fn source(stage: Stage) -> String {
+    let mut src = constants();
+    for stem in ["fixed", "types"].iter().chain(parts(stage)) {
+        src.push('\n');
+        src.push_str(file(stem));
+    }
+    src
+}
+
+/// A stage's module as naga reads it.
+pub fn parse(stage: Stage) -> Result<naga::Module, String> {
+    let src = source(stage);
+    naga::front::wgsl::parse_str(&src).map_err(|e| e.emit_to_string(&src))
+}
+
+/// How a binding is declared in WGSL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Read,
+    ReadWrite,
+    Uniform,
+}
+
+/// One `@group(0) @binding(i) var<…> name` of a module.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub index: u32,
+    pub name: String,
+    pub access: Access,
+}
+
+/// A stage's bindings in binding order, read from its WGSL.
+pub fn bindings(stage: Stage) -> Result<Vec<Binding>, String> {
+    let module = parse(stage)?;
+    let mut out = Vec::new();
+    for (_, var) in module.global_variables.iter() {
+        let Some(binding) = &var.binding else {
+            continue;
+        };
+        let name = var.name.clone().unwrap_or_default();
+        if binding.group != 0 {
+            return Err(format!("{name}: every binding is in group 0"));
+        }
+        let access = match var.space {
+            naga::AddressSpace::Uniform => Access::Uniform,
+            naga::AddressSpace::Storage { access }
+                if access.contains(naga::StorageAccess::STORE) =>
+            {
+                Access::ReadWrite
+            }
+            naga::AddressSpace::Storage { .. } => Access::Read,
+            other => return Err(format!("{name}: unsupported address space {other:?}")),
+        };
+        out.push(Binding {
+            index: binding.binding,
+            name,
+            access,
+        });
+    }
+    out.sort_by_key(|b| b.index);
+    Ok(out)
+}
+
+/// The most storage buffers any stage binds: what the adapter's
+/// `max_storage_buffers_per_shader_stage` must allow.
+pub fn storage_buffers_needed() -> Result<u32, String> {
+    let mut most = 0;
+    for stage in Stage::ALL {
+        let storage = bindings(stage)?
+            .iter()
+            .filter(|b| b.access != Access::Uniform)
+            .count();
+        most = most.max(storage as u32);
+    }
+    Ok(most)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bind groups are built in binding order from these lists, so each stage's bindings
+    /// must be `0..n` with distinct names.
+    #[test]
+    fn bindings_are_dense_and_named_once() {
+        for stage in Stage::ALL {
+            let b = bindings(stage).unwrap();
+            let indices: Vec<u32> = b.iter().map(|b| b.index).collect();
+            assert_eq!(indices, (0..b.len() as u32).collect::<Vec<_>>(), "{stage}");
+            let mut names: Vec<&str> = b.iter().map(|b| b.name.as_str()).collect();
+            names.sort();
+            names.dedup();
+            assert_eq!(names.len(), b.len(), "{stage}: a name is bound twice");
         }
     }
 
-    /// The complete WGSL source of the module.
-    pub fn source(self) -> String {
-        let parts: &[&str] = match self {
-            Module::Coverage => &[BOUNDS, JOBS, VOXELIZE, COVERAGE],
-            Module::Radiance => &[BOUNDS, JOBS, VOXELIZE, LIGHT, INJECT],
-            Module::Mips => &[MIPS],
-            Module::Raster => &[BOUNDS, JOBS, RASTER],
-            Module::Shade => &[LIGHT, CONE, SHADE],
-        };
-        let mut src = constants();
-        for part in [FIXED, TYPES].iter().chain(parts) {
-            src.push('\n');
-            src.push_str(part);
+    /// The count the adapter check uses is the count the largest module declares (the inject
+    /// stage's: it reads the opacity grid and writes three colour sums).
+    #[test]
+    fn storage_buffer_count_is_read_from_the_wgsl() {
+        let inject = source(Stage::Inject).matches("var<storage").count() as u32;
+        assert_eq!(storage_buffers_needed().unwrap(), inject);
+        for stage in Stage::ALL {
+            assert!(source(stage).matches("var<storage").count() as u32 <= inject);
         }
-        src
     }
 }

@@ -12,7 +12,7 @@
 //! the same function.
 
 use conetrace_shared::fixed::{add3, log2_q8, mul12, mul_shr, scale_wide, ONE};
-use conetrace_shared::prepare::FrameParams;
+use conetrace_shared::types::FrameParams;
 
 use rayon::prelude::*;
 

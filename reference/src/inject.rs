@@ -1,67 +1,26 @@
-//! Light injection: two passes over the voxel fragments, then a resolve.
+//! The inject stage: direct light into the voxels, after the voxelize stage's coverage.
 //!
-//! 1. **Coverage**: every fragment adds 1 to its voxel's count and the material's opacity to
-//!    its alpha sum; resolving gives the opacity grid.
-//! 2. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
+//! 1. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
 //!    each point light at the voxel centre, optionally shadowed through the opacity grid),
 //!    premultiplies it by its opacity, and adds the 8-bit result to its voxel's sums.
-//! 3. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up.
+//! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
+//!    the voxel's opacity into the level-0 RGBA8 grid.
 //!
 //! Sums are integer atomic adds, so the grid is the same for any order of fragments.
+//! Twin: `gpu/shader/inject.wgsl`.
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{add3, mul_shr, pack_rgba8, ONE};
-use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, VoxelTriangle};
+use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
+use conetrace_shared::Prepared;
 
+use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index};
 use crate::light::{light_ray, reflected_light};
-use crate::voxelize::for_each_fragment;
-
-/// Per-voxel fragment counts and resolved opacity from the coverage pass.
-pub struct Coverage {
-    pub count: Vec<u32>,
-    /// Resolved alpha, `0..=255`.
-    pub opacity: Vec<u32>,
-}
-
-fn voxel_of(p: &FrameParams, v: [i32; 3]) -> usize {
-    voxel_index(p.resolution, v[0] as u32, v[1] as u32, v[2] as u32)
-}
-
-/// `(sum + count/2) / count`, or 0 for an empty voxel.
-pub fn resolve_mean(sum: u32, count: u32) -> u32 {
-    if count == 0 {
-        0
-    } else {
-        (sum + count / 2) / count
-    }
-}
-
-/// Pass 1: fragment counts and opacity per voxel.
-pub fn coverage_pass(prep: &Prepared) -> Coverage {
-    let p = &prep.params;
-    let voxels = (p.resolution as usize).pow(3);
-    let count = atomic_zeros(voxels);
-    let alpha = atomic_zeros(voxels);
-    for_each_fragment(&prep.voxel_triangles, p, |tri, v| {
-        let i = voxel_of(p, v);
-        count[i].fetch_add(1, Ordering::Relaxed);
-        alpha[i].fetch_add(
-            prep.materials[tri.material as usize].opacity8,
-            Ordering::Relaxed,
-        );
-    });
-    let count = atomic_values(count);
-    let mut opacity = atomic_values(alpha);
-    opacity
-        .par_iter_mut()
-        .zip(&count)
-        .for_each(|(a, &c)| *a = resolve_mean(*a, c));
-    Coverage { count, opacity }
-}
+use crate::voxelize::Coverage;
 
 /// Transmittance (`Q12`) from just off the voxel along its normal to the light, marching the
 /// opacity grid one voxel at a time with nearest lookups: `Π (255 - alpha) / 255`.
@@ -134,7 +93,7 @@ pub fn fragment_radiance(
     })
 }
 
-/// Pass 2 and the resolve: the level-0 voxel grid.
+/// Radiance and the resolve: the level-0 voxel grid.
 pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u32> {
     let p = &prep.params;
     let voxels = (p.resolution as usize).pow(3);

@@ -1,31 +1,34 @@
 //! The pure-Rust CPU reference of every conetrace kernel: integer arithmetic only (see
 //! `conetrace_shared::fixed`), parallel with rayon, identical bytes for any thread count.
 //!
-//! Stages, each in its own module: [`voxelize`] (coverage), [`inject`] (direct light into the
-//! voxels), [`mips`], [`raster`] (visibility G-buffer), [`cone`] and [`shade`] (cone tracing
-//! and composition).
+//! One module per [`Stage`], named after it, each the twin of `gpu/shader/<stage>.wgsl`:
+//! [`voxelize`] → [`inject`] → [`mips`] → [`visibility`] → [`shade`]. The helpers they share
+//! have twins of the same stem too: [`fragments`] (which voxels a triangle covers), [`light`]
+//! (Blinn-Phong of a point light), [`cone`] (sampling and cone marching). The path tracer that
+//! gives the ground truth is [`truth`]; [`voxel_view`] draws the voxel grid itself.
 
 // Kernels are written with index loops and explicit checks so that they read the same as
 // their WGSL twins, which have neither iterators nor checked arithmetic.
 #![allow(clippy::needless_range_loop, clippy::manual_checked_ops)]
 
-pub mod cone;
 pub mod grid;
-pub mod inject;
+pub mod fragments;
+pub mod voxelize;
 pub mod light;
+pub mod inject;
 pub mod mips;
-pub mod raster;
+pub mod visibility;
+pub mod cone;
 pub mod shade;
 pub mod truth;
 pub mod voxel_view;
-pub mod voxelize;
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use conetrace_shared::Prepared;
+use conetrace_shared::{Prepared, Stage, StageTimes};
 
 pub use grid::VoxelGrid;
-pub use raster::GBuffer;
+pub use visibility::GBuffer;
 
 /// A rendered frame with its intermediate products.
 #[derive(Clone, Debug)]
@@ -36,31 +39,16 @@ pub struct Frame {
     pub image: Vec<u32>,
     pub grid: VoxelGrid,
     pub gbuffer: GBuffer,
-    /// Wall-clock time of each stage, in pipeline order.
-    pub timings: Vec<(&'static str, Duration)>,
+    pub timings: StageTimes,
 }
 
-/// Names of the stages, in the order they run.
-pub const STAGES: [&str; 6] = [
-    "voxelize",
-    "inject",
-    "mips",
-    "visibility",
-    "cone trace",
-    "total",
-];
-
 /// Voxelization, injection and mips: the voxel grid of a prepared frame.
-pub fn build_grid(prep: &Prepared, timings: &mut Vec<(&'static str, Duration)>) -> VoxelGrid {
-    let t = Instant::now();
-    let coverage = inject::coverage_pass(prep);
-    timings.push(("voxelize", t.elapsed()));
-    let t = Instant::now();
-    let level0 = inject::radiance_pass(prep, &coverage);
-    timings.push(("inject", t.elapsed()));
-    let t = Instant::now();
-    let levels = mips::build_mips(level0, prep.params.resolution);
-    timings.push(("mips", t.elapsed()));
+pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
+    let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
+    let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
+    let levels = timings.time(Stage::Mips, || {
+        mips::build_mips(level0, prep.params.resolution)
+    });
     VoxelGrid {
         resolution: prep.params.resolution,
         levels,
@@ -70,15 +58,13 @@ pub fn build_grid(prep: &Prepared, timings: &mut Vec<(&'static str, Duration)>) 
 /// Renders a prepared frame on the CPU, in the current rayon thread pool.
 pub fn render(prep: &Prepared) -> Frame {
     let start = Instant::now();
-    let mut timings = Vec::new();
+    let mut timings = StageTimes::default();
     let grid = build_grid(prep, &mut timings);
-    let t = Instant::now();
-    let gbuffer = raster::rasterize(&prep.raster_triangles, &prep.params);
-    timings.push(("visibility", t.elapsed()));
-    let t = Instant::now();
-    let image = shade::shade_image(prep, &grid, &gbuffer);
-    timings.push(("cone trace", t.elapsed()));
-    timings.push(("total", start.elapsed()));
+    let gbuffer = timings.time(Stage::Visibility, || {
+        visibility::rasterize(&prep.raster_triangles, &prep.params)
+    });
+    let image = timings.time(Stage::Shade, || shade::shade_image(prep, &grid, &gbuffer));
+    timings.total = start.elapsed();
     Frame {
         width: prep.params.width,
         height: prep.params.height,

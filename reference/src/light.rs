@@ -2,7 +2,7 @@
 //! and the direct term of the final image (per pixel). All `Q12`; distances in voxels.
 
 use conetrace_shared::fixed::{dot12, length3, mul12, mul_shr, normalize3, pow12, sub3, ONE};
-use conetrace_shared::prepare::{KernelLight, KernelMaterial};
+use conetrace_shared::types::{KernelLight, KernelMaterial};
 
 /// `1 / (1 + (k·d)²)` in `Q12` for `k` per voxel in `Q20` and `d` in voxels in `Q12`.
 pub fn attenuation(k: i32, distance: i32) -> i32 {

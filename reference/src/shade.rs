@@ -10,12 +10,13 @@ use rayon::prelude::*;
 use conetrace_shared::fixed::{
     add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
-use conetrace_shared::prepare::{flags, FrameParams, KernelMaterial, Prepared, DIFFUSE_CONES};
+use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
+use conetrace_shared::Prepared;
 
 use crate::cone::{trace_cone, ConeSchedule, TracedGrid};
 use crate::grid::VoxelGrid;
 use crate::light::{light_ray, reflected_light};
-use crate::raster::{GBuffer, NO_TRIANGLE};
+use crate::visibility::{GBuffer, NO_TRIANGLE};
 
 /// `v` mirrored about the unit normal `n`: `v - 2(n·v)n`.
 pub fn reflect_dir(v: [i32; 3], n: [i32; 3]) -> [i32; 3] {

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{add3, channel8, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
-use conetrace_shared::prepare::Prepared;
+use conetrace_shared::Prepared;
 
 use crate::cone::OPAQUE;
 use crate::grid::{voxel_index, VoxelGrid};

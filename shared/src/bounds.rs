@@ -2,9 +2,17 @@
 //! pixels a raster triangle's rows span. Voxelization and rasterization start from them, and
 //! the GPU counts each triangle's jobs (one per row) with them. Twin: `bounds.wgsl`.
 
-use crate::prepare::{
-    flags, FrameParams, RasterTriangle, VoxelTriangle, SNAP_DILATION, SUBPIXEL_BITS,
-};
+use crate::snap::SNAP_DILATION;
+use crate::types::{flags, FrameParams, RasterTriangle, VoxelTriangle, SUBPIXEL_BITS};
+
+/// The projection axes `(u, v)` of dominant axis `w`, in cyclic order.
+pub fn projection_axes(w: u32) -> (usize, usize) {
+    match w {
+        0 => (1, 2),
+        1 => (2, 0),
+        _ => (0, 1),
+    }
+}
 
 /// How much voxelization grows each voxel's box: [`SNAP_DILATION`] in `conservative` mode,
 /// nothing in `surface` mode.

@@ -5,22 +5,35 @@
 // their WGSL twins, which have neither iterators nor checked arithmetic.
 #![allow(clippy::needless_range_loop, clippy::manual_checked_ops)]
 
-pub mod bounds;
-pub mod builtin;
-pub mod clip;
+// The scene model and its inputs.
 pub mod error;
-pub mod fixed;
-pub mod frame;
 pub mod input;
-pub mod obj;
-pub mod prepare;
 pub mod scene;
+pub mod shapes;
+pub mod builtin;
+pub mod obj;
 pub mod scene_file;
 pub mod settings;
-pub mod shapes;
+pub mod stage;
+
+// Fixed-point formats and the kernel inputs.
+pub mod fixed;
+pub mod types;
+pub mod frame;
+
+// Host preparation, in the order `prepare` runs it.
+pub mod prepare;
+pub mod camera;
+pub mod clip;
+pub mod snap;
+pub mod bounds;
+pub mod material;
+pub mod cones;
+pub mod gamma;
 
 pub use builtin::{builtin_scene, BUILTIN_SCENES};
 pub use error::SceneError;
 pub use prepare::{prepare, Prepared};
 pub use scene::{Camera, Material, Mesh, PointLight, Scene, Volume};
 pub use settings::{Settings, VoxelizeMode};
+pub use stage::{Stage, StageTimes};

@@ -29,7 +29,7 @@ pub struct Material {
     /// Scales `specular_color`; `0..=1`.
     pub specular_reflectivity: f32,
     /// Roughness of the specular lobe, `0..=1`: 0 is a mirror; it widens the specular cone and
-    /// lowers the Blinn-Phong exponent (see `prepare::specular_exponent`).
+    /// lowers the Blinn-Phong exponent (see `material::specular_exponent`).
     pub specular_diffusion: f32,
     /// Emitted radiance is `emissivity × emissive_color`.
     pub emissivity: f32,
@@ -202,7 +202,7 @@ fn height() -> u32 {
     720
 }
 
-/// Largest image side the integer rasterizer supports (see `prepare::SUBPIXEL_BITS`).
+/// Largest image side the integer rasterizer supports (see `types::SUBPIXEL_BITS`).
 pub const MAX_IMAGE_SIDE: u32 = 2048;
 
 impl Camera {

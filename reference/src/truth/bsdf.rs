@@ -14,7 +14,7 @@
 
 use glam::Vec3;
 
-use conetrace_shared::prepare::specular_exponent;
+use conetrace_shared::material::specular_exponent;
 use conetrace_shared::Material;
 
 use crate::truth::sampling::{cos_power_pdf, sample_cos_power, Rng};

@@ -1,5 +1,5 @@
-// Twin of reference/src/inject.rs, pass 1 (`coverage_pass`): fragment counts and opacity
-// sums per voxel with atomic adds, then the resolved opacity grid.
+// Twin of reference/src/voxelize.rs, the voxelize stage: fragment counts and opacity sums per
+// voxel with atomic adds (`coverage_pass`), then the resolved opacity grid.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;

@@ -1,5 +1,6 @@
-// Twin of reference/src/raster.rs: the integer rasterizer and its three passes (minimum depth,
-// then minimum triangle index at that depth, then perspective-correct attributes).
+// Twin of reference/src/visibility.rs, the visibility stage: the integer rasterizer and its
+// three passes (minimum depth, then minimum triangle index at that depth, then
+// perspective-correct attributes).
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> raster_triangles: array<RasterTriangle>;

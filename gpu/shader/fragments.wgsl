@@ -1,6 +1,7 @@
-// Twin of reference/src/voxelize.rs: which voxels each triangle covers. The conventions
-// (closed boxes, the surface rule) are documented there. A pass module provides
-// `emit_fragment(triangle, voxel)` and the `voxel_triangles` binding.
+// Twin of reference/src/fragments.rs: which voxels each triangle covers (its fragments), for
+// the voxelize and inject stages. The conventions (closed boxes, the surface rule) are
+// documented there. A stage provides `emit_fragment(triangle, voxel)` and the
+// `voxel_triangles` binding.
 
 struct TriangleSetup {
     v: array<vec3<i32>, 3>,
@@ -13,15 +14,6 @@ struct TriangleSetup {
     hi: vec3<i32>,
     depth_slope: vec2<i32>,
     grow: i32,
-}
-
-fn projection_axes(w: u32) -> vec2<u32> {
-    if (w == 0u) {
-        return vec2<u32>(1u, 2u);
-    } else if (w == 1u) {
-        return vec2<u32>(2u, 0u);
-    }
-    return vec2<u32>(0u, 1u);
 }
 
 fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
@@ -168,4 +160,17 @@ fn voxelize_job(job: u32) {
     for (var it = s.lo[s.t]; it <= s.hi[s.t]; it++) {
         voxelize_column(&s, j.x, iu, it);
     }
+}
+
+// Twin of fragments::voxel_of.
+fn voxel_of(v: vec3<i32>) -> u32 {
+    return voxel_index(params.resolution, u32(v.x), u32(v.y), u32(v.z));
+}
+
+// Twin of fragments::resolve_mean: `(sum + count/2) / count`, or 0 for an empty voxel.
+fn resolve_mean(sum: u32, count: u32) -> u32 {
+    if (count == 0u) {
+        return 0u;
+    }
+    return (sum + count / 2u) / count;
 }

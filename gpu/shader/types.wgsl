@@ -1,5 +1,6 @@
-// Kernel inputs, in the layout gpu/src/layout.rs writes (WGSL storage-buffer rules:
-// vec3 aligned to 16 bytes, structs padded to 16). Fields mirror shared/src/prepare.rs.
+// Twin of shared/src/types.rs (the kernel inputs; gpu/src/layout.rs lays them out and a test
+// checks it against naga's layout of this file) and of shared/src/frame.rs (`GPixel`,
+// `voxel_index`).
 
 struct FrameParams {
     resolution: u32,
@@ -83,17 +84,4 @@ fn voxel_index(side: u32, x: u32, y: u32, z: u32) -> u32 {
 // The linear job index of an invocation in a 2D grid of 1D workgroups.
 fn job_index(wg: vec3<u32>, groups: vec3<u32>, local: u32) -> u32 {
     return (wg.y * groups.x + wg.x) * WORKGROUP_SIZE + local;
-}
-
-// Twin of inject::voxel_of.
-fn voxel_of(v: vec3<i32>) -> u32 {
-    return voxel_index(params.resolution, u32(v.x), u32(v.y), u32(v.z));
-}
-
-// Twin of inject::resolve_mean: `(sum + count/2) / count`, or 0 for an empty voxel.
-fn resolve_mean(sum: u32, count: u32) -> u32 {
-    if (count == 0u) {
-        return 0u;
-    }
-    return (sum + count / 2u) / count;
 }

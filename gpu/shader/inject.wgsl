@@ -1,4 +1,4 @@
-// Twin of reference/src/inject.rs, pass 2 and the resolve: the direct light of every voxel
+// Twin of reference/src/inject.rs, the inject stage: the direct light of every voxel
 // fragment, summed with atomic adds per channel, then averaged into the RGBA8 grid.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;

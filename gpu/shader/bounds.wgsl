@@ -1,5 +1,14 @@
 // Twin of shared/src/bounds.rs: the voxels and pixels a snapped triangle's bounding box spans.
 
+fn projection_axes(w: u32) -> vec2<u32> {
+    if (w == 0u) {
+        return vec2<u32>(1u, 2u);
+    } else if (w == 1u) {
+        return vec2<u32>(2u, 0u);
+    }
+    return vec2<u32>(0u, 1u);
+}
+
 fn closed_range(min_c: i32, max_c: i32, bits: u32) -> vec2<i32> {
     return vec2<i32>(-((-min_c) >> bits) - 1, max_c >> bits);
 }

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use conetrace_shared::bounds::pixel_bounds;
 use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize3, sub3, ONE_Q15};
-use conetrace_shared::prepare::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
+use conetrace_shared::types::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
 
 pub use conetrace_shared::frame::{GBuffer, NO_TRIANGLE};
 
@@ -167,7 +167,7 @@ pub fn resolve_pixel(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::voxelize::tests::params;
+    use crate::fragments::tests::params;
     use conetrace_shared::VoxelizeMode;
 
     /// A triangle over the top-left half of the image at constant depth `depth` (`Q24`).

@@ -1,0 +1,150 @@
+//! Kernel inputs: the integer structs every kernel reads, twin of `gpu/shader/types.wgsl`
+//! (`gpu/src/layout.rs` lays them out as WGSL does, checked against naga).
+//!
+//! # Coordinate formats defined here
+//!
+//! * **Voxel coordinates** (voxelization): grid space (one unit = one voxel) times
+//!   `2^coord_bits`, with `coord_bits = 13 - log2(resolution)`, rounded to nearest. So the
+//!   volume `[0, N]` spans `[0, 2^13]` and a coordinate is valid in `[-2^12, 3·2^12]`; triangles
+//!   reaching further out are clipped to that box here. Differences then stay below `2^14`,
+//!   2D edge functions below `2^29` and the integer normal below `2^29` in magnitude: all `i32`;
+//!   only the plane test `n·(p - v0)` needs [`crate::fixed::Wide`]. Sub-voxel precision:
+//!   9 bits at 16³ down to 4 bits at 512³.
+//! * **Screen coordinates** (rasterization): pixels times `2^SUBPIXEL_BITS`, rounded to nearest,
+//!   after clipping each triangle to the view frustum, so they lie in `[0, 2048·16] = [0, 2^15]`
+//!   and edge functions stay below `2^31`.
+//! * **Depth**: `1 - near / w` (`w`: distance along the view axis) in `Q24`, which is affine in
+//!   screen space, so integer barycentrics interpolate it exactly.
+//! * **Grid positions** (shading and cone tracing): grid space in `Q12`, clamped to
+//!   `[-N, 2N]` voxels.
+
+/// Fraction bits of screen coordinates.
+pub const SUBPIXEL_BITS: u32 = 4;
+/// Fraction bits of depth.
+pub const DEPTH_BITS: u32 = 24;
+/// Number of diffuse cones.
+pub const DIFFUSE_CONES: usize = 9;
+
+/// Bits of [`FrameParams::flags`].
+pub mod flags {
+    pub const DIRECT: u32 = 1;
+    pub const INDIRECT_DIFFUSE: u32 = 2;
+    pub const INDIRECT_SPECULAR: u32 = 4;
+    pub const SHADOWS: u32 = 8;
+    pub const REFRACTION: u32 = 16;
+    pub const AMBIENT_OCCLUSION: u32 = 32;
+    pub const SHADOWED_INJECTION: u32 = 64;
+    pub const CONSERVATIVE: u32 = 128;
+}
+
+/// Per-frame constants of every kernel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameParams {
+    /// Voxels per side, `N`.
+    pub resolution: u32,
+    /// Mip levels, `log2(N) + 1` (the last is 1³).
+    pub levels: u32,
+    /// Fraction bits of voxel coordinates, `13 - log2(N)`.
+    pub coord_bits: u32,
+    pub width: u32,
+    pub height: u32,
+    /// Camera position, grid `Q12`.
+    pub eye: [i32; 3],
+    /// Unit view direction, `Q12`.
+    pub forward: [i32; 3],
+    /// Right and up vectors scaled by the tangent of the half field of view, `Q12`.
+    pub right: [i32; 3],
+    pub up: [i32; 3],
+    /// Attenuation factor `k` per voxel of distance, `Q20` (a voxel is small, so `k` needs
+    /// the finer format), at most 2047.
+    pub attenuation_k: i32,
+    pub ambient: i32,
+    pub indirect_diffuse_strength: i32,
+    pub indirect_specular_strength: i32,
+    /// Linear background colour, `Q12`.
+    pub background: [i32; 3],
+    /// [`flags`] bits.
+    pub flags: u32,
+    /// Cone start offset along the normal, voxels in `Q12`.
+    pub cone_start: i32,
+    /// Sample spacing as a fraction of the cone diameter, `Q12`.
+    pub cone_step: i32,
+    /// Longest cone, voxels in `Q12`.
+    pub cone_max_distance: i32,
+    /// Cone diameter per unit of distance, `2·tan(half-angle)`, `Q12`.
+    pub diffuse_aperture: i32,
+    pub shadow_aperture: i32,
+    /// Diffuse cone directions in the local frame (tangent, bitangent, normal), `Q12`.
+    pub diffuse_dirs: [[i32; 3]; DIFFUSE_CONES],
+    /// Cosine weights of the diffuse cones, `Q12`, summing to 1.0.
+    pub diffuse_weights: [i32; DIFFUSE_CONES],
+}
+
+impl FrameParams {
+    pub fn has(&self, flag: u32) -> bool {
+        self.flags & flag != 0
+    }
+}
+
+/// A triangle ready for voxelization.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VoxelTriangle {
+    /// Vertices in voxel coordinates.
+    pub v: [[i32; 3]; 3],
+    /// Unit normal for lighting, `Q12`, facing the side the mesh's vertex normals face.
+    pub normal: [i32; 3],
+    /// Dominant axis: the largest `|n_i|` of the integer normal; ties go to the lowest index.
+    pub axis: u32,
+    /// `-n_u / n_w` and `-n_v / n_w` in `Q15` for the projection axes `(u, v)` of `axis`
+    /// (cyclic: x→(y,z), y→(z,x), z→(x,y)); only used to bound the voxels to test.
+    pub depth_slope: [i32; 2],
+    pub material: u32,
+}
+
+/// A triangle ready for rasterization, clipped to the view frustum and wound so that its edge
+/// functions are positive inside.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RasterTriangle {
+    /// Screen coordinates (`y` down), `SUBPIXEL_BITS` fraction bits.
+    pub xy: [[i32; 2]; 3],
+    /// `1 - near/w` in `Q24`.
+    pub depth: [i32; 3],
+    /// `1/w` relative to the largest of the three, `Q15`, at least 1.
+    pub inv_w: [i32; 3],
+    /// Grid positions, `Q12`.
+    pub position: [[i32; 3]; 3],
+    /// Unit vertex normals, `Q12`.
+    pub normal: [[i32; 3]; 3],
+    pub material: u32,
+}
+
+/// A material as the kernels read it; colours in `Q12`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KernelMaterial {
+    /// `diffuse_color × diffuse_reflectivity`.
+    pub diffuse: [i32; 3],
+    /// `specular_color × specular_reflectivity`.
+    pub specular: [i32; 3],
+    /// `emissivity × emissive_color`.
+    pub emission: [i32; 3],
+    /// `specular_color`: tints the refraction cone.
+    pub refraction_tint: [i32; 3],
+    pub transparency: i32,
+    /// Voxel alpha, `round(255 · (1 - transparency))`.
+    pub opacity8: u32,
+    /// `1 / refractive_index`, `Q12`.
+    pub eta: i32,
+    /// Blinn-Phong exponent, see [`crate::material::specular_exponent`].
+    pub specular_exponent: u32,
+    /// Specular and refraction cone diameter per unit distance, `Q12`.
+    pub specular_aperture: i32,
+}
+
+/// A point light as the kernels read it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KernelLight {
+    /// Grid position, `Q12`.
+    pub position: [i32; 3],
+    /// `color × intensity`, `Q12`.
+    pub color: [i32; 3],
+}
