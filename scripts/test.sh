@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Runs the whole test suite. On a fresh Debian/Ubuntu machine it first installs Mesa's
 # software Vulkan driver (llvmpipe), so that the GPU tests find an adapter even without a GPU.
+# CONETRACE_SKIP_GPU_TESTS=1 leaves the GPU tests (named `gpu_…`) out on purpose and counts
+# them in the summary; they never report `ok` without running.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || ! ldconfig -p | grep -q 'libvulkan.so.1 '; then
+skip_gpu=0
+[ "${CONETRACE_SKIP_GPU_TESTS:-}" = "1" ] && skip_gpu=1
+
+if [ "$skip_gpu" = 0 ] && { ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || ! ldconfig -p | grep -q 'libvulkan.so.1 '; }; then
   if command -v apt-get >/dev/null 2>&1; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"
@@ -17,6 +22,12 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || ! ldconfig -p |
 fi
 
 export CONETRACE_ASSETS="${CONETRACE_ASSETS:-$PWD/../shared/assets}"
-cargo test --workspace "$@"
-# Name the adapter the GPU tests ran on, in the log (they fail without one unless skipped).
-cargo test -q --test differential names_the_adapter -- --nocapture 2>&1 | grep -E "GPU tests" || true
+if [ "$skip_gpu" = 1 ]; then
+  skipped=$(cargo test --workspace "$@" -- --list 2>/dev/null | grep -cE '(^|::)gpu_[a-z0-9_]*: test$' || true)
+  cargo test --workspace "$@" -- --skip gpu_
+  echo "GPU tests: ${skipped} skipped on purpose (CONETRACE_SKIP_GPU_TESTS=1); run without it to include them"
+else
+  cargo test --workspace "$@"
+  # Name the adapter the GPU tests ran on, in the log.
+  cargo test -q --test differential gpu_names_the_adapter -- --nocapture 2>&1 | grep -E "GPU tests run on" || true
+fi

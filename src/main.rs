@@ -355,6 +355,12 @@ fn render_truth_cli(
         )
         .expect("a valid template"),
     );
+    if !quiet {
+        eprintln!(
+            "path tracing {}×{} at {} spp, {} bounces (Ctrl-C keeps what has converged)",
+            scene.camera.width, scene.camera.height, args.spp, args.bounces
+        );
+    }
     let start = Instant::now();
     let image = tracer.render(&truth_settings, &|| stop.load(Ordering::SeqCst), &|done| {
         bar.set_position(done as u64);
@@ -364,9 +370,6 @@ fn render_truth_cli(
     bar.finish_and_clear();
     if image.spp < args.spp && !quiet {
         eprintln!("stopped after {} of {} spp", image.spp, args.spp);
-    }
-    if image.spp == 0 {
-        bail!("stopped before the first sample pass finished");
     }
     Ok(image)
 }

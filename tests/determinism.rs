@@ -35,8 +35,11 @@ fn identical_bytes_for_one_and_several_threads() {
     }
 }
 
+/// Reversing both triangle lists (and rotating each voxel triangle's vertices) changes neither
+/// the voxel grid nor the depth buffer: both are order-independent reductions. (Which of two
+/// triangles at exactly equal depth wins does depend on the order, by design: the lower index.)
 #[test]
-fn triangle_order_changes_nothing() {
+fn triangle_order_changes_neither_grid_nor_depth() {
     let settings = Settings {
         resolution: 32,
         voxelize: VoxelizeMode::Conservative,
@@ -50,5 +53,9 @@ fn triangle_order_changes_nothing() {
         t.v.rotate_left(1);
         *t = conetrace::shared::snap::voxel_triangle(t.v, t.normal, t.material);
     }
-    assert_eq!(render(&prep).grid, render(&reversed).grid);
+    reversed.raster_triangles.reverse();
+    let (a, b) = (render(&prep), render(&reversed));
+    assert_eq!(a.grid, b.grid);
+    assert_eq!(a.gbuffer.depth, b.gbuffer.depth);
+    assert!(a.gbuffer.depth.iter().any(|&d| d != u32::MAX));
 }

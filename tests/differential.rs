@@ -1,6 +1,9 @@
 //! CPU reference against the GPU port, byte for byte: every voxel at every mip level, the
-//! G-buffer and the final image. Without an adapter these tests fail with a message saying how
-//! to install one; `CONETRACE_SKIP_GPU_TESTS=1` skips them on purpose.
+//! G-buffer and the final image. Every test that needs an adapter is named `gpu_…`. Without an
+//! adapter they fail with a message saying how to install one; to skip them on purpose,
+//! filter them out (`cargo test -- --skip gpu_`; `CONETRACE_SKIP_GPU_TESTS=1 bash
+//! scripts/test.sh` does so and counts them in its summary), so that no skipped test reports
+//! `ok`.
 
 mod common;
 
@@ -14,29 +17,24 @@ use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::render;
 use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
 
-/// The GPU shared by every test of this file, or `None` when skipped on purpose.
-fn gpu() -> Option<&'static GpuRenderer> {
-    static GPU: OnceLock<Option<GpuRenderer>> = OnceLock::new();
+/// The GPU shared by every test of this file.
+fn gpu() -> &'static GpuRenderer {
+    static GPU: OnceLock<GpuRenderer> = OnceLock::new();
     GPU.get_or_init(|| {
         if std::env::var("CONETRACE_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
-            eprintln!("GPU tests skipped: CONETRACE_SKIP_GPU_TESTS=1");
-            return None;
+            panic!(
+                "CONETRACE_SKIP_GPU_TESTS=1, but a GPU test ran: skip them with \
+                 `cargo test -- --skip gpu_` (scripts/test.sh does), not by passing"
+            );
         }
-        match GpuRenderer::new() {
-            Ok(gpu) => Some(gpu),
-            Err(e) => panic!("{e}"),
-        }
+        GpuRenderer::new().unwrap_or_else(|e| panic!("{e}"))
     })
-    .as_ref()
 }
 
 /// Renders `prep` on both backends and compares every product; on a mismatch of the images,
-/// writes both and a difference picture under `target/differential/`.
+/// writes both and a difference picture under `target/tmp/differential/`.
 fn differential(name: &str, prep: &Prepared) -> Report {
-    let Some(gpu) = gpu() else {
-        return Report::default();
-    };
-    let v = verify(prep, gpu).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let v = verify(prep, gpu()).unwrap_or_else(|e| panic!("{name}: {e}"));
     if v.images_differ() {
         let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("differential");
         v.write_pictures(&dir, name).unwrap();
@@ -50,15 +48,25 @@ fn assert_identical(name: &str, prep: &Prepared) {
     assert!(report.is_match(), "{name}:\n{report}");
 }
 
+/// Names the adapter in the log (scripts/test.sh prints this line), and checks that it is
+/// the one the limits were read from.
 #[test]
-fn names_the_adapter() {
-    if let Some(gpu) = gpu() {
-        eprintln!("GPU tests run on: {}", gpu.context.adapter);
-    }
+fn gpu_names_the_adapter() {
+    let adapter = &gpu().context.adapter;
+    eprintln!("GPU tests run on: {adapter}");
+    assert!(!adapter.name.is_empty());
+    assert!(
+        adapter.max_storage_buffers_per_shader_stage
+            >= conetrace::gpu::shaders::storage_buffers_needed().unwrap()
+    );
+    assert_eq!(
+        gpu().context.limits.max_storage_buffer_binding_size,
+        adapter.max_storage_buffer_binding_size
+    );
 }
 
 #[test]
-fn every_scene_resolution_and_mode_matches() {
+fn gpu_every_scene_resolution_and_mode_matches() {
     for (scene, _) in BUILTIN_SCENES {
         for resolution in [16, 32, 64, 128] {
             for voxelize in [VoxelizeMode::Surface, VoxelizeMode::Conservative] {
@@ -77,7 +85,7 @@ fn every_scene_resolution_and_mode_matches() {
 }
 
 #[test]
-fn second_image_size_matches() {
+fn gpu_second_image_size_matches() {
     for (scene, _) in BUILTIN_SCENES {
         let settings = Settings {
             resolution: 32,
@@ -88,7 +96,7 @@ fn second_image_size_matches() {
 }
 
 #[test]
-fn every_toggle_matches() {
+fn gpu_every_toggle_matches() {
     let base = Settings {
         resolution: 32,
         ..Settings::default()
@@ -133,8 +141,8 @@ fn every_toggle_matches() {
 
 /// 512³ either works or names the limit it exceeds.
 #[test]
-fn the_largest_grid_works_or_names_the_limit() {
-    let Some(gpu) = gpu() else { return };
+fn gpu_the_largest_grid_works_or_names_the_limit() {
+    let gpu = gpu();
     let prep = small(
         "cornell",
         16,
@@ -158,10 +166,8 @@ fn the_largest_grid_works_or_names_the_limit() {
 
 /// The command line writes the same PNG bytes with either backend.
 #[test]
-fn cli_backends_write_identical_files() {
-    if gpu().is_none() {
-        return;
-    }
+fn gpu_cli_backends_write_identical_files() {
+    gpu();
     let dir = common::scratch_dir("cli-backends");
     let bin = env!("CARGO_BIN_EXE_conetrace");
     for scene in BUILTIN_SCENES.map(|(n, _)| n) {
@@ -185,10 +191,8 @@ fn cli_backends_write_identical_files() {
 
 /// `conetrace verify` lists every stage it compared and says they are identical.
 #[test]
-fn cli_verify_reports_every_stage() {
-    if gpu().is_none() {
-        return;
-    }
+fn gpu_cli_verify_reports_every_stage() {
+    gpu();
     let dir = common::scratch_dir("cli-verify");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
         .args([
@@ -386,7 +390,7 @@ mod soups {
             ..ProptestConfig::default()
         })]
         #[test]
-        fn random_soups_match(scene in soup(), conservative in any::<bool>(), big in any::<bool>()) {
+        fn gpu_random_soups_match(scene in soup(), conservative in any::<bool>(), big in any::<bool>()) {
             let settings = Settings {
                 resolution: if big { 32 } else { 16 },
                 voxelize: if conservative { VoxelizeMode::Conservative } else { VoxelizeMode::Surface },

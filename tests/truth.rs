@@ -331,11 +331,13 @@ fn every_builtin_scene_has_a_truth_and_metrics() {
     }
 }
 
-/// Ctrl-C (SIGINT) stops after the current pass and still writes what has converged.
+/// Ctrl-C (SIGINT) stops after the current pass and still writes what has converged. The
+/// signal is sent once the handler is installed (the start line says so), whatever the timing.
 #[test]
 fn interrupt_writes_what_has_converged() {
+    use std::io::BufRead;
     let dir = common::scratch_dir("truth-interrupt");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
         .args([
             "truth", "--spp", "1000000", "--width", "48", "--height", "27", "--out", "t.exr",
         ])
@@ -343,15 +345,25 @@ fn interrupt_writes_what_has_converged() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let mut stderr = String::new();
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        stderr += &line;
+        if line.starts_with("path tracing") {
+            break;
+        }
+    }
     let status = std::process::Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    for line in lines {
+        stderr += &line.unwrap();
+        stderr.push('\n');
+    }
+    assert!(child.wait().unwrap().success(), "{stderr}");
     assert!(
         stderr.contains("stopped after") && stderr.contains("of 1000000 spp"),
         "{stderr}"

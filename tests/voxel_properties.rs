@@ -341,7 +341,7 @@ proptest! {
     }
 
     #[test]
-    fn triangle_order_changes_nothing(
+    fn fragment_counts_ignore_triangle_order(
         tris in prop::collection::vec(snapped_triangle(16, 9), 2..12),
         conservative in any::<bool>(),
     ) {

@@ -43,6 +43,7 @@ fn sample_grid(level_q8: i32, p: vec3<i32>) -> vec4<i32> {
         let s1 = sample_level(u32(l0 + 1), p);
         s = s0 + (((s1 - s0) * f) >> vec4<u32>(8u));
     }
+    // From channel·256 to Q12: ×257/4096, exact at full scale (see cone.rs).
     return (s + (s >> vec4<u32>(8u)) + vec4<i32>(8)) >> vec4<u32>(4u);
 }
 

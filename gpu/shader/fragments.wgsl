@@ -102,6 +102,7 @@ fn column_candidates(s: ptr<function, TriangleSetup>, iu: i32, it: i32, bits: u3
     let du = cu - (*s).v[0][(*s).u];
     let dt = ct - (*s).v[0][(*s).t];
     let depth = (*s).v[0][(*s).w] + (((*s).depth_slope.x * du + (*s).depth_slope.y * dt) >> 15u);
+    // Half the column width times the slopes, plus a rounding margin (see fragments.rs).
     let spread = (((abs((*s).depth_slope.x) + abs((*s).depth_slope.y)) << bits) >> 16u) + 4 + 3 * (*s).grow;
     let r = closed_range(depth - spread, depth + spread, bits);
     return vec2<i32>(max(r.x, (*s).lo[(*s).w]), min(r.y, (*s).hi[(*s).w]));

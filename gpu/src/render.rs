@@ -1,7 +1,7 @@
 //! One frame on the GPU, in five steps: **plan** (every buffer's contents or size and every
 //! dispatch's workgroups, checked against the adapter's limits before anything exists on the
 //! device), **allocate** (one buffer per WGSL binding name), **bind** (each stage's bind
-//! groups, from the bindings naga reads in its WGSL), **dispatch** (the [`PASSES`] table, one
+//! groups, from the bindings naga reads in its WGSL), **dispatch** (the `PASSES` table, one
 //! submission per stage so that it can be timed: by timestamp queries where the adapter has
 //! them, else by the wall clock) and **read back** (the image, and when asked the voxel grid
 //! and the G-buffer).

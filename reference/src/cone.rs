@@ -175,6 +175,8 @@ pub fn sample_grid(grid: &TracedGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
             s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
         }
     }
+    // From channel·256 (`255·256` at full) to `Q12`: ×257/4096, which is 4096/(255·256)
+    // exactly at full scale, rounded to nearest.
     for v in s.iter_mut() {
         *v = (*v + (*v >> 8) + 8) >> 4;
     }

@@ -147,7 +147,9 @@ fn column_candidates(s: &TriangleSetup, iu: i32, it: i32, bits: u32) -> (i32, i3
     let du = cu - s.v[0][s.u];
     let dt = ct - s.v[0][s.t];
     let depth = s.v[0][s.w] + ((s.depth_slope[0] * du + s.depth_slope[1] * dt) >> 15);
-    // Half the column's width times the summed slopes (Q15, so >> 15, halved: >> 16).
+    // Half the column's width times the summed slopes (Q15, so >> 15, halved: >> 16), plus 4
+    // units for rounding: each Q15 slope is off by at most 2^-16 over distances below 2^14
+    // (under 1/2 unit for both), and the two shifts floor (1 unit each).
     let spread =
         (((s.depth_slope[0].abs() + s.depth_slope[1].abs()) << bits) >> 16) + 4 + 3 * s.grow;
     let (a, b) = closed_range(depth - spread, depth + spread, bits);

@@ -212,12 +212,14 @@ pub fn length3(v: [i32; 3]) -> i32 {
     }
 }
 
-/// Dot product of two `Q12` vectors whose components are at most 8.0 in magnitude.
+/// Dot product of two `Q12` vectors. The three products must sum below `2^31`: a unit vector
+/// with one of components up to 8.0 gives at most `3·2^27` (every caller passes a unit vector;
+/// two vectors of 8.0 would overflow).
 pub fn dot12(a: [i32; 3], b: [i32; 3]) -> i32 {
     (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) >> Q12_BITS
 }
 
-/// `log2(x / 4096)` in `Q8` for a `Q12` value `x > 0`: the integer part from the bit length3,
+/// `log2(x / 4096)` in `Q8` for a `Q12` value `x > 0`: the integer part from the bit length,
 /// eight fraction bits by repeated squaring of the mantissa. Floors: the result is within
 /// 2/256 below the exact value, never above. `x <= 0` gives the minimum, -12·256.
 pub fn log2_q8(x: i32) -> i32 {

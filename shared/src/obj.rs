@@ -161,7 +161,7 @@ pub fn load_obj(path: &Path, use_mtl: bool) -> Result<ObjContents, SceneError> {
 }
 
 /// A scene material from an MTL entry, by the mapping in the module documentation. The values
-/// were range-checked by [`check_mtl`]; the clamps here are the documented ones (`Ke` above 8,
+/// were range-checked by `check_mtl`; the clamps here are the documented ones (`Ke` above 8,
 /// `Ni` outside 1..=4), which `check_mtl` warns about.
 pub fn mtl_material(m: &tobj::Material) -> Material {
     let mut out = Material::default();

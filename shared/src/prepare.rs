@@ -122,6 +122,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         forward: camera.forward,
         right: camera.right,
         up: camera.up,
+        // Q20, capped at 2047.0: the largest whole value whose Q20 form fits an i32.
         attenuation_k: ((settings.attenuation_k * voxel) as f64 * (1 << 20) as f64)
             .round()
             .min(2047.0 * (1 << 20) as f64) as i32,

@@ -382,8 +382,9 @@ impl PathTracer {
         });
     }
 
-    /// Renders `settings.spp` passes, or stops early when `stop()` says so between passes;
-    /// `progress(passes done)` is called after each.
+    /// Renders `settings.spp` passes, or stops early when `stop()` says so between passes
+    /// (never before the first, so every image has samples); `progress(passes done)` is
+    /// called after each.
     pub fn render(
         &self,
         settings: &TruthSettings,
@@ -393,12 +394,12 @@ impl PathTracer {
         let (w, h) = (self.camera.width, self.camera.height);
         let mut sums = vec![[0.0f32; 3]; (w * h) as usize];
         let mut done = 0;
-        while done < settings.spp && !stop() {
+        while done < settings.spp && (done == 0 || !stop()) {
             self.render_pass(settings, done, &mut sums);
             done += 1;
             progress(done);
         }
-        let scale = 1.0 / done.max(1) as f32;
+        let scale = 1.0 / done as f32;
         TruthImage {
             width: w,
             height: h,
