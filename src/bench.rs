@@ -235,6 +235,67 @@ pub fn bench_case(
     })
 }
 
+/// What `conetrace bench` measures: every combination of these.
+#[derive(Clone, Debug)]
+pub struct BenchMatrix {
+    pub resolutions: Vec<u32>,
+    pub sizes: Vec<(u32, u32)>,
+    /// Triangle counts to pad the scene to; `None` is the scene as it is.
+    pub triangles: Vec<Option<usize>>,
+    pub runs: usize,
+}
+
+impl BenchMatrix {
+    pub fn cases(&self) -> usize {
+        self.resolutions.len() * self.sizes.len() * self.triangles.len()
+    }
+}
+
+/// Today's UTC date, `YYYY-MM-DD`.
+pub fn today() -> String {
+    time::OffsetDateTime::now_utc().date().to_string()
+}
+
+/// Runs every case of `matrix` on `base` (with `settings`, the resolution replaced) in the
+/// current rayon pool; `progress` is told after every run and `case_done` after every case.
+pub fn run_matrix(
+    base: &Scene,
+    settings: &Settings,
+    matrix: &BenchMatrix,
+    gpu: Option<&GpuRenderer>,
+    progress: &(dyn Fn(&str) + Sync),
+    case_done: &mut dyn FnMut(&BenchCase),
+) -> Result<BenchReport> {
+    let mut report = BenchReport {
+        date: today(),
+        cpu_threads: rayon::current_num_threads(),
+        adapter: gpu.map(|g| g.context.adapter.to_string()),
+        memory_copy_bytes_per_s: memory_copy_bandwidth(),
+        cases: Vec::new(),
+    };
+    for &resolution in &matrix.resolutions {
+        for &(w, h) in &matrix.sizes {
+            for &count in &matrix.triangles {
+                let mut s = match count {
+                    Some(n) => with_triangles(base.clone(), n),
+                    None => base.clone(),
+                };
+                s.camera.width = w;
+                s.camera.height = h;
+                let settings = Settings {
+                    resolution,
+                    ..settings.clone()
+                };
+                let label = format!("{resolution}³ {w}x{h} {} triangles", s.triangle_count());
+                let case = bench_case(&s, &settings, gpu, matrix.runs, &|| progress(&label))?;
+                case_done(&case);
+                report.cases.push(case);
+            }
+        }
+    }
+    Ok(report)
+}
+
 /// A number with an SI prefix.
 fn si(v: f64) -> String {
     let (scaled, prefix) = if v >= 1e9 {

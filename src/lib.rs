@@ -1,15 +1,26 @@
 //! conetrace: voxel cone tracing global illumination with a bit-exact integer CPU reference.
 //!
-//! A thin facade over the workspace crates for the CLI and the integration tests.
+//! The library behind the command line (each command is a few lines over these modules) and
+//! the integration tests, over the workspace crates.
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
 
-pub mod bench;
-pub mod compare;
+// Reading input and writing output.
+pub mod overrides;
 pub mod output;
+// The commands' work, in the order the README introduces them.
+pub mod voxel_view;
+pub mod verify;
+pub mod truth_run;
+pub mod truth_file;
+pub mod metrics;
 pub mod report;
+pub mod sweep;
+pub mod plot;
+pub mod export;
+pub mod bench;
 
 pub use conetrace_gpu as gpu;
 pub use conetrace_reference as reference;

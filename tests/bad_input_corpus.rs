@@ -627,7 +627,7 @@ fn cli_cases(out: &mut Vec<Case>) {
         ),
         (
             line("compare --width 4 --height 4 --spp 1 --out-dir keepdir"),
-            "8×8",
+            "11×11",
         ),
         (line("compare --out-dir keep.png"), "not a folder"),
         (line("compare --truth keepdir --out-dir keepdir"), KEEP_DIR),

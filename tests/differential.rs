@@ -10,12 +10,12 @@ mod common;
 use std::sync::OnceLock;
 
 use common::small;
-use conetrace::compare::{
-    compare_gbuffers, compare_grids, compare_images, difference_image, verify, Report, Verification,
-};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::render;
 use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
+use conetrace::verify::{
+    compare_gbuffers, compare_grids, compare_images, difference_image, verify, Report, Verification,
+};
 
 /// The GPU shared by every test of this file.
 fn gpu() -> &'static GpuRenderer {

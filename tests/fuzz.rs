@@ -10,10 +10,10 @@ mod common;
 
 use std::path::Path;
 
-use conetrace::report::read_truth;
 use conetrace::shared::obj::load_obj;
 use conetrace::shared::scene_file::load_scene_file;
 use conetrace::shared::{prepare, Settings};
+use conetrace::truth_file::read_truth;
 use proptest::prelude::*;
 
 const OBJ_SEED: &str = "mtllib mesh.mtl\no box\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0.5\n\

@@ -262,7 +262,7 @@ fn cli_truth_compare_sweep_export() {
 fn export_round_trips_through_the_obj_loader() {
     let scene = builtin_scene("glossy").unwrap();
     let dir = common::scratch_dir("export-roundtrip");
-    conetrace::report::export_scene(&scene, &dir).unwrap();
+    conetrace::export::export_scene(&scene, &dir).unwrap();
     let back = conetrace::shared::obj::load_obj(&dir.join("scene.obj"), true).unwrap();
     let triangles: usize = back.meshes.iter().map(|m| m.triangle_count()).sum();
     assert_eq!(triangles, scene.triangle_count());
@@ -297,7 +297,7 @@ fn export_round_trips_through_the_obj_loader() {
 /// Truth and comparison metrics on every built-in scene.
 #[test]
 fn every_builtin_scene_has_a_truth_and_metrics() {
-    use conetrace::report::metrics;
+    use conetrace::metrics::metrics;
     use conetrace::shared::{prepare, Settings, BUILTIN_SCENES};
     for (name, _) in BUILTIN_SCENES {
         let mut scene = builtin_scene(name).unwrap();
@@ -368,6 +368,6 @@ fn interrupt_writes_what_has_converged() {
         stderr.contains("stopped after") && stderr.contains("of 1000000 spp"),
         "{stderr}"
     );
-    let truth = conetrace::report::read_truth(&dir.join("t.exr")).unwrap();
+    let truth = conetrace::truth_file::read_truth(&dir.join("t.exr")).unwrap();
     assert!(mean(&truth).max_element() > 0.01);
 }

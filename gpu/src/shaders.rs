@@ -6,6 +6,7 @@
 
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS};
 use conetrace_shared::frame::NO_TRIANGLE;
+use conetrace_shared::settings::Toggle;
 use conetrace_shared::snap::SNAP_DILATION;
 use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, SUBPIXEL_BITS};
 use conetrace_shared::Stage;
@@ -55,18 +56,10 @@ pub fn constants() -> String {
     u32c("MAX_LEVELS", MAX_LEVELS as u32);
     u32c("WORKGROUP_SIZE", WORKGROUP_SIZE);
     u32c("NO_TRIANGLE", NO_TRIANGLE);
-    for (name, bit) in [
-        ("FLAG_DIRECT", flags::DIRECT),
-        ("FLAG_INDIRECT_DIFFUSE", flags::INDIRECT_DIFFUSE),
-        ("FLAG_INDIRECT_SPECULAR", flags::INDIRECT_SPECULAR),
-        ("FLAG_SHADOWS", flags::SHADOWS),
-        ("FLAG_REFRACTION", flags::REFRACTION),
-        ("FLAG_AMBIENT_OCCLUSION", flags::AMBIENT_OCCLUSION),
-        ("FLAG_SHADOWED_INJECTION", flags::SHADOWED_INJECTION),
-        ("FLAG_CONSERVATIVE", flags::CONSERVATIVE),
-    ] {
-        u32c(name, bit);
+    for toggle in Toggle::ALL {
+        u32c(&toggle.wgsl_flag(), toggle.flag());
     }
+    u32c("FLAG_CONSERVATIVE", flags::CONSERVATIVE);
     for (name, v) in [
         ("ONE", ONE),
         ("ONE_Q15", ONE_Q15),

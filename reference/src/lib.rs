@@ -5,7 +5,8 @@
 //! [`voxelize`] → [`inject`] → [`mips`] → [`visibility`] → [`shade`]. The helpers they share
 //! have twins of the same stem too: [`fragments`] (which voxels a triangle covers), [`light`]
 //! (Blinn-Phong of a point light), [`cone`] (sampling and cone marching). The path tracer that
-//! gives the ground truth is [`truth`]; [`voxel_view`] draws the voxel grid itself.
+//! gives the ground truth (floating point: the yardstick, not part of the bit-exact pipeline)
+//! is the module tree [`truth`].
 
 // Kernels are written with index loops and explicit checks so that they read the same as
 // their WGSL twins, which have neither iterators nor checked arithmetic.
@@ -21,7 +22,6 @@ pub mod visibility;
 pub mod cone;
 pub mod shade;
 pub mod truth;
-pub mod voxel_view;
 
 use std::time::Instant;
 

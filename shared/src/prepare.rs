@@ -11,7 +11,7 @@ use crate::fixed::to_q12;
 use crate::gamma::gamma_lut;
 use crate::material::{aperture, kernel_material, q12_color};
 use crate::scene::{Scene, Volume};
-use crate::settings::{Settings, VoxelizeMode};
+use crate::settings::{Settings, Toggle, VoxelizeMode};
 use crate::snap::{grid_q12, push_voxel_triangles, voxel_coord_bits};
 use crate::types::{
     flags, FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
@@ -130,13 +130,10 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         indirect_diffuse_strength: to_q12(settings.indirect_diffuse_strength as f64),
         indirect_specular_strength: to_q12(settings.indirect_specular_strength as f64),
         background: q12_color(settings.background, 1.0),
-        flags: flag(settings.direct, flags::DIRECT)
-            | flag(settings.indirect_diffuse, flags::INDIRECT_DIFFUSE)
-            | flag(settings.indirect_specular, flags::INDIRECT_SPECULAR)
-            | flag(settings.shadows, flags::SHADOWS)
-            | flag(settings.refraction, flags::REFRACTION)
-            | flag(settings.ambient_occlusion, flags::AMBIENT_OCCLUSION)
-            | flag(settings.shadowed_injection, flags::SHADOWED_INJECTION)
+        flags: Toggle::ALL
+            .iter()
+            .map(|t| flag(t.is_on(settings), t.flag()))
+            .fold(0, |a, b| a | b)
             | flag(
                 settings.voxelize == VoxelizeMode::Conservative,
                 flags::CONSERVATIVE,

@@ -32,6 +32,76 @@ impl std::str::FromStr for VoxelizeMode {
     }
 }
 
+/// A lighting term that can be switched off: one table for the settings field, the kernels'
+/// flag bit (`FrameParams::flags`), the WGSL constant and the command line's `--disable`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Toggle {
+    Direct,
+    IndirectDiffuse,
+    IndirectSpecular,
+    Shadows,
+    Refraction,
+    AmbientOcclusion,
+    ShadowedInjection,
+}
+
+impl Toggle {
+    pub const ALL: [Toggle; 7] = [
+        Toggle::Direct,
+        Toggle::IndirectDiffuse,
+        Toggle::IndirectSpecular,
+        Toggle::Shadows,
+        Toggle::Refraction,
+        Toggle::AmbientOcclusion,
+        Toggle::ShadowedInjection,
+    ];
+
+    /// The `--disable` value (the settings field with dashes).
+    pub fn name(self) -> &'static str {
+        match self {
+            Toggle::Direct => "direct",
+            Toggle::IndirectDiffuse => "indirect-diffuse",
+            Toggle::IndirectSpecular => "indirect-specular",
+            Toggle::Shadows => "shadows",
+            Toggle::Refraction => "refraction",
+            Toggle::AmbientOcclusion => "ambient-occlusion",
+            Toggle::ShadowedInjection => "shadowed-injection",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Toggle> {
+        Toggle::ALL.into_iter().find(|t| t.name() == name)
+    }
+
+    /// Its bit in `FrameParams::flags` (and `FLAG_…` in WGSL).
+    pub const fn flag(self) -> u32 {
+        1 << self as u32
+    }
+
+    /// Its field in [`Settings`].
+    pub fn field(self, s: &mut Settings) -> &mut bool {
+        match self {
+            Toggle::Direct => &mut s.direct,
+            Toggle::IndirectDiffuse => &mut s.indirect_diffuse,
+            Toggle::IndirectSpecular => &mut s.indirect_specular,
+            Toggle::Shadows => &mut s.shadows,
+            Toggle::Refraction => &mut s.refraction,
+            Toggle::AmbientOcclusion => &mut s.ambient_occlusion,
+            Toggle::ShadowedInjection => &mut s.shadowed_injection,
+        }
+    }
+
+    /// Whether the term is on in `s` (`Settings` is a few plain fields: the copy is cheap).
+    pub fn is_on(self, s: &Settings) -> bool {
+        *self.field(&mut s.clone())
+    }
+
+    /// The WGSL constant of its flag, `FLAG_…`.
+    pub fn wgsl_flag(self) -> String {
+        format!("FLAG_{}", self.name().to_uppercase().replace('-', "_"))
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Settings {

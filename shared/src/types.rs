@@ -18,6 +18,9 @@
 //! * **Grid positions** (shading and cone tracing): grid space in `Q12`, clamped to
 //!   `[-N, 2N]` voxels.
 
+#[cfg(doc)]
+use crate::settings::Toggle;
+
 /// Fraction bits of screen coordinates.
 pub const SUBPIXEL_BITS: u32 = 4;
 /// Fraction bits of depth.
@@ -25,16 +28,19 @@ pub const DEPTH_BITS: u32 = 24;
 /// Number of diffuse cones.
 pub const DIFFUSE_CONES: usize = 9;
 
-/// Bits of [`FrameParams::flags`].
+/// Bits of [`FrameParams::flags`]: one per lighting [`Toggle`], then the voxelization mode.
 pub mod flags {
-    pub const DIRECT: u32 = 1;
-    pub const INDIRECT_DIFFUSE: u32 = 2;
-    pub const INDIRECT_SPECULAR: u32 = 4;
-    pub const SHADOWS: u32 = 8;
-    pub const REFRACTION: u32 = 16;
-    pub const AMBIENT_OCCLUSION: u32 = 32;
-    pub const SHADOWED_INJECTION: u32 = 64;
-    pub const CONSERVATIVE: u32 = 128;
+    use crate::settings::Toggle;
+
+    pub const DIRECT: u32 = Toggle::Direct.flag();
+    pub const INDIRECT_DIFFUSE: u32 = Toggle::IndirectDiffuse.flag();
+    pub const INDIRECT_SPECULAR: u32 = Toggle::IndirectSpecular.flag();
+    pub const SHADOWS: u32 = Toggle::Shadows.flag();
+    pub const REFRACTION: u32 = Toggle::Refraction.flag();
+    pub const AMBIENT_OCCLUSION: u32 = Toggle::AmbientOcclusion.flag();
+    pub const SHADOWED_INJECTION: u32 = Toggle::ShadowedInjection.flag();
+    /// `voxelize = "conservative"`.
+    pub const CONSERVATIVE: u32 = 1 << Toggle::ALL.len();
 }
 
 /// Per-frame constants of every kernel.

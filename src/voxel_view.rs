@@ -1,4 +1,5 @@
-//! Pictures of the voxel grid: for one mip level, a ray from the camera through every pixel
+//! Pictures of the voxel grid (`conetrace voxels`), a debugging view in the same integer
+//! arithmetic as the kernels: for one mip level, a ray from the camera through every pixel
 //! marches the level in quarter-texel steps with nearest lookups, accumulating front to back,
 //! so each voxel shows as a cube of its stored colour (like the report's figures 4 and 5).
 
@@ -7,9 +8,9 @@ use rayon::prelude::*;
 use conetrace_shared::fixed::{add3, channel8, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
 use conetrace_shared::Prepared;
 
-use crate::cone::OPAQUE;
-use crate::grid::{voxel_index, VoxelGrid};
-use crate::shade::encode_pixel;
+use conetrace_reference::cone::OPAQUE;
+use conetrace_reference::grid::{voxel_index, VoxelGrid};
+use conetrace_reference::shade::encode_pixel;
 
 /// Unit camera ray through the centre of pixel `(x, y)`, `Q12`.
 pub fn camera_ray(prep: &Prepared, x: u32, y: u32) -> [i32; 3] {
@@ -61,4 +62,20 @@ pub fn voxel_view(prep: &Prepared, grid: &VoxelGrid, level: u32) -> Vec<u32> {
         .into_par_iter()
         .map(|i| voxel_view_pixel(prep, grid, level, i % w, i / w))
         .collect()
+}
+
+/// Level 0 of the grid as a `.npy` file: shape `(N, N, N, 4)`, `u8`, C order, so `a[z, y, x]`
+/// is the voxel at `x + N·(y + N·z)`, the grid's own layout.
+pub fn level0_npy(grid: &VoxelGrid) -> anyhow::Result<Vec<u8>> {
+    use npyz::WriterBuilder;
+    let n = grid.resolution as u64;
+    let mut bytes = Vec::new();
+    let mut writer = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&[n, n, n, 4])
+        .writer(&mut bytes)
+        .begin_nd()?;
+    writer.extend(grid.levels[0].iter().flat_map(|v| v.to_le_bytes()))?;
+    writer.finish()?;
+    Ok(bytes)
 }

@@ -1,0 +1,332 @@
+//! The command line's arguments (clap), and how they turn into the library's inputs.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use conetrace::gpu::{GpuRenderer, Readback};
+use conetrace::overrides::{frame_scene, Overrides};
+use conetrace::reference;
+use conetrace::reference::truth::TruthSettings;
+use conetrace::shared::{prepare, Prepared, Scene, Settings, Toggle, VoxelizeMode};
+
+#[derive(Parser)]
+#[command(
+    name = "conetrace",
+    version,
+    about = "Voxel cone tracing global illumination: a bit-exact integer CPU reference, its WGSL GPU port, and a path-traced ground truth"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Most worker threads `--threads` accepts: beyond this, threads cost more than they give on
+/// any machine this runs on, and thousands exhaust the process's stack space.
+pub const MAX_THREADS: u64 = 512;
+/// Most triangles `bench --triangles` pads a scene to (about 1 GB of kernel inputs).
+pub const MAX_BENCH_TRIANGLES: u64 = 4_000_000;
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene to a PNG.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Render {
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Output PNG.
+        #[arg(long, default_value = "out.png")]
+        out: PathBuf,
+    },
+    /// Pictures of the voxel grid, one per mip level, seen from the camera.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Voxels {
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Folder for `level0.png`, `level1.png`, …
+        #[arg(long, default_value = "voxels")]
+        out_dir: PathBuf,
+        /// Only these levels (default: all).
+        #[arg(long, value_delimiter = ',')]
+        levels: Vec<u32>,
+        /// Also write level 0 as a NumPy array `a[z, y, x, c]` of RGBA8 (`c`: red, green,
+        /// blue, opacity), and print the volume's world-space minimum corner and size.
+        #[arg(long)]
+        npy: Option<PathBuf>,
+    },
+    /// Render on the CPU reference and on the GPU, and compare every voxel of every mip level,
+    /// the G-buffer and the image byte for byte; exits with an error when they differ.
+    /// (`--backend` is ignored: both always run, and a missing adapter is an error.)
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Verify {
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Folder for the CPU, GPU and difference pictures when the images differ.
+        #[arg(long, default_value = "verify")]
+        out_dir: PathBuf,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// List the Vulkan adapters wgpu finds, with their limits.
+    Adapters,
+    /// Path-trace the Monte Carlo ground truth: linear EXR plus a PNG with the VCT's gamma.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Truth {
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        truth: TruthArgs,
+        /// Output EXR (a PNG is written beside it).
+        #[arg(long, default_value = "truth.exr")]
+        out: PathBuf,
+    },
+    /// Render with VCT and compare with the truth: metrics and a report folder with index.html.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Compare {
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        truth: TruthArgs,
+        /// A truth EXR to compare with, instead of rendering one.
+        #[arg(long = "truth")]
+        truth_file: Option<PathBuf>,
+        #[arg(long, default_value = "report")]
+        out_dir: PathBuf,
+    },
+    /// VCT error against one truth image over voxel resolutions (table, JSON and plot).
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Sweep {
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        truth: TruthArgs,
+        /// A truth EXR to compare with, instead of rendering one.
+        #[arg(long = "truth")]
+        truth_file: Option<PathBuf>,
+        /// Voxel resolutions to sweep.
+        #[arg(long, value_delimiter = ',', default_value = "16,32,64,128,256")]
+        resolutions: Vec<u32>,
+        #[arg(long, default_value = "sweep")]
+        out_dir: PathBuf,
+    },
+    /// Write the scene as OBJ + MTL + camera.json, so that other renderers can render it too.
+    Export {
+        /// A built-in scene or a TOML scene file.
+        #[arg(long, default_value = "cornell")]
+        scene: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Time every stage on the CPU and the GPU, several runs each; prints a table and writes JSON.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Bench {
+        /// A built-in scene or a TOML scene file.
+        #[arg(long, default_value = "cornell")]
+        scene: String,
+        /// Voxel resolutions.
+        #[arg(long, value_delimiter = ',', default_value = "64")]
+        voxels: Vec<u32>,
+        /// Image sizes, `WxH`.
+        #[arg(long, value_delimiter = ',', default_value = "1280x720", value_parser = parse_size)]
+        size: Vec<(u32, u32)>,
+        /// Pad the scene with a subdivided sphere to about this many triangles (repeatable),
+        /// 1..=4000000.
+        #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=MAX_BENCH_TRIANGLES))]
+        triangles: Vec<u64>,
+        /// Timed runs per backend and case (after one warm-up run), at least 1.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        runs: u32,
+        /// `cpu` times only the reference, `gpu` requires an adapter, `auto` uses one if present.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Where to write the results as JSON.
+        #[arg(long, default_value = "bench.json")]
+        json: PathBuf,
+        /// Worker threads of the CPU reference, 1..=512 (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+        threads: Option<u64>,
+    },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The integer CPU reference.
+    Cpu,
+    /// The WGSL port through wgpu (Vulkan).
+    Gpu,
+    /// The GPU when an adapter exists, else the CPU.
+    Auto,
+}
+
+/// Options of the path tracer.
+#[derive(Args)]
+pub struct TruthArgs {
+    /// Samples per pixel, at least 1.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: u32,
+    /// Indirect bounces (1: direct light plus one bounce, what VCT approximates).
+    #[arg(long, default_value_t = 8)]
+    pub bounces: u32,
+    /// Random seed; the image is the same for any thread count.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+#[derive(Args)]
+pub struct FrameArgs {
+    /// A built-in scene (see `conetrace scenes`) or a TOML scene file.
+    #[arg(long, default_value = "cornell")]
+    pub scene: String,
+    /// Image width in pixels (default: the scene's, 1280 for built-in scenes).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (default: the scene's, 720 for built-in scenes).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Voxels per side: a power of two in 16..=512 (default 64).
+    #[arg(long)]
+    pub voxels: Option<u32>,
+    /// Voxelization mode: `surface` (default) or `conservative`.
+    #[arg(long)]
+    pub voxelize: Option<VoxelizeMode>,
+    /// A TOML file of `Settings` fields that override the scene's (see the README).
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
+    /// Switch off lighting terms (repeatable or comma-separated).
+    #[arg(long, value_delimiter = ',', value_parser = toggle_parser())]
+    pub disable: Vec<Toggle>,
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// Worker threads, 1..=512 (default: one per core).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `--disable` values: the lighting toggles by name.
+pub fn toggle_parser() -> impl TypedValueParser<Value = Toggle> {
+    PossibleValuesParser::new(Toggle::ALL.map(Toggle::name))
+        .map(|name| Toggle::from_name(&name).expect("a listed toggle"))
+}
+
+/// `WxH` as a pair, for `--size`.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let parse = || -> Option<(u32, u32)> {
+        let (w, h) = s.split_once('x')?;
+        Some((w.parse().ok()?, h.parse().ok()?))
+    };
+    parse().ok_or_else(|| "expected WIDTHxHEIGHT, e.g. 1280x720".into())
+}
+
+impl FrameArgs {
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            voxels: self.voxels,
+            voxelize: self.voxelize,
+            settings_file: self.settings.clone(),
+            disable: self.disable.clone(),
+        }
+    }
+
+    /// The scene and settings with the overrides, its warnings printed (unless `--quiet`).
+    pub fn scene(&self, default_size: Option<(u32, u32)>) -> Result<(Scene, Settings)> {
+        let (scene, settings, warnings) =
+            frame_scene(&self.scene, &self.overrides(), default_size)?;
+        if !self.quiet {
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        Ok((scene, settings))
+    }
+
+    /// The scene prepared for the kernels, with a summary of what preparation did.
+    pub fn prepare(&self, default_size: Option<(u32, u32)>) -> Result<Prepared> {
+        let (scene, settings) = self.scene(default_size)?;
+        let prepared = prepare(&scene, &settings)?;
+        if !self.quiet {
+            let s = &prepared.stats;
+            eprintln!(
+                "scene `{}`: {} triangles, {} lights, {}x{} pixels, {}³ voxels ({:?})",
+                scene.name,
+                s.input_triangles,
+                scene.lights.len(),
+                scene.camera.width,
+                scene.camera.height,
+                settings.resolution,
+                settings.voxelize
+            );
+            if s.degenerate_triangles > 0 {
+                eprintln!(
+                    "warning: skipped {} degenerate (zero-area) triangles",
+                    s.degenerate_triangles
+                );
+            }
+            if s.clipped_for_voxels > 0 {
+                eprintln!(
+                    "note: {} triangles reach far outside the voxel volume and were clipped for voxelization",
+                    s.clipped_for_voxels
+                );
+            }
+        }
+        Ok(prepared)
+    }
+
+    pub fn pool(&self) -> Result<rayon::ThreadPool> {
+        thread_pool(self.threads)
+    }
+
+    /// The VCT image of a prepared frame on the chosen backend.
+    pub fn render_vct(&self, prepared: &Prepared) -> Result<Vec<u32>> {
+        Ok(match choose_backend(self.backend, self.quiet)? {
+            Some(gpu) => gpu.render(prepared, Readback::default())?.image,
+            None => self.pool()?.install(|| reference::render(prepared)).image,
+        })
+    }
+}
+
+impl TruthArgs {
+    pub fn settings(&self, settings: &Settings) -> TruthSettings {
+        TruthSettings {
+            spp: self.spp,
+            bounces: self.bounces,
+            seed: self.seed,
+            background: glam::Vec3::from(settings.background),
+        }
+    }
+}
+
+/// The GPU renderer for `gpu`, or for `auto` when an adapter exists; `None` means the CPU.
+pub fn choose_backend(backend: Backend, quiet: bool) -> Result<Option<GpuRenderer>> {
+    let gpu = match backend {
+        Backend::Cpu => return Ok(None),
+        Backend::Gpu => GpuRenderer::new()?,
+        Backend::Auto => match GpuRenderer::new() {
+            Ok(gpu) => gpu,
+            Err(e) => {
+                if !quiet {
+                    eprintln!("backend: CPU ({e})");
+                }
+                return Ok(None);
+            }
+        },
+    };
+    if !quiet {
+        eprintln!("backend: GPU, {}", gpu.context.adapter.name);
+    }
+    Ok(Some(gpu))
+}
+
+pub fn thread_pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n as usize);
+    }
+    b.build().context("starting the worker threads")
+}

@@ -1,0 +1,375 @@
+//! One function per command: check the inputs, call the library, print what it did.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+
+use conetrace::bench::{format_case, run_matrix, BenchMatrix};
+use conetrace::export::export_scene;
+use conetrace::gpu::{GpuRenderer, Readback};
+use conetrace::metrics::{check_metric_size, metrics, Metrics};
+use conetrace::output::{check_dir, check_file, write_atomic};
+use conetrace::reference::{self, truth::TruthImage};
+use conetrace::report::{escape_html, write_report};
+use conetrace::shared::scene::validate_resolution;
+use conetrace::shared::{prepare, Scene, Settings, StageTimes};
+use conetrace::sweep::{table_row, TABLE_HEADER};
+use conetrace::truth_file::{read_truth, write_truth};
+use conetrace::truth_run::path_trace;
+use conetrace::voxel_view::{level0_npy, voxel_view};
+use conetrace::{load_scene, write_png};
+
+use crate::args::{choose_backend, thread_pool, Backend, FrameArgs, TruthArgs};
+
+/// A scene by name or file with its warnings printed.
+fn load_scene_warn(name: &str) -> Result<(Scene, Option<Settings>)> {
+    let loaded = load_scene(name)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok((loaded.scene, loaded.settings))
+}
+
+fn print_metrics(m: &Metrics) {
+    println!(
+        "RMSE {:.4}  relative MSE {:.4}  PSNR {:.2} dB  SSIM {:.4}  brightness VCT/truth {:.3}",
+        m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio
+    );
+}
+
+/// Each stage's time, then the host's own steps (the GPU's upload and readback), then the total.
+fn print_timings(timings: &StageTimes, host: &[(&str, Duration)]) {
+    eprintln!("{:<12} {:>10}", "stage", "ms");
+    let stages = timings.stages.iter().map(|(s, d)| (s.name(), *d));
+    for (name, d) in stages.chain(host.iter().copied()) {
+        eprintln!("{:<12} {:>10.2}", name, d.as_secs_f64() * 1e3);
+    }
+    if timings.total > Duration::ZERO {
+        eprintln!(
+            "{:<12} {:>10.2}",
+            "total",
+            timings.total.as_secs_f64() * 1e3
+        );
+    }
+}
+
+/// Reads a truth EXR for `--truth`, checked against the image size, before any rendering.
+fn read_truth_for(path: &Path, scene: &Scene) -> Result<TruthImage> {
+    let truth = read_truth(path)?;
+    if (truth.width, truth.height) != (scene.camera.width, scene.camera.height) {
+        bail!(
+            "{} is {}x{}, but the VCT image is {}x{}: pass the same --width and --height",
+            path.display(),
+            truth.width,
+            truth.height,
+            scene.camera.width,
+            scene.camera.height
+        );
+    }
+    Ok(truth)
+}
+
+/// The truth from `--truth` (read and checked before any rendering) or path-traced now.
+fn truth_for(
+    frame: &FrameArgs,
+    args: &TruthArgs,
+    file: Option<&Path>,
+    scene: &Scene,
+    settings: &Settings,
+) -> Result<TruthImage> {
+    let file = file.map(|p| read_truth_for(p, scene)).transpose()?;
+    match file {
+        Some(truth) => Ok(truth),
+        None => frame
+            .pool()?
+            .install(|| path_trace(scene, &args.settings(settings), frame.quiet)),
+    }
+}
+
+pub fn render(frame: FrameArgs, out: PathBuf) -> Result<()> {
+    check_file(&out, &["png"], "--out")?;
+    let pool = frame.pool()?;
+    let prepared = frame.prepare(None)?;
+    let (image, timings, host) = match choose_backend(frame.backend, frame.quiet)? {
+        Some(gpu) => {
+            let result = gpu.render(&prepared, Readback::default())?;
+            let host = vec![("upload", result.upload), ("readback", result.readback)];
+            (result.image, result.timings, host)
+        }
+        None => {
+            let result = pool.install(|| reference::render(&prepared));
+            (result.image, result.timings, vec![])
+        }
+    };
+    write_png(&out, prepared.params.width, prepared.params.height, &image)?;
+    if !frame.quiet {
+        print_timings(&timings, &host);
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+pub fn voxels(
+    frame: FrameArgs,
+    out_dir: PathBuf,
+    levels: Vec<u32>,
+    npy: Option<PathBuf>,
+) -> Result<()> {
+    check_dir(&out_dir, "--out-dir")?;
+    if let Some(path) = &npy {
+        check_file(path, &["npy"], "--npy")?;
+    }
+    let pool = frame.pool()?;
+    let prepared = frame.prepare(Some((640, 360)))?;
+    let count = prepared.params.levels;
+    if let Some(&level) = levels.iter().find(|&&l| l >= count) {
+        bail!(
+            "--levels: level {level} does not exist: the grid has levels 0..={}",
+            count - 1
+        );
+    }
+    let mut timings = StageTimes::default();
+    let grid = pool.install(|| reference::build_grid(&prepared, &mut timings));
+    if let Some(path) = &npy {
+        write_atomic(path, &level0_npy(&grid)?)?;
+        let v = &prepared.volume;
+        println!(
+            "wrote {}: {n}³ voxels, a[z, y, x, c] RGBA8; volume min corner {:?}, size {} (voxel {})",
+            path.display(),
+            v.min_corner().to_array(),
+            v.size,
+            v.voxel_size(),
+            n = grid.resolution,
+        );
+    }
+    let levels = if levels.is_empty() {
+        (0..count).collect()
+    } else {
+        levels
+    };
+    for level in levels {
+        let t = Instant::now();
+        let pixels = pool.install(|| voxel_view(&prepared, &grid, level));
+        let path = out_dir.join(format!("level{level}.png"));
+        write_png(
+            &path,
+            prepared.params.width,
+            prepared.params.height,
+            &pixels,
+        )?;
+        if !frame.quiet {
+            eprintln!(
+                "level {level}: {}³ voxels, {} occupied, {:.0} ms -> {}",
+                grid.side(level as usize),
+                grid.occupied(level as usize),
+                t.elapsed().as_secs_f64() * 1e3,
+                path.display()
+            );
+        }
+    }
+    if !frame.quiet {
+        print_timings(&timings, &[]);
+    }
+    Ok(())
+}
+
+pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
+    check_dir(&out_dir, "--out-dir")?;
+    let pool = frame.pool()?;
+    let prepared = frame.prepare(None)?;
+    let gpu = GpuRenderer::new()?;
+    // The adapter's limits before the CPU reference spends its time and memory.
+    gpu.check(&prepared)?;
+    let p = &prepared.params;
+    println!(
+        "CPU reference against {}: {} at {}³, {}×{}",
+        gpu.context.adapter.name, frame.scene, p.resolution, p.width, p.height
+    );
+    let v = pool.install(|| conetrace::verify::verify(&prepared, &gpu))?;
+    for line in v.lines() {
+        println!("{line}");
+    }
+    if !v.report.is_match() {
+        if v.images_differ() {
+            let diff = v.write_pictures(&out_dir, &frame.scene.replace('/', "_"))?;
+            println!("pictures: {} (and -cpu.png, -gpu.png)", diff.display());
+        }
+        bail!(
+            "the GPU differs from the CPU reference in {} of {} stages",
+            v.report.0.len(),
+            v.compared.len()
+        );
+    }
+    println!("identical: every byte of every stage");
+    Ok(())
+}
+
+pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
+    check_file(&out, &["exr"], "--out")?;
+    let (scene, settings) = frame.scene(None)?;
+    // The deep checks (volume, degenerate-only scenes) before the long render.
+    prepare(&scene, &settings)?;
+    let image = frame
+        .pool()?
+        .install(|| path_trace(&scene, &args.settings(&settings), frame.quiet))?;
+    let png = write_truth(&out, &image, settings.gamma)?;
+    if !frame.quiet {
+        eprintln!(
+            "wrote {} and {} ({} spp)",
+            out.display(),
+            png.display(),
+            image.spp
+        );
+    }
+    Ok(())
+}
+
+pub fn compare(
+    frame: FrameArgs,
+    args: TruthArgs,
+    file: Option<PathBuf>,
+    out_dir: PathBuf,
+) -> Result<()> {
+    check_dir(&out_dir, "--out-dir")?;
+    let (scene, settings) = frame.scene(None)?;
+    check_metric_size(scene.camera.width, scene.camera.height)?;
+    let prepared = prepare(&scene, &settings)?;
+    let truth = truth_for(&frame, &args, file.as_deref(), &scene, &settings)?;
+    let vct = frame.render_vct(&prepared)?;
+    let m = metrics(&vct, &truth, settings.gamma)?;
+    print_metrics(&m);
+    let notes = format!(
+        "Scene <code>{}</code>, {}³ voxels ({:?}), {}×{}; truth with {} bounces.",
+        escape_html(&scene.name),
+        settings.resolution,
+        settings.voxelize,
+        scene.camera.width,
+        scene.camera.height,
+        args.bounces
+    );
+    write_report(
+        &out_dir,
+        &format!("VCT against path-traced truth: {}", scene.name),
+        &vct,
+        &truth,
+        settings.gamma,
+        &m,
+        &notes,
+    )?;
+    println!("wrote {}", out_dir.join("index.html").display());
+    Ok(())
+}
+
+pub fn sweep(
+    frame: FrameArgs,
+    args: TruthArgs,
+    file: Option<PathBuf>,
+    resolutions: Vec<u32>,
+    out_dir: PathBuf,
+) -> Result<()> {
+    check_dir(&out_dir, "--out-dir")?;
+    let (scene, settings) = frame.scene(Some((320, 180)))?;
+    check_metric_size(scene.camera.width, scene.camera.height)?;
+    for &r in &resolutions {
+        validate_resolution(r).context("--resolutions")?;
+    }
+    // The rest of preparation's checks do not depend on the resolution.
+    prepare(&scene, &settings)?;
+    let truth = truth_for(&frame, &args, file.as_deref(), &scene, &settings)?;
+    println!("{TABLE_HEADER}");
+    conetrace::sweep::sweep(
+        &scene,
+        &settings,
+        &truth,
+        &resolutions,
+        &out_dir,
+        &|prepared| frame.render_vct(prepared),
+        &mut |r, m| println!("{}", table_row(r, m)),
+    )?;
+    println!(
+        "wrote {} and {}",
+        out_dir.join("sweep.json").display(),
+        out_dir.join("plot.svg").display()
+    );
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn bench(
+    scene: String,
+    voxels: Vec<u32>,
+    sizes: Vec<(u32, u32)>,
+    triangles: Vec<u64>,
+    runs: u32,
+    backend: Backend,
+    json: PathBuf,
+    threads: Option<u64>,
+) -> Result<()> {
+    // Everything the matrix needs is checked before the first allocation.
+    check_file(&json, &["json"], "--json")?;
+    for &r in &voxels {
+        validate_resolution(r).context("--voxels")?;
+    }
+    let (base, file_settings) = load_scene_warn(&scene)?;
+    for &(w, h) in &sizes {
+        let mut s = base.clone();
+        s.camera.width = w;
+        s.camera.height = h;
+        s.camera
+            .validate()
+            .with_context(|| format!("--size {w}x{h}"))?;
+    }
+    let pool = thread_pool(threads)?;
+    let gpu = choose_backend(backend, false)?;
+    let matrix = BenchMatrix {
+        resolutions: voxels,
+        sizes,
+        triangles: if triangles.is_empty() {
+            vec![None]
+        } else {
+            triangles.into_iter().map(|n| Some(n as usize)).collect()
+        },
+        runs: runs as usize,
+    };
+    let per_case = (matrix.runs + 1) * (1 + gpu.is_some() as usize);
+    let bar = indicatif::ProgressBar::new((matrix.cases() * per_case) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
+        )
+        .expect("a valid template"),
+    );
+    let report = pool.install(|| {
+        run_matrix(
+            &base,
+            &file_settings.unwrap_or_default(),
+            &matrix,
+            gpu.as_ref(),
+            &|label| {
+                bar.set_message(label.to_string());
+                bar.inc(1)
+            },
+            &mut |case| bar.suspend(|| println!("{}", format_case(case))),
+        )
+    })?;
+    bar.finish_and_clear();
+    println!(
+        "memory copy bandwidth (read + written): {:.1} GB/s on {} threads",
+        report.memory_copy_bytes_per_s / 1e9,
+        report.cpu_threads
+    );
+    write_atomic(&json, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    println!("wrote {}", json.display());
+    Ok(())
+}
+
+pub fn export(scene: String, out: PathBuf) -> Result<()> {
+    check_dir(&out, "--out")?;
+    let (scene, settings) = load_scene_warn(&scene)?;
+    // Exactly what `render` would accept: the same scene, settings and volume checks.
+    prepare(&scene, &settings.unwrap_or_default())?;
+    export_scene(&scene, &out)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}

@@ -1,0 +1,81 @@
+//! The `conetrace` command line: argument parsing ([`args`]) and printing ([`commands`]) over
+//! the library's functions.
+
+mod args;
+mod commands;
+
+use anyhow::{bail, Result};
+use clap::Parser;
+
+use conetrace::gpu::{list_adapters, GpuError};
+use conetrace::shared::BUILTIN_SCENES;
+
+use args::{Cli, Command};
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render { frame, out } => commands::render(frame, out),
+        Command::Voxels {
+            frame,
+            out_dir,
+            levels,
+            npy,
+        } => commands::voxels(frame, out_dir, levels, npy),
+        Command::Verify { frame, out_dir } => commands::verify(frame, out_dir),
+        Command::Scenes => {
+            for (name, about) in BUILTIN_SCENES {
+                println!("{name:<10} {about}");
+            }
+            Ok(())
+        }
+        Command::Adapters => {
+            let adapters = list_adapters();
+            if adapters.is_empty() {
+                bail!("{}", GpuError::NoAdapter("no Vulkan adapter".into()));
+            }
+            for a in adapters {
+                println!("{a}");
+            }
+            Ok(())
+        }
+        Command::Truth {
+            frame,
+            truth: t,
+            out,
+        } => commands::truth(frame, t, out),
+        Command::Compare {
+            frame,
+            truth,
+            truth_file,
+            out_dir,
+        } => commands::compare(frame, truth, truth_file, out_dir),
+        Command::Sweep {
+            frame,
+            truth,
+            truth_file,
+            resolutions,
+            out_dir,
+        } => commands::sweep(frame, truth, truth_file, resolutions, out_dir),
+        Command::Export { scene, out } => commands::export(scene, out),
+        Command::Bench {
+            scene,
+            voxels,
+            size,
+            triangles,
+            runs,
+            backend,
+            json,
+            threads,
+        } => commands::bench(scene, voxels, size, triangles, runs, backend, json, threads),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! What the command line changes in a scene and its settings, in one place: the image size,
+//! the voxel resolution and mode, a settings file, and lighting terms switched off.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use conetrace_shared::scene_file::load_settings_file;
+use conetrace_shared::{Scene, Settings, Toggle, VoxelizeMode};
+
+use crate::load_scene;
+
+/// The overrides of one command; `None` and empty leave the scene's own values.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub voxels: Option<u32>,
+    pub voxelize: Option<VoxelizeMode>,
+    /// A TOML file of `Settings` fields, replacing the scene file's `[settings]`.
+    pub settings_file: Option<PathBuf>,
+    pub disable: Vec<Toggle>,
+}
+
+/// A scene (built-in name or file) with its settings and the overrides applied, and the
+/// scene file's warnings. `default_size` replaces the scene's image size unless
+/// `--width`/`--height` say otherwise. Every caller prepares the result next, which checks
+/// both before any expensive work.
+pub fn frame_scene(
+    name: &str,
+    overrides: &Overrides,
+    default_size: Option<(u32, u32)>,
+) -> Result<(Scene, Settings, Vec<String>)> {
+    let loaded = load_scene(name)?;
+    let mut scene = loaded.scene;
+    let mut settings = loaded.settings.unwrap_or_default();
+    if let Some(path) = &overrides.settings_file {
+        settings = load_settings_file(path)?;
+    }
+    if let Some((w, h)) = default_size {
+        scene.camera.width = w;
+        scene.camera.height = h;
+    }
+    if let Some(w) = overrides.width {
+        scene.camera.width = w;
+    }
+    if let Some(h) = overrides.height {
+        scene.camera.height = h;
+    }
+    if let Some(n) = overrides.voxels {
+        settings.resolution = n;
+    }
+    if let Some(mode) = overrides.voxelize {
+        settings.voxelize = mode;
+    }
+    for toggle in &overrides.disable {
+        *toggle.field(&mut settings) = false;
+    }
+    Ok((scene, settings, loaded.warnings))
+}

@@ -1,0 +1,49 @@
+//! `conetrace truth`'s render loop: the path tracer with a progress bar (samples per second,
+//! ETA), and Ctrl-C stopping it after the current pass with what has converged.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Result;
+
+use conetrace_reference::truth::{PathTracer, TruthImage, TruthSettings};
+use conetrace_shared::Scene;
+
+/// Path-traces `scene` in the current rayon pool; `quiet` hides the progress and the notes.
+pub fn path_trace(scene: &Scene, settings: &TruthSettings, quiet: bool) -> Result<TruthImage> {
+    let tracer = PathTracer::new(scene)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // Only the first handler can be installed; a second truth render in one process reuses it.
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(settings.spp as u64)
+    };
+    let pixels = (scene.camera.width * scene.camera.height) as f64;
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} spp, {msg}, ETA {eta} (Ctrl-C keeps what has converged)",
+        )
+        .expect("a valid template"),
+    );
+    if !quiet {
+        eprintln!(
+            "path tracing {}×{} at {} spp, {} bounces (Ctrl-C keeps what has converged)",
+            scene.camera.width, scene.camera.height, settings.spp, settings.bounces
+        );
+    }
+    let start = Instant::now();
+    let image = tracer.render(settings, &|| stop.load(Ordering::SeqCst), &|done| {
+        bar.set_position(done as u64);
+        let rate = done as f64 * pixels / start.elapsed().as_secs_f64();
+        bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
+    });
+    bar.finish_and_clear();
+    if image.spp < settings.spp && !quiet {
+        eprintln!("stopped after {} of {} spp", image.spp, settings.spp);
+    }
+    Ok(image)
+}
