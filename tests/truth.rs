@@ -239,7 +239,12 @@ fn cli_truth_compare_sweep_export() {
         2,
         "{out}"
     );
-    assert!(dir.join("sw/plot.png").is_file() && dir.join("sw/sweep.json").is_file());
+    assert!(dir.join("sw/sweep.json").is_file());
+    let svg = std::fs::read_to_string(dir.join("sw/plot.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for label in ["voxels per side", "RMSE", "brightness VCT/truth"] {
+        assert!(svg.contains(label), "the plot has no `{label}`");
+    }
     // A mismatched truth size is an error that says so.
     let bad = std::process::Command::new(bin)
         .args([
