@@ -19,8 +19,9 @@ pub fn write_sweep_plot(path: &Path, rows: &[(u32, Metrics)]) -> Result<()> {
 fn draw(svg: &mut String, rows: &[(u32, Metrics)]) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::with_string(svg, (640, 400)).into_drawing_area();
     root.fill(&WHITE)?;
-    let x: Vec<f64> = rows.iter().map(|(r, _)| *r as f64).collect();
-    let (x0, x1) = (x[0] * 0.8, x[x.len() - 1] * 1.25);
+    // x is log₂ of the resolution, so each doubling is one step; labels show the resolution.
+    let log2 = |r: u32| (r as f64).log2();
+    let (x0, x1) = (log2(rows[0].0) - 0.5, log2(rows[rows.len() - 1].0) + 0.5);
     let top = |f: fn(&Metrics) -> f64| rows.iter().map(|(_, m)| f(m)).fold(0.0, f64::max) * 1.15;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -31,22 +32,31 @@ fn draw(svg: &mut String, rows: &[(u32, Metrics)]) -> Result<(), Box<dyn std::er
         .x_label_area_size(40)
         .y_label_area_size(60)
         .right_y_label_area_size(60)
-        .build_cartesian_2d((x0..x1).log_scale(), 0.0..top(|m| m.rmse))?
-        .set_secondary_coord((x0..x1).log_scale(), 0.0..top(|m| m.brightness_ratio));
+        .build_cartesian_2d(x0..x1, 0.0..top(|m| m.rmse))?
+        .set_secondary_coord(x0..x1, 0.0..top(|m| m.brightness_ratio));
     chart
         .configure_mesh()
-        .x_desc("voxels per side")
+        .x_desc("voxel resolution")
         .y_desc("RMSE")
-        .x_label_formatter(&|v| format!("{v:.0}"))
+        .x_labels(((x1 - x0) * 2.0) as usize + 1)
+        .x_label_formatter(&|v| {
+            // Only whole powers of two are resolutions.
+            if (v - v.round()).abs() < 1e-6 {
+                format!("{}³", 2f64.powf(v.round()))
+            } else {
+                String::new()
+            }
+        })
+        .light_line_style(WHITE)
         .draw()?;
     chart
         .configure_secondary_axes()
         .y_desc("brightness VCT/truth")
         .draw()?;
-    let rmse: Vec<(f64, f64)> = rows.iter().map(|(r, m)| (*r as f64, m.rmse)).collect();
+    let rmse: Vec<(f64, f64)> = rows.iter().map(|(r, m)| (log2(*r), m.rmse)).collect();
     let bright: Vec<(f64, f64)> = rows
         .iter()
-        .map(|(r, m)| (*r as f64, m.brightness_ratio))
+        .map(|(r, m)| (log2(*r), m.brightness_ratio))
         .collect();
     chart
         .draw_series(LineSeries::new(rmse.clone(), BLUE.stroke_width(2)))?

@@ -242,7 +242,7 @@ fn cli_truth_compare_sweep_export() {
     assert!(dir.join("sw/sweep.json").is_file());
     let svg = std::fs::read_to_string(dir.join("sw/plot.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    for label in ["voxels per side", "RMSE", "brightness VCT/truth"] {
+    for label in ["voxel resolution", "32³", "RMSE", "brightness VCT/truth"] {
         assert!(svg.contains(label), "the plot has no `{label}`");
     }
     // A mismatched truth size is an error that says so.
