@@ -1,7 +1,7 @@
 // Twin of reference/src/fragments.rs: which voxels each triangle covers (its fragments), for
 // the voxelize and inject stages. The conventions (closed boxes, the surface rule) are
-// documented there. A stage provides `emit_fragment(triangle, voxel)` and the
-// `voxel_triangles` binding.
+// documented there. A stage provides `emit_fragment(triangle, voxel)`, `resolve_voxel(index)`
+// and the `voxel_triangles` and `opacity` bindings; the two entry points below run them.
 
 struct TriangleSetup {
     v: array<vec3<i32>, 3>,
@@ -174,4 +174,22 @@ fn resolve_mean(sum: u32, count: u32) -> u32 {
         return 0u;
     }
     return (sum + count / 2u) / count;
+}
+
+// One invocation per row of a triangle's bounding box: `emit_fragment` for its fragments.
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn fragment_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                 @builtin(local_invocation_index) local: u32) {
+    voxelize_job(job_index(wg, groups, local));
+}
+
+// One invocation per voxel: `resolve_voxel`.
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn resolve_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                @builtin(local_invocation_index) local: u32) {
+    let i = job_index(wg, groups, local);
+    if (i >= arrayLength(&opacity)) {
+        return;
+    }
+    resolve_voxel(i);
 }

@@ -1,5 +1,6 @@
-// Twin of reference/src/inject.rs, the inject stage: the direct light of every voxel
-// fragment, summed with atomic adds per channel, then averaged into the RGBA8 grid.
+// Twin of reference/src/inject.rs (`radiance_pass`), the inject stage: the direct light of
+// every voxel fragment, summed with atomic adds per channel (`emit_fragment`), then averaged
+// into the RGBA8 grid (`resolve_voxel`). The entry points are fragments.wgsl's.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
@@ -80,19 +81,8 @@ fn emit_fragment(tri: u32, v: vec3<i32>) {
     }
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn radiance_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                 @builtin(local_invocation_index) local: u32) {
-    voxelize_job(job_index(wg, groups, local));
-}
-
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn resolve_voxels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                  @builtin(local_invocation_index) local: u32) {
-    let i = job_index(wg, groups, local);
-    if (i >= arrayLength(&opacity)) {
-        return;
-    }
+// The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel).
+fn resolve_voxel(i: u32) {
     let count = counts[i];
     let r = resolve_mean(atomicLoad(&sum_r[i]), count);
     let g = resolve_mean(atomicLoad(&sum_g[i]), count);

@@ -1,5 +1,6 @@
-// Twin of reference/src/voxelize.rs, the voxelize stage: fragment counts and opacity sums per
-// voxel with atomic adds (`coverage_pass`), then the resolved opacity grid.
+// Twin of reference/src/voxelize.rs (`coverage_pass`), the voxelize stage: fragment counts
+// and opacity sums per voxel with atomic adds (`emit_fragment`), then the resolved opacity
+// grid (`resolve_voxel`). The entry points are fragments.wgsl's.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
@@ -15,18 +16,7 @@ fn emit_fragment(tri: u32, v: vec3<i32>) {
     atomicAdd(&alpha_sums[i], materials[voxel_triangles[tri].material].opacity8);
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn coverage_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                 @builtin(local_invocation_index) local: u32) {
-    voxelize_job(job_index(wg, groups, local));
-}
-
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn resolve_opacity(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                   @builtin(local_invocation_index) local: u32) {
-    let i = job_index(wg, groups, local);
-    if (i >= arrayLength(&opacity)) {
-        return;
-    }
+// The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel).
+fn resolve_voxel(i: u32) {
     opacity[i] = resolve_mean(atomicLoad(&alpha_sums[i]), atomicLoad(&counts[i]));
 }

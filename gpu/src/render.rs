@@ -47,11 +47,11 @@ struct PassSpec {
     work: Work,
 }
 
-const fn pass(stage: Stage, label: &'static str, work: Work) -> PassSpec {
+const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work) -> PassSpec {
     PassSpec {
         stage,
         label,
-        entry: label,
+        entry,
         constants: &[],
         work,
     }
@@ -59,11 +59,32 @@ const fn pass(stage: Stage, label: &'static str, work: Work) -> PassSpec {
 
 /// Every pass of a frame, in the order they run.
 const PASSES: [PassSpec; 9] = [
-    pass(Stage::Voxelize, "coverage_pass", Work::VoxelRows),
-    pass(Stage::Voxelize, "resolve_opacity", Work::Voxels),
-    pass(Stage::Inject, "radiance_pass", Work::VoxelRows),
-    pass(Stage::Inject, "resolve_voxels", Work::Voxels),
-    pass(Stage::Mips, "build_mip", Work::MipParents),
+    // The voxelize and inject stages share their entry points (fragments.wgsl).
+    pass(
+        Stage::Voxelize,
+        "coverage_pass",
+        "fragment_pass",
+        Work::VoxelRows,
+    ),
+    pass(
+        Stage::Voxelize,
+        "resolve_opacity",
+        "resolve_pass",
+        Work::Voxels,
+    ),
+    pass(
+        Stage::Inject,
+        "radiance_pass",
+        "fragment_pass",
+        Work::VoxelRows,
+    ),
+    pass(
+        Stage::Inject,
+        "resolve_voxels",
+        "resolve_pass",
+        Work::Voxels,
+    ),
+    pass(Stage::Mips, "build_mip", "build_mip", Work::MipParents),
     PassSpec {
         stage: Stage::Visibility,
         label: "raster_depth",
@@ -78,8 +99,13 @@ const PASSES: [PassSpec; 9] = [
         constants: &[("WINNER_PASS", 1.0)],
         work: Work::PixelRows,
     },
-    pass(Stage::Visibility, "resolve_pixels", Work::Pixels),
-    pass(Stage::Shade, "shade_pass", Work::Pixels),
+    pass(
+        Stage::Visibility,
+        "resolve_pixels",
+        "resolve_pixels",
+        Work::Pixels,
+    ),
+    pass(Stage::Shade, "shade_pass", "shade_pass", Work::Pixels),
 ];
 
 /// What to read back besides the image.
@@ -568,7 +594,7 @@ impl GpuRenderer {
                     continue;
                 }
                 for (copy, groups) in plan.groups(spec.work).into_iter().enumerate() {
-                    dispatches.push((pipeline, spec.entry, &bind_groups[s][copy], groups));
+                    dispatches.push((pipeline, spec.label, &bind_groups[s][copy], groups));
                 }
             }
             stages.push((*stage, dispatches));
@@ -588,7 +614,7 @@ impl GpuRenderer {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some(stage.name()),
             });
-            for (pipeline, entry, bind_group, (x, y)) in dispatches {
+            for (pipeline, label, bind_group, (x, y)) in dispatches {
                 let timestamp_writes = queries.as_ref().map(|q| wgpu::ComputePassTimestampWrites {
                     query_set: q,
                     beginning_of_pass_write_index: Some(query),
@@ -596,7 +622,7 @@ impl GpuRenderer {
                 });
                 query += 2;
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some(entry),
+                    label: Some(label),
                     timestamp_writes,
                 });
                 pass.set_pipeline(pipeline);

@@ -121,6 +121,17 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// A mesh with no triangles yet.
+    pub fn empty(name: &str, material: usize) -> Mesh {
+        Mesh {
+            name: name.into(),
+            positions: vec![],
+            normals: vec![],
+            indices: vec![],
+            material,
+        }
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }

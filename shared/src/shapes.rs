@@ -22,13 +22,7 @@ pub fn quad(name: &str, corners: [Vec3; 4], material: usize) -> Mesh {
 /// Faces point outwards; each face has its own four vertices (flat normals).
 pub fn cuboid(name: &str, size: Vec3, transform: Mat4, material: usize) -> Mesh {
     let h = size * 0.5;
-    let mut mesh = Mesh {
-        name: name.into(),
-        positions: vec![],
-        normals: vec![],
-        indices: vec![],
-        material,
-    };
+    let mut mesh = Mesh::empty(name, material);
     // For each face: its outward normal and two tangents u, v with u × v = normal.
     let faces = [
         (Vec3::X, Vec3::NEG_Z, Vec3::Y),
@@ -55,13 +49,7 @@ pub fn cuboid(name: &str, size: Vec3, transform: Mat4, material: usize) -> Mesh 
 /// A UV sphere with smooth normals: `rings` latitude bands, `2·rings` longitude segments.
 pub fn sphere(name: &str, center: Vec3, radius: f32, rings: u32, material: usize) -> Mesh {
     let segments = rings * 2;
-    let mut mesh = Mesh {
-        name: name.into(),
-        positions: vec![],
-        normals: vec![],
-        indices: vec![],
-        material,
-    };
+    let mut mesh = Mesh::empty(name, material);
     for i in 0..=rings {
         let theta = std::f32::consts::PI * i as f32 / rings as f32;
         for j in 0..=segments {

@@ -86,12 +86,7 @@ pub enum Command {
     #[command(allow_negative_numbers = true, args_override_self = true)]
     Compare {
         #[command(flatten)]
-        frame: FrameArgs,
-        #[command(flatten)]
-        truth: TruthArgs,
-        /// A truth EXR to compare with, instead of rendering one.
-        #[arg(long = "truth")]
-        truth_file: Option<PathBuf>,
+        against: AgainstTruth,
         #[arg(long, default_value = "report")]
         out_dir: PathBuf,
     },
@@ -99,12 +94,7 @@ pub enum Command {
     #[command(allow_negative_numbers = true, args_override_self = true)]
     Sweep {
         #[command(flatten)]
-        frame: FrameArgs,
-        #[command(flatten)]
-        truth: TruthArgs,
-        /// A truth EXR to compare with, instead of rendering one.
-        #[arg(long = "truth")]
-        truth_file: Option<PathBuf>,
+        against: AgainstTruth,
         /// Voxel resolutions to sweep.
         #[arg(long, value_delimiter = ',', default_value = "16,32,64,128,256")]
         resolutions: Vec<u32>,
@@ -158,6 +148,18 @@ pub enum Backend {
     Gpu,
     /// The GPU when an adapter exists, else the CPU.
     Auto,
+}
+
+/// A VCT frame and the truth it is measured against: a file, or path-traced now.
+#[derive(Args)]
+pub struct AgainstTruth {
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    #[command(flatten)]
+    pub truth: TruthArgs,
+    /// A truth EXR to compare with, instead of rendering one.
+    #[arg(long = "truth")]
+    pub truth_file: Option<PathBuf>,
 }
 
 /// Options of the path tracer.

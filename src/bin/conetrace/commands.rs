@@ -20,7 +20,7 @@ use conetrace::truth_run::path_trace;
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
 
-use crate::args::{choose_backend, thread_pool, Backend, FrameArgs, TruthArgs};
+use crate::args::{choose_backend, thread_pool, AgainstTruth, Backend, FrameArgs, TruthArgs};
 
 /// A scene by name or file with its warnings printed.
 fn load_scene_warn(name: &str) -> Result<(Scene, Option<Settings>)> {
@@ -225,12 +225,12 @@ pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
     Ok(())
 }
 
-pub fn compare(
-    frame: FrameArgs,
-    args: TruthArgs,
-    file: Option<PathBuf>,
-    out_dir: PathBuf,
-) -> Result<()> {
+pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
+    let AgainstTruth {
+        frame,
+        truth: args,
+        truth_file: file,
+    } = against;
     check_dir(&out_dir, "--out-dir")?;
     let (scene, settings) = frame.scene(None)?;
     check_metric_size(scene.camera.width, scene.camera.height)?;
@@ -261,13 +261,12 @@ pub fn compare(
     Ok(())
 }
 
-pub fn sweep(
-    frame: FrameArgs,
-    args: TruthArgs,
-    file: Option<PathBuf>,
-    resolutions: Vec<u32>,
-    out_dir: PathBuf,
-) -> Result<()> {
+pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> Result<()> {
+    let AgainstTruth {
+        frame,
+        truth: args,
+        truth_file: file,
+    } = against;
     check_dir(&out_dir, "--out-dir")?;
     let (scene, settings) = frame.scene(Some((320, 180)))?;
     check_metric_size(scene.camera.width, scene.camera.height)?;

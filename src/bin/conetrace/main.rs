@@ -43,19 +43,12 @@ fn run(cli: Cli) -> Result<()> {
             truth: t,
             out,
         } => commands::truth(frame, t, out),
-        Command::Compare {
-            frame,
-            truth,
-            truth_file,
-            out_dir,
-        } => commands::compare(frame, truth, truth_file, out_dir),
+        Command::Compare { against, out_dir } => commands::compare(against, out_dir),
         Command::Sweep {
-            frame,
-            truth,
-            truth_file,
+            against,
             resolutions,
             out_dir,
-        } => commands::sweep(frame, truth, truth_file, resolutions, out_dir),
+        } => commands::sweep(against, resolutions, out_dir),
         Command::Export { scene, out } => commands::export(scene, out),
         Command::Bench {
             scene,
