@@ -71,19 +71,14 @@ fn read_truth_for(path: &Path, scene: &Scene) -> Result<TruthImage> {
 }
 
 /// The truth from `--truth` (read and checked before any rendering) or path-traced now.
-fn truth_for(
-    frame: &FrameArgs,
-    args: &TruthArgs,
-    file: Option<&Path>,
-    scene: &Scene,
-    settings: &Settings,
-) -> Result<TruthImage> {
-    let file = file.map(|p| read_truth_for(p, scene)).transpose()?;
-    match file {
+fn truth_for(against: &AgainstTruth, scene: &Scene, settings: &Settings) -> Result<TruthImage> {
+    let file = against.truth_file.as_deref();
+    match file.map(|p| read_truth_for(p, scene)).transpose()? {
         Some(truth) => Ok(truth),
-        None => frame
-            .pool()?
-            .install(|| path_trace(scene, &args.settings(settings), frame.quiet)),
+        None => against.frame.pool()?.install(|| {
+            let truth = against.truth.settings(settings);
+            path_trace(scene, &truth, against.frame.quiet)
+        }),
     }
 }
 
@@ -226,16 +221,12 @@ pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
 }
 
 pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
-    let AgainstTruth {
-        frame,
-        truth: args,
-        truth_file: file,
-    } = against;
+    let frame = &against.frame;
     check_dir(&out_dir, "--out-dir")?;
     let (scene, settings) = frame.scene(None)?;
     check_metric_size(scene.camera.width, scene.camera.height)?;
     let prepared = prepare(&scene, &settings)?;
-    let truth = truth_for(&frame, &args, file.as_deref(), &scene, &settings)?;
+    let truth = truth_for(&against, &scene, &settings)?;
     let vct = frame.render_vct(&prepared)?;
     let m = metrics(&vct, &truth, settings.gamma)?;
     print_metrics(&m);
@@ -246,7 +237,7 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
         settings.voxelize,
         scene.camera.width,
         scene.camera.height,
-        args.bounces
+        against.truth.bounces
     );
     write_report(
         &out_dir,
@@ -262,11 +253,7 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
 }
 
 pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> Result<()> {
-    let AgainstTruth {
-        frame,
-        truth: args,
-        truth_file: file,
-    } = against;
+    let frame = &against.frame;
     check_dir(&out_dir, "--out-dir")?;
     let (scene, settings) = frame.scene(Some((320, 180)))?;
     check_metric_size(scene.camera.width, scene.camera.height)?;
@@ -275,7 +262,7 @@ pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> 
     }
     // The rest of preparation's checks do not depend on the resolution.
     prepare(&scene, &settings)?;
-    let truth = truth_for(&frame, &args, file.as_deref(), &scene, &settings)?;
+    let truth = truth_for(&against, &scene, &settings)?;
     println!("{TABLE_HEADER}");
     conetrace::sweep::sweep(
         &scene,
