@@ -224,10 +224,31 @@ pub struct Verification {
     pub gpu_image: Vec<u32>,
 }
 
+/// Every mip level, G-buffer field and pixel of two CPU frames (the fast path against the
+/// plain twin, in the tests).
+pub fn compare_frames(expected: &Frame, actual: &Frame) -> Report {
+    let mut report = compare_grids(&expected.grid, &actual.grid);
+    report
+        .0
+        .extend(compare_gbuffers(&expected.gbuffer, &actual.gbuffer).0);
+    report
+        .0
+        .extend(compare_images(&expected.image, &actual.image, expected.width).0);
+    report
+}
+
 /// Renders `prep` on both backends (the CPU in the current rayon pool) and compares every mip
 /// level of the voxel grid, every G-buffer field and the image.
 pub fn verify(prep: &Prepared, gpu: &GpuRenderer) -> Result<Verification, GpuError> {
-    let cpu = render(prep);
+    verify_frame(render(prep), prep, gpu)
+}
+
+/// [`verify`] against a CPU frame rendered already (by the fast path or the plain twin).
+pub fn verify_frame(
+    cpu: Frame,
+    prep: &Prepared,
+    gpu: &GpuRenderer,
+) -> Result<Verification, GpuError> {
     let out = gpu.render(
         prep,
         Readback {

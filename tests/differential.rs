@@ -14,7 +14,8 @@ use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::render;
 use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::verify::{
-    compare_gbuffers, compare_grids, compare_images, difference_image, verify, Report, Verification,
+    compare_gbuffers, compare_grids, compare_images, difference_image, verify, verify_frame,
+    Report, Verification,
 };
 
 /// The GPU shared by every test of this file.
@@ -136,6 +137,20 @@ fn gpu_every_toggle_matches() {
             &format!("glass-toggle{i}"),
             &small("glass", 48, 32, settings),
         );
+    }
+}
+
+/// The GPU equals the plain twin too (`render_twin`), not only the fast path.
+#[test]
+fn gpu_matches_the_plain_twin() {
+    for (scene, _) in BUILTIN_SCENES {
+        let settings = Settings {
+            resolution: 32,
+            ..Settings::default()
+        };
+        let prep = small(scene, 48, 27, &settings);
+        let v = verify_frame(conetrace::reference::render_twin(&prep), &prep, gpu()).unwrap();
+        assert!(v.report.is_match(), "{scene}:\n{}", v.report);
     }
 }
 

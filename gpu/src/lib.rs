@@ -18,11 +18,13 @@
 //! | `cone.wgsl` | `reference/src/cone.rs` |
 //! | `shade.wgsl` | `reference/src/shade.rs` (stage 5) |
 //!
-//! Where Rust passes a slice, WGSL reads the binding of the same name. The Rust twins compute
-//! the same values; three of them are organised for the CPU rather than transcribed line by
-//! line (`mips.rs` sums two channels per word, `visibility.rs` fuses the two depth passes
-//! into one 64-bit atomic, `cone.rs` precomputes each aperture's steps and pads the grid),
-//! and each says where and why in its header.
+//! Where Rust passes a slice, WGSL reads the binding of the same name. Three stages also have
+//! a fast CPU path beside the plain twin in the same file, held byte-equal to it by the tests
+//! (`tests/twins.rs`): `mips.rs` (`build_mips_twin`; the fast path sums two channels per
+//! word), `visibility.rs` (`rasterize_twin`; the fast path fuses the two depth passes into one
+//! 64-bit atomic) and `cone.rs` (`TwinGrid`; the fast path pads the grid, skips empty
+//! footprints and precomputes each aperture's steps). `conetrace_reference::render_twin` runs
+//! the twins end to end, and the GPU is compared with both.
 
 pub mod context;
 pub mod error;

@@ -7,11 +7,15 @@
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
 //!
-//! Where a cone samples depends on its aperture alone, so the CPU computes each aperture's
-//! steps once per frame ([`ConeSchedule`]); the WGSL twin computes them step by step, with
-//! the same function.
+//! Two ways to read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl`
+//! (bounds-checked texel reads, each step's level computed as it comes, step positions from
+//! `scale_unit`); [`TracedGrid`], the fast path, reads a zero-bordered copy without checks,
+//! skips empty footprints and takes each aperture's steps from a table computed once per
+//! frame ([`ConeSchedule`]). The tests hold the two byte-equal.
 
-use conetrace_shared::fixed::{add3, log2_q8, mul12, mul_shr, scale_wide, ONE};
+use conetrace_shared::fixed::{
+    add3, channel8, log2_q8, mul12, mul_shr, scale_unit, scale_wide, ONE,
+};
 use conetrace_shared::types::FrameParams;
 
 use rayon::prelude::*;
@@ -29,7 +33,73 @@ fn unpack(v: [u32; 4]) -> [i32; 16] {
     std::array::from_fn(|k| ((v[k / 4] >> (8 * (k % 4))) & 0xff) as i32)
 }
 
-/// The voxel grid as the CPU cone tracer reads it. Each level is copied inside a border of
+/// How a cone tracer reads the grid: the twin's way or the fast path's.
+pub trait ConeTracing: Sync {
+    /// Mip levels of the grid.
+    fn levels(&self) -> usize;
+    /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units):
+    /// the channel value times 256, in `0..=255·256`.
+    fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4];
+    /// The position `origin + dir·t` of a step (`dir` a unit vector).
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
+    /// The steps of a cone of `aperture`.
+    fn schedule(&self, p: &FrameParams, aperture: i32) -> ConeSchedule;
+}
+
+/// The grid as `cone.wgsl` reads it: every texel through a bounds check (zero outside).
+pub struct TwinGrid<'a> {
+    pub grid: &'a VoxelGrid,
+}
+
+impl TwinGrid<'_> {
+    /// Twin of `texel`.
+    fn texel(&self, level: u32, x: i32, y: i32, z: i32) -> [i32; 4] {
+        let side = self.grid.side(level as usize) as i32;
+        if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
+            return [0; 4];
+        }
+        let v = self.grid.levels[level as usize]
+            [voxel_index(side as u32, x as u32, y as u32, z as u32)];
+        [0, 1, 2, 3].map(|c| channel8(v, c) as i32)
+    }
+}
+
+impl ConeTracing for TwinGrid<'_> {
+    fn levels(&self) -> usize {
+        self.grid.levels.len()
+    }
+
+    /// Twin of `sample_level`: four lerps along x, one per (y, z) row, then y, then z.
+    fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4] {
+        let q = p.map(|c| (c >> level) - ONE / 2);
+        let i = q.map(|c| c >> 12);
+        let f = q.map(|c| (c & (ONE - 1)) >> 4);
+        let yz: [[i32; 4]; 4] = std::array::from_fn(|k| {
+            let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
+            let a = self.texel(level, i[0], i[1] + dy, i[2] + dz);
+            let b = self.texel(level, i[0] + 1, i[1] + dy, i[2] + dz);
+            lerp8(a, b, f[0], 0)
+        });
+        let z0 = lerp8(yz[0], yz[1], f[1], 8);
+        let z1 = lerp8(yz[2], yz[3], f[1], 8);
+        lerp8(z0, z1, f[2], 8)
+    }
+
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
+        add3(origin, scale_unit(dir, t))
+    }
+
+    /// No table: each step is computed as it comes, as in WGSL.
+    fn schedule(&self, p: &FrameParams, aperture: i32) -> ConeSchedule {
+        ConeSchedule {
+            aperture,
+            cone_step: p.cone_step,
+            steps: Vec::new(),
+        }
+    }
+}
+
+/// The voxel grid as the CPU cone tracer's fast path reads it. Each level is copied inside a border of
 /// transparent texels (texel `(x, y, z)`, each coordinate in `-1..=side`, sits at
 /// `(x + 1, y + 1, z + 1)` of a `(side + 2)³` array), so that every footprint of a position
 /// inside the volume is read directly, without the bounds checks of the WGSL twin's `texel`.
@@ -119,14 +189,32 @@ fn two_rows(lanes: &[i32; 16], a: usize, b: usize) -> [i32; 8] {
     std::array::from_fn(|k| lanes[4 * if k < 4 { a } else { b } + k % 4])
 }
 
-/// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units).
-/// Weights are 8-bit; the result is the channel value times 256, in `0..=255·256`.
-///
-/// The WGSL twin makes four `vec4` lerps along x (one per (y, z) row of the footprint), two
-/// along y and one along z; the CPU makes the same lerps as one 16-lane, one 8-lane and one
-/// 4-lane lerp, which vectorize.
+impl ConeTracing for TracedGrid {
+    fn levels(&self) -> usize {
+        self.levels.len()
+    }
+
+    #[inline(always)]
+    fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4] {
+        sample_padded(self, level, p)
+    }
+
+    /// One `i64` product per component: the same integers as the twin's `scale_unit`.
+    #[inline(always)]
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
+        add3(origin, scale_wide(dir, t))
+    }
+
+    fn schedule(&self, p: &FrameParams, aperture: i32) -> ConeSchedule {
+        ConeSchedule::new(p, aperture)
+    }
+}
+
+/// The fast path's trilinear sample: the twin's four lerps along x, two along y and one
+/// along z as one 16-lane, one 8-lane and one 4-lane lerp, which vectorize, from the padded
+/// copy, and nothing at all for an empty footprint.
 #[inline(always)]
-pub fn sample_level(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+fn sample_padded(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     let padded = &traced.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
     let q = [
@@ -162,15 +250,16 @@ pub fn sample_level(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
 }
 
 /// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
-pub fn sample_grid(grid: &TracedGrid, level_q8: i32, p: [i32; 3]) -> Rgba {
-    let last = grid.levels.len() as i32 - 1;
+#[inline(always)]
+pub fn sample_grid<G: ConeTracing>(grid: &G, level_q8: i32, p: [i32; 3]) -> Rgba {
+    let last = grid.levels() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
     let f = lv & 255;
-    let s0 = sample_level(grid, l0 as u32, p);
+    let s0 = grid.sample_level(l0 as u32, p);
     let mut s = s0;
     if f != 0 {
-        let s1 = sample_level(grid, (l0 + 1) as u32, p);
+        let s1 = grid.sample_level((l0 + 1) as u32, p);
         for c in 0..4 {
             s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
         }
@@ -198,9 +287,10 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
     (log2_q8(diameter), next)
 }
 
-/// The steps of one aperture, `(level, next t)` from `t = 0`, as far as any cone can go: a
-/// cone starts inside the volume and leaves it before `t = 2N` voxels (its direction is a
-/// unit vector within 2^-11). Should one go on (a zero direction), its steps are computed.
+/// The steps of one aperture, `(level, next t)` from `t = 0`: in the fast path, a table as
+/// far as any cone can go (a cone starts inside the volume and leaves it before `t = 2N`
+/// voxels, its direction being a unit vector within 2^-11); beyond the table (a zero
+/// direction), and always in the twin, each step is computed as it comes.
 pub struct ConeSchedule {
     aperture: i32,
     cone_step: i32,
@@ -236,8 +326,8 @@ impl ConeSchedule {
 
 /// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
 /// `max_distance` voxels (`Q12`). With `occlusion_only`, only alpha accumulates (shadow cones).
-pub fn trace_cone(
-    grid: &TracedGrid,
+pub fn trace_cone<G: ConeTracing>(
+    grid: &G,
     p: &FrameParams,
     origin: [i32; 3],
     dir: [i32; 3],
@@ -249,8 +339,7 @@ pub fn trace_cone(
     let mut t = 0;
     let mut k = 0;
     while t < max_distance && acc[3] < OPAQUE {
-        // (The WGSL twin computes these integers as `scale_unit`, without 64-bit products.)
-        let q = add3(origin, scale_wide(dir, t));
+        let q = grid.position(origin, dir, t);
         if !in_volume(p, q) {
             break;
         }
@@ -272,6 +361,46 @@ pub fn trace_cone(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fast path's sampler equals the twin's at positions all over and around a random
+    /// sparse grid, at every level, including the border texels the padding stands for.
+    #[test]
+    fn the_fast_sampler_is_the_twin() {
+        let side = 16u32;
+        let mut x = 0x1234_5678u32;
+        let level0: Vec<u32> = (0..side.pow(3))
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                if x.is_multiple_of(3) {
+                    x
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let grid = VoxelGrid {
+            resolution: side,
+            levels: crate::mips::build_mips(level0, side),
+        };
+        let (twin, fast) = (TwinGrid { grid: &grid }, TracedGrid::new(&grid));
+        let n = (side as i32) << 12;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
+            let level = x % 5;
+            assert_eq!(
+                twin.sample_level(level, p),
+                fast.sample_level(level, p),
+                "level {level} at {p:?}"
+            );
+            let lq8 = (x >> 3) as i32 % (5 * 256);
+            assert_eq!(sample_grid(&twin, lq8, p), sample_grid(&fast, lq8, p));
+        }
+    }
 
     #[test]
     fn the_padded_copy_has_every_texel_inside_a_zero_border() {

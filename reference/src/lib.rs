@@ -55,7 +55,38 @@ pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
     }
 }
 
-/// Renders a prepared frame on the CPU, in the current rayon thread pool.
+/// Renders a prepared frame as the WGSL kernels do, stage by stage: the plain twins (the
+/// voxelize and inject stages have no other path; mips, visibility and the cone tracer use
+/// their `_twin` versions). Slower than [`render`] and byte-equal to it, which the tests hold.
+pub fn render_twin(prep: &Prepared) -> Frame {
+    let start = Instant::now();
+    let mut timings = StageTimes::default();
+    let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
+    let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
+    let grid = VoxelGrid {
+        resolution: prep.params.resolution,
+        levels: timings.time(Stage::Mips, || {
+            mips::build_mips_twin(level0, prep.params.resolution)
+        }),
+    };
+    let gbuffer = timings.time(Stage::Visibility, || {
+        visibility::rasterize_twin(&prep.raster_triangles, &prep.params)
+    });
+    let image = timings.time(Stage::Shade, || {
+        shade::shade_image_twin(prep, &grid, &gbuffer)
+    });
+    timings.total = start.elapsed();
+    Frame {
+        width: prep.params.width,
+        height: prep.params.height,
+        image,
+        grid,
+        gbuffer,
+        timings,
+    }
+}
+
+/// Renders a prepared frame on the CPU by the fast path, in the current rayon thread pool.
 pub fn render(prep: &Prepared) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();

@@ -1,15 +1,56 @@
 //! Mip levels: each voxel of level `l + 1` is the 2×2×2 box filter of level `l`, per
 //! channel (premultiplied colour and alpha alike): `(sum of 8 + 4) >> 3`, rounding halves up.
 //!
-//! The CPU sums two channels at once in the 16-bit halves of a `u32` (red and blue, green and
-//! alpha): a sum of eight 8-bit values is at most 2040, so no carry crosses into the other
-//! half, and the result is the WGSL twin's channel-by-channel value bit for bit.
+//! [`build_mips_twin`] transcribes `mips.wgsl`: one parent voxel per invocation, channel by
+//! channel. [`build_mips`], the fast path, sums two channels at once in the 16-bit halves of a
+//! `u32` (red and blue, green and alpha) and walks rows two voxels at a time: a sum of eight
+//! 8-bit values is at most 2040, so no carry crosses into the other half, and a test holds the
+//! two byte-equal.
 
 use rayon::prelude::*;
 
-use crate::grid::four_rows;
+use conetrace_shared::fixed::{channel8, pack_rgba8};
 
-/// One parent voxel from its eight children (any order).
+use crate::grid::{four_rows, voxel_index};
+
+/// Twin of `mip_voxel` in `mips.wgsl`: one parent voxel from its eight children, channel by
+/// channel.
+pub fn mip_voxel_twin(children: [u32; 8]) -> u32 {
+    let mut sum = [0u32; 4];
+    for v in children {
+        for c in 0..4 {
+            sum[c] += channel8(v, c as u32);
+        }
+    }
+    let m = sum.map(|s| (s + 4) >> 3);
+    pack_rgba8(m[0], m[1], m[2], m[3])
+}
+
+/// Twin of `build_mip`, level after level: every parent voxel reads its eight children.
+pub fn build_mips_twin(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
+    let mut levels = vec![level0];
+    let mut side = resolution;
+    while side > 1 {
+        let child = levels.last().unwrap();
+        let half = side / 2;
+        let parent = (0..half.pow(3))
+            .into_par_iter()
+            .map(|i| {
+                let (x, y, z) = (i % half, (i / half) % half, i / (half * half));
+                let children: [u32; 8] = std::array::from_fn(|k| {
+                    let (dx, dy, dz) = ((k & 1) as u32, ((k >> 1) & 1) as u32, (k >> 2) as u32);
+                    child[voxel_index(side, 2 * x + dx, 2 * y + dy, 2 * z + dz)]
+                });
+                mip_voxel_twin(children)
+            })
+            .collect();
+        levels.push(parent);
+        side = half;
+    }
+    levels
+}
+
+/// The fast path's parent voxel from its eight children (any order), two channels per add.
 #[inline(always)]
 pub fn mip_voxel(children: [u32; 8]) -> u32 {
     const LANES: u32 = 0x00ff_00ff;
@@ -23,8 +64,8 @@ pub fn mip_voxel(children: [u32; 8]) -> u32 {
     (((red_blue + round) >> 3) & LANES) | ((((green_alpha + round) >> 3) & LANES) << 8)
 }
 
-/// All levels from level 0 (`N³`) down to `1³`. Each parent row is made from the four child
-/// rows below it, walked two voxels at a time.
+/// The fast path: all levels from level 0 (`N³`) down to `1³`. Each parent row is made from
+/// the four child rows below it, walked two voxels at a time.
 pub fn build_mips(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
     let mut levels = vec![level0];
     let mut side = resolution as usize;
@@ -49,4 +90,34 @@ pub fn build_mips(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
         side = half;
     }
     levels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast path equals the twin on random levels, including empty and saturated voxels.
+    #[test]
+    fn the_fast_path_is_the_twin() {
+        let mut x = 0x9e37_79b9u32;
+        for side in [2u32, 4, 16] {
+            let level0: Vec<u32> = (0..side.pow(3))
+                .map(|i| {
+                    x ^= x << 13;
+                    x ^= x >> 17;
+                    x ^= x << 5;
+                    match i % 5 {
+                        0 => 0,
+                        1 => u32::MAX,
+                        _ => x,
+                    }
+                })
+                .collect();
+            assert_eq!(
+                build_mips(level0.clone(), side),
+                build_mips_twin(level0, side),
+                "{side}³"
+            );
+        }
+    }
 }

@@ -4,6 +4,9 @@
 //! refraction cone by the transparency, then plus the direct light of every point light
 //! (Blinn-Phong, soft-shadowed by one shadow cone each); then gamma through the lookup table.
 //! (The order follows the report's shader.) Each term has its toggle in `Settings`.
+//!
+//! The cones are traced through either reader of [`crate::cone`]: [`shade_image_twin`] the
+//! WGSL twin's, [`shade_image`] the fast path's; the per-pixel code is the same.
 
 use rayon::prelude::*;
 
@@ -13,7 +16,7 @@ use conetrace_shared::fixed::{
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
-use crate::cone::{trace_cone, ConeSchedule, TracedGrid};
+use crate::cone::{trace_cone, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};
 use crate::grid::VoxelGrid;
 use crate::light::{light_ray, reflected_light};
 use crate::visibility::{GBuffer, NO_TRIANGLE};
@@ -63,15 +66,15 @@ pub struct Cones {
 }
 
 impl Cones {
-    pub fn new(prep: &Prepared) -> Self {
+    pub fn new(prep: &Prepared, grid: &impl ConeTracing) -> Self {
         let p = &prep.params;
         Cones {
-            diffuse: ConeSchedule::new(p, p.diffuse_aperture),
-            shadow: ConeSchedule::new(p, p.shadow_aperture),
+            diffuse: grid.schedule(p, p.diffuse_aperture),
+            shadow: grid.schedule(p, p.shadow_aperture),
             specular: prep
                 .materials
                 .iter()
-                .map(|m| ConeSchedule::new(p, m.specular_aperture))
+                .map(|m| grid.schedule(p, m.specular_aperture))
                 .collect(),
         }
     }
@@ -79,8 +82,8 @@ impl Cones {
 
 /// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
 /// cosine-weighted diffuse cones.
-fn diffuse_cones(
-    grid: &TracedGrid,
+fn diffuse_cones<G: ConeTracing>(
+    grid: &G,
     p: &FrameParams,
     cone: &ConeSchedule,
     origin: [i32; 3],
@@ -109,10 +112,10 @@ fn any_positive(c: [i32; 3]) -> bool {
 }
 
 /// Linear `Q12` radiance of one pixel.
-pub fn shade_pixel(
+pub fn shade_pixel<G: ConeTracing>(
     prep: &Prepared,
     cones: &Cones,
-    grid: &TracedGrid,
+    grid: &G,
     g: &GBuffer,
     px: usize,
 ) -> [i32; 3] {
@@ -214,13 +217,21 @@ pub fn shade_pixel(
     color
 }
 
-/// The display RGBA8 image of a frame, pixel by pixel in parallel.
+/// The display RGBA8 image of a frame, pixel by pixel in parallel, by the fast path.
 pub fn shade_image(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
-    let cones = Cones::new(prep);
-    let traced = TracedGrid::new(grid);
+    shade_with(prep, &TracedGrid::new(grid), g)
+}
+
+/// The same image with the cones traced as `cone.wgsl` traces them.
+pub fn shade_image_twin(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
+    shade_with(prep, &TwinGrid { grid }, g)
+}
+
+fn shade_with<G: ConeTracing>(prep: &Prepared, grid: &G, g: &GBuffer) -> Vec<u32> {
+    let cones = Cones::new(prep, grid);
     (0..g.depth.len())
         .into_par_iter()
-        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, &traced, g, px)))
+        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, grid, g, px)))
         .collect()
 }
 

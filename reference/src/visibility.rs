@@ -10,9 +10,10 @@
 //!    to the lower index;
 //! 3. every pixel interpolates its winning triangle's attributes, perspective-correct.
 //!
-//! (The CPU does passes 1 and 2 as one, see [`rasterize`].)
+//! [`rasterize_twin`] transcribes `visibility.wgsl`; the fast path [`rasterize`] does passes 1
+//! and 2 as one with a 64-bit atomic, and the tests hold the two byte-equal.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
@@ -95,7 +96,56 @@ fn for_each_covered(
     });
 }
 
-/// All three passes. The CPU has 64-bit atomics, so it makes passes 1 and 2 one: each
+/// Twin of the three passes of `visibility.wgsl`: the minimum depth per pixel, then the
+/// minimum triangle index among the triangles at exactly that depth, then the attributes.
+pub fn rasterize_twin(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
+    let pixels = (p.width * p.height) as usize;
+    let depth = atomic_filled(pixels, u32::MAX);
+    for_each_covered(triangles, p, |i, px, b| {
+        depth[px].fetch_min(pixel_depth(&triangles[i as usize], b), Ordering::Relaxed);
+    });
+    let winner = atomic_filled(pixels, NO_TRIANGLE);
+    for_each_covered(triangles, p, |i, px, b| {
+        if pixel_depth(&triangles[i as usize], b) == depth[px].load(Ordering::Relaxed) {
+            winner[px].fetch_min(i, Ordering::Relaxed);
+        }
+    });
+    let depth: Vec<u32> = depth.into_iter().map(AtomicU32::into_inner).collect();
+    let triangle: Vec<u32> = winner.into_iter().map(AtomicU32::into_inner).collect();
+    gbuffer(triangles, p, depth, triangle)
+}
+
+fn atomic_filled(len: usize, value: u32) -> Vec<AtomicU32> {
+    (0..len).map(|_| AtomicU32::new(value)).collect()
+}
+
+/// Pass 3 over every pixel: the G-buffer of the winners.
+fn gbuffer(
+    triangles: &[RasterTriangle],
+    p: &FrameParams,
+    depth: Vec<u32>,
+    triangle: Vec<u32>,
+) -> GBuffer {
+    let pixels = depth.len();
+    let (position, (normal, material)) = (0..pixels)
+        .into_par_iter()
+        .map(|px| {
+            let (position, normal, material) = resolve_pixel(triangles, p, triangle[px], px);
+            (position, (normal, material))
+        })
+        .unzip();
+    GBuffer {
+        width: p.width,
+        height: p.height,
+        depth,
+        triangle,
+        position,
+        normal,
+        material,
+    }
+}
+
+/// The fast path of all three passes. The CPU has 64-bit atomics, so it makes passes 1 and 2 one: each
 /// covered pixel takes the minimum of `depth << 32 | triangle`, which is the minimum depth and
 /// then the lowest triangle index at that depth, the pair the WGSL twin finds in two passes
 /// (WGSL has no 64-bit atomics). An uncovered pixel keeps `u64::MAX`: depth `u32::MAX` and
@@ -118,22 +168,7 @@ pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
             ((n >> 32) as u32, n as u32)
         })
         .unzip();
-    let (position, (normal, material)) = (0..pixels)
-        .into_par_iter()
-        .map(|px| {
-            let (position, normal, material) = resolve_pixel(triangles, p, triangle[px], px);
-            (position, (normal, material))
-        })
-        .unzip();
-    GBuffer {
-        width: p.width,
-        height: p.height,
-        depth,
-        triangle,
-        position,
-        normal,
-        material,
-    }
+    gbuffer(triangles, p, depth, triangle)
 }
 
 /// Pass 3 for one pixel: position, camera-facing normal and material of its winner.
@@ -202,5 +237,8 @@ mod tests {
         assert_eq!(winner(&[far, near, near]), (1, nearest));
         let g = rasterize(&[], &p);
         assert_eq!((g.triangle[px], g.depth[px]), (NO_TRIANGLE, u32::MAX));
+        for tris in [vec![far, near, near], vec![near, far], vec![]] {
+            assert_eq!(rasterize(&tris, &p), rasterize_twin(&tris, &p));
+        }
     }
 }
