@@ -2,7 +2,8 @@
 //! user would: generated OBJ, MTL, TOML scene, settings and EXR files, and bad command lines of
 //! every command. Every case must fail with exit status 1 (2 for a usage error), an `error:` line that names the file
 //! and line or the field (or the flag), no panic, within a few seconds, and leave every
-//! pre-existing output file exactly as it was.
+//! pre-existing output file exactly as it was. (Long because it is a table: the cases are
+//! data, one line each.)
 
 mod common;
 

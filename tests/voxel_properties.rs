@@ -1,7 +1,8 @@
 //! Property tests of voxelization coverage and of the mips (proptest; `PROPTEST_CASES` sets the
 //! number of cases, default 256). The oracles here are written independently of the kernels:
 //! exact `i128` arithmetic on the snapped voxel coordinates, and `f64` with a safety margin on
-//! the input (unsnapped) triangles.
+//! the input (unsnapped) triangles. (Long because each property brings its own generator and
+//! oracle; splitting them would scatter the shared ones.)
 //!
 //! Conventions under test:
 //! * `conservative` marks exactly the voxels whose **closed** box, grown by `SNAP_DILATION`

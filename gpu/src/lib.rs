@@ -31,6 +31,9 @@ pub mod error;
 pub mod shaders;
 pub mod layout;
 pub mod jobs;
+pub mod passes;
+pub mod plan;
+pub mod buffers;
 pub mod render;
 
 pub use context::{list_adapters, AdapterSummary, GpuContext};

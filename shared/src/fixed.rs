@@ -1,4 +1,5 @@
-//! Fixed-point formats and the integer primitives every kernel is built from.
+//! Fixed-point formats and the integer primitives every kernel is built from. (One file of
+//! about 500 lines, tests included: `fixed.wgsl` is its twin, and the two are read side by side.)
 //!
 //! Each function here is written in the subset of Rust that transcribes 1:1 to WGSL:
 //! `i32`/`u32` only, wrapping arithmetic, shift amounts in `0..32`, no division by zero or by

@@ -1,4 +1,6 @@
 //! Wavefront OBJ and MTL loading through `tobj`, with errors that name the file and line.
+//! (About 500 lines with its tests: the line checks of both formats share one tokenizer and
+//! the material mapping, so they stay together.)
 //!
 //! MTL mapping (also in the README):
 //!

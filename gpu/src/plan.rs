@@ -1,0 +1,152 @@
+//! The plan of a frame: every buffer's contents or size and every dispatch's workgroups,
+//! checked against the adapter's limits before anything exists on the device.
+
+use conetrace_shared::Prepared;
+
+use crate::error::GpuError;
+use crate::jobs::{pixel_rows, voxel_rows, JobTable};
+use crate::layout::{
+    array, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle, GpuVoxelTriangle,
+};
+use crate::passes::Work;
+use crate::shaders::WORKGROUP_SIZE;
+
+/// The buffers' contents and sizes and the dispatches' workgroups of one frame.
+pub struct Plan {
+    pub voxels: u64,
+    pub pixels: u64,
+    pub level_offsets: Vec<u32>,
+    pub grid_words: u64,
+    pub params: GpuFrameParams,
+    pub voxel_triangles: Vec<GpuVoxelTriangle>,
+    pub raster_triangles: Vec<GpuRasterTriangle>,
+    pub materials: Vec<GpuMaterial>,
+    pub lights: Vec<GpuLight>,
+    pub voxel_table: JobTable,
+    pub raster_table: JobTable,
+    /// Workgroups of each kind of work; `MipParents` has one entry per mip pass.
+    pub voxel_rows: (u32, u32),
+    pub voxels_groups: (u32, u32),
+    pub mip_parents: Vec<(u32, u32)>,
+    pub pixel_rows: (u32, u32),
+    pub pixels_groups: (u32, u32),
+}
+
+impl Plan {
+    pub fn groups(&self, work: Work) -> Vec<(u32, u32)> {
+        match work {
+            Work::VoxelRows => vec![self.voxel_rows],
+            Work::Voxels => vec![self.voxels_groups],
+            Work::MipParents => self.mip_parents.clone(),
+            Work::PixelRows => vec![self.pixel_rows],
+            Work::Pixels => vec![self.pixels_groups],
+        }
+    }
+}
+
+/// Workgroups `(x, y)` for `jobs` invocations.
+fn workgroups(
+    limits: &wgpu::Limits,
+    jobs: u64,
+    what: &'static str,
+) -> Result<(u32, u32), GpuError> {
+    let max = limits.max_compute_workgroups_per_dimension;
+    let groups = jobs.div_ceil(WORKGROUP_SIZE as u64).max(1);
+    let x = groups.min(max as u64);
+    let y = groups.div_ceil(x);
+    if y > max as u64 {
+        return Err(GpuError::TooManyWorkgroups { what, groups, max });
+    }
+    Ok((x as u32, y as u32))
+}
+
+/// Plans a frame: every buffer's contents or size and every dispatch's workgroups,
+/// checked against the adapter's limits.
+pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
+    let p = &prep.params;
+    let voxels = (p.resolution as u64).pow(3);
+    let pixels = (p.width * p.height) as u64;
+    let mut level_offsets = Vec::new();
+    let mut grid_words = 0u64;
+    for l in 0..p.levels {
+        level_offsets.push(grid_words as u32);
+        grid_words += ((p.resolution >> l) as u64).pow(3);
+    }
+    let params = GpuFrameParams::new(p, prep.lights.len() as u32, &level_offsets);
+    let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);
+    let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
+    let materials: Vec<GpuMaterial> = array(&prep.materials);
+    let lights: Vec<GpuLight> = array(&prep.lights);
+    let voxel_table = JobTable::new(
+        prep.voxel_triangles.iter().map(|t| voxel_rows(t, p)),
+        "voxelization",
+    )?;
+    let raster_table = JobTable::new(
+        prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
+        "rasterization",
+    )?;
+    let bytes = |n: usize, each: usize| (n * each) as u64;
+    let sizes: [(&str, u64); 10] = [
+        (
+            "voxel triangle buffer",
+            bytes(voxel_triangles.len(), size_of::<GpuVoxelTriangle>()),
+        ),
+        (
+            "raster triangle buffer",
+            bytes(raster_triangles.len(), size_of::<GpuRasterTriangle>()),
+        ),
+        ("voxelization job table", bytes(voxel_table.starts.len(), 4)),
+        (
+            "rasterization job table",
+            bytes(raster_table.starts.len(), 4),
+        ),
+        ("voxel count buffer (one u32 per voxel)", voxels * 4),
+        ("voxel grid buffer (all mip levels)", grid_words * 4),
+        ("G-buffer", pixels * size_of::<GpuPixel>() as u64),
+        ("image buffer", pixels * 4),
+        (
+            "material buffer",
+            bytes(materials.len(), size_of::<GpuMaterial>()),
+        ),
+        ("light buffer", bytes(lights.len(), size_of::<GpuLight>())),
+    ];
+    for (what, bytes) in sizes {
+        for (limit, max) in [
+            (
+                "max_storage_buffer_binding_size",
+                limits.max_storage_buffer_binding_size,
+            ),
+            ("max_buffer_size", limits.max_buffer_size),
+        ] {
+            if bytes > max {
+                return Err(GpuError::BufferTooLarge {
+                    what: what.into(),
+                    bytes,
+                    limit,
+                    max,
+                });
+            }
+        }
+    }
+    let mip_parents = (1..p.levels)
+        .map(|l| workgroups(limits, ((p.resolution >> l) as u64).pow(3), "mips"))
+        .collect::<Result<_, _>>()?;
+    Ok(Plan {
+        voxel_rows: workgroups(limits, voxel_table.jobs() as u64, "voxelization")?,
+        voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
+        mip_parents,
+        pixel_rows: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
+        pixels_groups: workgroups(limits, pixels, "shading")?,
+        voxels,
+        pixels,
+        level_offsets,
+        grid_words,
+        params,
+        voxel_triangles,
+        raster_triangles,
+        materials,
+        lights,
+        voxel_table,
+        raster_table,
+    })
+}
