@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use common::small;
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::render;
-use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
+use conetrace::shared::{Prepared, Settings, Toggle, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::verify::{
     compare_gbuffers, compare_grids, compare_images, difference_image, verify, verify_frame,
     Report, Verification,
@@ -102,40 +102,12 @@ fn gpu_every_toggle_matches() {
         resolution: 32,
         ..Settings::default()
     };
-    let toggles = [
-        Settings {
-            direct: false,
-            ..base.clone()
-        },
-        Settings {
-            indirect_diffuse: false,
-            ..base.clone()
-        },
-        Settings {
-            indirect_specular: false,
-            ..base.clone()
-        },
-        Settings {
-            shadows: false,
-            ..base.clone()
-        },
-        Settings {
-            refraction: false,
-            ..base.clone()
-        },
-        Settings {
-            ambient_occlusion: false,
-            ..base.clone()
-        },
-        Settings {
-            shadowed_injection: false,
-            ..base.clone()
-        },
-    ];
-    for (i, settings) in toggles.iter().enumerate() {
+    for toggle in Toggle::ALL {
+        let mut settings = base.clone();
+        *toggle.field(&mut settings) = false;
         assert_identical(
-            &format!("glass-toggle{i}"),
-            &small("glass", 48, 32, settings),
+            &format!("glass-without-{}", toggle.name()),
+            &small("glass", 48, 32, &settings),
         );
     }
 }

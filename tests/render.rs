@@ -6,7 +6,7 @@ mod common;
 use common::small;
 use conetrace::reference::{render, visibility::NO_TRIANGLE, Frame};
 use conetrace::shared::fixed::channel8;
-use conetrace::shared::{Settings, BUILTIN_SCENES};
+use conetrace::shared::{Settings, Toggle, BUILTIN_SCENES};
 
 /// Cornell materials, by index in `builtin.rs`.
 const WHITE_WALLS: u32 = 0;
@@ -33,6 +33,13 @@ fn red_minus_green(frame: &Frame, x0: u32, x1: u32) -> f64 {
     }
     assert!(n > 100.0, "too few white pixels in columns {x0}..{x1}");
     sum / n
+}
+
+/// `settings` with one lighting term switched off.
+fn without(settings: &Settings, toggle: Toggle) -> Settings {
+    let mut s = settings.clone();
+    *toggle.field(&mut s) = false;
+    s
 }
 
 #[test]
@@ -64,10 +71,7 @@ fn indirect_light_bleeds_red_and_green_onto_white() {
         "cornell",
         160,
         90,
-        &Settings {
-            indirect_diffuse: false,
-            ..Settings::default()
-        },
+        &without(&Settings::default(), Toggle::IndirectDiffuse),
     ));
     // The room spans roughly columns 37..123; take the thirds next to each coloured wall.
     let left_gain = red_minus_green(&on, 37, 66) - red_minus_green(&off, 37, 66);
@@ -90,10 +94,7 @@ fn shadows_are_soft() {
         "cornell",
         160,
         90,
-        &Settings {
-            shadows: false,
-            ..Settings::default()
-        },
+        &without(&Settings::default(), Toggle::Shadows),
     ));
     let (mut shadowed, mut penumbra) = (0, 0);
     for px in 0..on.image.len() {
@@ -141,63 +142,13 @@ fn the_emissive_sphere_glows() {
 fn every_toggle_changes_the_image() {
     let base = Settings::default();
     let full = render(&small("glass", 96, 54, &base)).image;
-    let toggles: [(&str, Settings); 7] = [
-        (
-            "direct",
-            Settings {
-                direct: false,
-                ..base.clone()
-            },
-        ),
-        (
-            "indirect_diffuse",
-            Settings {
-                indirect_diffuse: false,
-                ..base.clone()
-            },
-        ),
-        (
-            "indirect_specular",
-            Settings {
-                indirect_specular: false,
-                ..base.clone()
-            },
-        ),
-        (
-            "shadows",
-            Settings {
-                shadows: false,
-                ..base.clone()
-            },
-        ),
-        (
-            "refraction",
-            Settings {
-                refraction: false,
-                ..base.clone()
-            },
-        ),
-        (
-            "ambient_occlusion",
-            Settings {
-                ambient_occlusion: false,
-                ..base.clone()
-            },
-        ),
-        (
-            "shadowed_injection",
-            Settings {
-                shadowed_injection: false,
-                ..base.clone()
-            },
-        ),
-    ];
-    for (name, settings) in toggles {
-        let image = render(&small("glass", 96, 54, &settings)).image;
+    for toggle in Toggle::ALL {
+        let image = render(&small("glass", 96, 54, &without(&base, toggle))).image;
         let changed = image.iter().zip(&full).filter(|(a, b)| a != b).count();
         assert!(
             changed > 20,
-            "switching off {name} changed only {changed} pixels"
+            "switching off {} changed only {changed} pixels",
+            toggle.name()
         );
     }
 }
