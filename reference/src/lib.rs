@@ -25,6 +25,7 @@ pub mod truth;
 
 use std::time::Instant;
 
+use conetrace_shared::types::{FrameParams, RasterTriangle};
 use conetrace_shared::{Prepared, Stage, StageTimes};
 
 pub use grid::VoxelGrid;
@@ -42,59 +43,60 @@ pub struct Frame {
     pub timings: StageTimes,
 }
 
-/// Voxelization, injection and mips: the voxel grid of a prepared frame.
+/// Voxelization, injection and mips: the voxel grid of a prepared frame, by the fast path.
 pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
+    grid_by(prep, timings, mips::build_mips)
+}
+
+fn grid_by(
+    prep: &Prepared,
+    timings: &mut StageTimes,
+    mips: fn(Vec<u32>, u32) -> Vec<Vec<u32>>,
+) -> VoxelGrid {
     let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
     let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
-    let levels = timings.time(Stage::Mips, || {
-        mips::build_mips(level0, prep.params.resolution)
-    });
+    let levels = timings.time(Stage::Mips, || mips(level0, prep.params.resolution));
     VoxelGrid {
         resolution: prep.params.resolution,
         levels,
     }
 }
 
+/// Renders a prepared frame on the CPU by the fast path, in the current rayon thread pool.
+pub fn render(prep: &Prepared) -> Frame {
+    render_by(
+        prep,
+        mips::build_mips,
+        visibility::rasterize,
+        shade::shade_image,
+    )
+}
+
 /// Renders a prepared frame as the WGSL kernels do, stage by stage: the plain twins (the
 /// voxelize and inject stages have no other path; mips, visibility and the cone tracer use
 /// their `_twin` versions). Slower than [`render`] and byte-equal to it, which the tests hold.
 pub fn render_twin(prep: &Prepared) -> Frame {
-    let start = Instant::now();
-    let mut timings = StageTimes::default();
-    let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
-    let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
-    let grid = VoxelGrid {
-        resolution: prep.params.resolution,
-        levels: timings.time(Stage::Mips, || {
-            mips::build_mips_twin(level0, prep.params.resolution)
-        }),
-    };
-    let gbuffer = timings.time(Stage::Visibility, || {
-        visibility::rasterize_twin(&prep.raster_triangles, &prep.params)
-    });
-    let image = timings.time(Stage::Shade, || {
-        shade::shade_image_twin(prep, &grid, &gbuffer)
-    });
-    timings.total = start.elapsed();
-    Frame {
-        width: prep.params.width,
-        height: prep.params.height,
-        image,
-        grid,
-        gbuffer,
-        timings,
-    }
+    render_by(
+        prep,
+        mips::build_mips_twin,
+        visibility::rasterize_twin,
+        shade::shade_image_twin,
+    )
 }
 
-/// Renders a prepared frame on the CPU by the fast path, in the current rayon thread pool.
-pub fn render(prep: &Prepared) -> Frame {
+fn render_by(
+    prep: &Prepared,
+    mips: fn(Vec<u32>, u32) -> Vec<Vec<u32>>,
+    rasterize: fn(&[RasterTriangle], &FrameParams) -> GBuffer,
+    shade: fn(&Prepared, &VoxelGrid, &GBuffer) -> Vec<u32>,
+) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
-    let grid = build_grid(prep, &mut timings);
+    let grid = grid_by(prep, &mut timings, mips);
     let gbuffer = timings.time(Stage::Visibility, || {
-        visibility::rasterize(&prep.raster_triangles, &prep.params)
+        rasterize(&prep.raster_triangles, &prep.params)
     });
-    let image = timings.time(Stage::Shade, || shade::shade_image(prep, &grid, &gbuffer));
+    let image = timings.time(Stage::Shade, || shade(prep, &grid, &gbuffer));
     timings.total = start.elapsed();
     Frame {
         width: prep.params.width,
