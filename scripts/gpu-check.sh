@@ -28,5 +28,5 @@ grep -m1 "GPU tests run on" "$log/differential.txt" || head -n1 "$log/adapters.t
 grep "test result" "$log/differential.txt" | tail -n1
 echo "differential tests: $([ "$tests" -eq 0 ] && echo identical bytes on every stage || echo FAILED, see $log/differential.txt)"
 grep -E "^cornell at|^\| total" "$log/bench.txt"
-echo "targets (issue 5): GPU total at 1280x720 <= 1 ms at 64^3 and <= 3 ms at 128^3"
+echo "targets (BENCHMARKS.md): GPU total at 1280x720 <= 1 ms at 64^3 and <= 3 ms at 128^3"
 exit "$tests"
