@@ -43,13 +43,7 @@ pub fn builtin_scene(name: &str) -> Option<Scene> {
                 diffuse_color: [1.0, 0.8, 0.5],
                 ..Material::default()
             });
-            b.meshes.push(sphere(
-                "light ball",
-                Vec3::new(0.05, 0.2, 0.35),
-                0.1,
-                12,
-                glow,
-            ));
+            b.sphere("light ball", [0.05, 0.2, 0.35], 0.1, 12, glow);
             b.roof_light(1.6);
         }
         "glossy" => {
@@ -68,20 +62,8 @@ pub fn builtin_scene(name: &str) -> Option<Scene> {
                 specular_diffusion: 0.45,
                 ..Material::default()
             });
-            b.meshes.push(sphere(
-                "mirror sphere",
-                Vec3::new(-0.45, -0.6, -0.25),
-                0.4,
-                24,
-                mirror,
-            ));
-            b.meshes.push(sphere(
-                "glossy sphere",
-                Vec3::new(0.45, -0.6, 0.2),
-                0.4,
-                24,
-                rough,
-            ));
+            b.sphere("mirror sphere", [-0.45, -0.6, -0.25], 0.4, 24, mirror);
+            b.sphere("glossy sphere", [0.45, -0.6, 0.2], 0.4, 24, rough);
             b.roof_light(1.6);
         }
         "glass" => {
@@ -102,13 +84,7 @@ pub fn builtin_scene(name: &str) -> Option<Scene> {
                 Mat4::from_translation(Vec3::new(0.2, -0.5, -0.55)) * Mat4::from_rotation_y(0.4),
                 blue,
             ));
-            b.meshes.push(sphere(
-                "glass sphere",
-                Vec3::new(-0.1, -0.55, 0.2),
-                0.42,
-                24,
-                glass,
-            ));
+            b.sphere("glass sphere", [-0.1, -0.55, 0.2], 0.42, 24, glass);
             b.roof_light(1.6);
         }
         "emissive" => {
@@ -123,26 +99,14 @@ pub fn builtin_scene(name: &str) -> Option<Scene> {
             let cyan = b.material(emit([0.2, 0.9, 1.0]));
             let magenta = b.material(emit([1.0, 0.25, 0.8]));
             let yellow = b.material(emit([1.0, 0.9, 0.2]));
-            b.meshes.push(sphere(
-                "cyan ball",
-                Vec3::new(0.45, -0.7, 0.3),
-                0.3,
-                16,
-                cyan,
-            ));
+            b.sphere("cyan ball", [0.45, -0.7, 0.3], 0.3, 16, cyan);
             b.meshes.push(cuboid(
                 "magenta block",
                 Vec3::new(0.3, 0.3, 0.3),
                 Mat4::from_translation(Vec3::new(-0.5, -0.85, 0.45)) * Mat4::from_rotation_y(0.6),
                 magenta,
             ));
-            b.meshes.push(sphere(
-                "yellow ball",
-                Vec3::new(0.3, 0.55, -0.4),
-                0.15,
-                12,
-                yellow,
-            ));
+            b.sphere("yellow ball", [0.3, 0.55, -0.4], 0.15, 12, yellow);
         }
         _ => return None,
     }
@@ -158,6 +122,12 @@ struct Builder {
 }
 
 impl Builder {
+    /// Adds a UV sphere (see [`sphere`]).
+    fn sphere(&mut self, name: &str, center: [f32; 3], radius: f32, rings: u32, material: usize) {
+        self.meshes
+            .push(sphere(name, Vec3::from(center), radius, rings, material));
+    }
+
     fn room(name: &str) -> Builder {
         let mut b = Builder {
             name: name.into(),
