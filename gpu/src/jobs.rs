@@ -85,9 +85,8 @@ mod tests {
         for len in [1usize, 2, 3, 7, 64, 1000] {
             let rows: Vec<u32> = (0..len)
                 .map(|_| {
-                    x ^= x << 13;
-                    x ^= x >> 17;
-                    x ^= x << 5;
+                    // A linear congruential sequence (Numerical Recipes' constants).
+                    x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
                     // A third of the triangles have no rows.
                     if x.is_multiple_of(3) {
                         0

@@ -370,9 +370,7 @@ mod tests {
         let mut x = 0x1234_5678u32;
         let level0: Vec<u32> = (0..side.pow(3))
             .map(|_| {
-                x ^= x << 13;
-                x ^= x >> 17;
-                x ^= x << 5;
+                crate::grid::noise(&mut x);
                 if x.is_multiple_of(3) {
                     x
                 } else {
@@ -387,9 +385,7 @@ mod tests {
         let (twin, fast) = (TwinGrid { grid: &grid }, TracedGrid::new(&grid));
         let n = (side as i32) << 12;
         for _ in 0..20_000 {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
+            crate::grid::noise(&mut x);
             let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
             let level = x % 5;
             assert_eq!(
@@ -433,9 +429,7 @@ mod tests {
         // Sparse texels: most footprints empty, some not.
         let level: Vec<u32> = (0..side.pow(3))
             .map(|_| {
-                x ^= x << 13;
-                x ^= x >> 17;
-                x ^= x << 5;
+                crate::grid::noise(&mut x);
                 if x.is_multiple_of(11) {
                     x >> 8
                 } else {

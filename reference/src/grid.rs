@@ -29,3 +29,12 @@ pub fn four_rows(level: &[u32], side: usize, y: usize, z: usize) -> [&[u32]; 4] 
         &level[start..start + side]
     })
 }
+
+/// Deterministic noise for the tests (xorshift32): the next value of `x`.
+#[cfg(test)]
+pub(crate) fn noise(x: &mut u32) -> u32 {
+    *x ^= *x << 13;
+    *x ^= *x >> 17;
+    *x ^= *x << 5;
+    *x
+}

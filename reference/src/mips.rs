@@ -103,9 +103,7 @@ mod tests {
         for side in [2u32, 4, 16] {
             let level0: Vec<u32> = (0..side.pow(3))
                 .map(|i| {
-                    x ^= x << 13;
-                    x ^= x >> 17;
-                    x ^= x << 5;
+                    crate::grid::noise(&mut x);
                     match i % 5 {
                         0 => 0,
                         1 => u32::MAX,

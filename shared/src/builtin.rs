@@ -47,35 +47,23 @@ pub fn builtin_scene(name: &str) -> Option<Scene> {
             b.roof_light(1.6);
         }
         "glossy" => {
-            let mirror = b.material(Material {
-                diffuse_color: [0.05, 0.05, 0.05],
-                specular_color: [0.95, 0.95, 0.95],
-                specular_reflectivity: 1.0,
-                specular_diffusion: 0.0,
-                ..Material::default()
-            });
-            let rough = b.material(Material {
-                diffuse_color: [0.25, 0.35, 0.8],
-                diffuse_reflectivity: 0.6,
-                specular_color: [1.0, 1.0, 1.0],
-                specular_reflectivity: 0.5,
-                specular_diffusion: 0.45,
-                ..Material::default()
-            });
+            let mirror = b.material(Material::glossy(
+                ([0.05, 0.05, 0.05], 1.0),
+                ([0.95, 0.95, 0.95], 1.0, 0.0),
+            ));
+            let rough = b.material(Material::glossy(
+                ([0.25, 0.35, 0.8], 0.6),
+                ([1.0, 1.0, 1.0], 0.5, 0.45),
+            ));
             b.sphere("mirror sphere", [-0.45, -0.6, -0.25], 0.4, 24, mirror);
             b.sphere("glossy sphere", [0.45, -0.6, 0.2], 0.4, 24, rough);
             b.roof_light(1.6);
         }
         "glass" => {
             let glass = b.material(Material {
-                diffuse_color: [0.9, 0.9, 0.9],
-                diffuse_reflectivity: 0.2,
-                specular_color: [1.0, 1.0, 1.0],
-                specular_reflectivity: 0.3,
-                specular_diffusion: 0.05,
                 transparency: 0.9,
                 refractive_index: 1.5,
-                ..Material::default()
+                ..Material::glossy(([0.9, 0.9, 0.9], 0.2), ([1.0, 1.0, 1.0], 0.3, 0.05))
             });
             let blue = b.material(Material::diffuse([0.2, 0.3, 0.85]));
             b.meshes.push(cuboid(

@@ -66,6 +66,19 @@ impl Material {
         }
     }
 
+    /// A diffuse base `(colour, reflectivity)` under a specular lobe `(colour, reflectivity,
+    /// diffusion)`.
+    pub fn glossy(diffuse: ([f32; 3], f32), specular: ([f32; 3], f32, f32)) -> Self {
+        Material {
+            diffuse_color: diffuse.0,
+            diffuse_reflectivity: diffuse.1,
+            specular_color: specular.0,
+            specular_reflectivity: specular.1,
+            specular_diffusion: specular.2,
+            ..Material::default()
+        }
+    }
+
     /// Checks that every field is finite and within its documented range; `at` says where
     /// the material comes from (`objects[2].material`, `material #3`).
     pub fn validate(&self, at: &str) -> Result<(), SceneError> {
