@@ -19,7 +19,7 @@ PROPTEST_CASES=${PROPTEST_CASES:-64} \
 tests=${PIPESTATUS[0]}
 set -e
 
-./target/release/conetrace bench --backend gpu --voxels 64,128 --size 1280x720 --runs 5 \
+./target/release/conetrace bench --backend gpu --voxels 64,128 --size 1280x720 --frames 5 \
   --json "$log/bench.json" | tee "$log/bench.txt"
 
 echo

@@ -8,7 +8,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use conetrace_gpu::{GpuRenderer, Readback};
+use conetrace_gpu::{GpuRenderer, Readback, TimingSource};
 use conetrace_shared::shapes::sphere;
 use conetrace_shared::{prepare, Prepared, Scene, Settings, Stage, StageTimes};
 
@@ -40,10 +40,25 @@ pub struct BenchCase {
     /// Peak resident memory of this process during the CPU runs (Linux only).
     pub cpu_peak_rss_bytes: Option<u64>,
     pub gpu_buffer_bytes: Option<u64>,
+    /// Median host wall time of a whole GPU frame (plan, upload, submission, wait, readback),
+    /// in the steady state: every timed frame reuses the warm-up frame's device objects.
+    pub gpu_frame_wall_ms: Option<f64>,
+    /// What the last steady-state GPU frame did on the device.
+    pub gpu_counters: Option<GpuCounters>,
     /// `timestamps` or `wall clock`.
     pub gpu_timing: Option<String>,
     /// Why the GPU did not run this case, if it did not.
     pub gpu_error: Option<String>,
+}
+
+/// [`conetrace_gpu::FrameCounters`] for the JSON.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct GpuCounters {
+    pub allocations: u32,
+    pub submissions: u32,
+    pub dispatches: u32,
+    pub bytes_uploaded: u64,
+    pub bytes_read_back: u64,
 }
 
 /// The whole benchmark.
@@ -178,15 +193,29 @@ pub fn bench_case(
     let cpu_peak_rss_bytes = peak_rss();
     let mut gpu_times: Option<Vec<Vec<f64>>> = None;
     let (mut gpu_buffer_bytes, mut gpu_timing, mut gpu_error) = (None, None, None);
+    let (mut walls, mut gpu_counters) = (Vec::new(), None);
     if let Some(gpu) = gpu {
         let mut times = vec![Vec::new(); stages.len()];
         for run in 0..=runs {
+            let start = Instant::now();
             match gpu.render(&prep, Readback::default()) {
                 Ok(frame) => {
                     if run > 0 {
+                        walls.push(ms(start.elapsed()));
                         for (i, stage) in stages.iter().enumerate() {
-                            times[i].push(ms(row_time(&frame.timings, *stage)));
+                            // Without timestamps a frame has its total only.
+                            if stage.is_none() || frame.timing_source == TimingSource::Timestamps {
+                                times[i].push(ms(row_time(&frame.timings, *stage)));
+                            }
                         }
+                        let c = frame.counters;
+                        gpu_counters = Some(GpuCounters {
+                            allocations: c.allocations,
+                            submissions: c.submissions,
+                            dispatches: c.dispatches,
+                            bytes_uploaded: c.bytes_uploaded,
+                            bytes_read_back: c.bytes_read_back,
+                        });
                     }
                     gpu_buffer_bytes = Some(frame.buffer_bytes);
                     gpu_timing = Some(frame.timing_source.name().to_string());
@@ -208,7 +237,10 @@ pub fn bench_case(
         .map(|(i, stage)| {
             let (amount, unit) = work(&prep, *stage);
             let cpu_ms = median(cpu[i].clone());
-            let gpu_ms = gpu_times.as_ref().map(|g| median(g[i].clone()));
+            let gpu_ms = gpu_times
+                .as_ref()
+                .filter(|g| !g[i].is_empty())
+                .map(|g| median(g[i].clone()));
             StageRow {
                 stage: row_name(*stage).to_string(),
                 cpu_ms: Some(cpu_ms),
@@ -230,6 +262,8 @@ pub fn bench_case(
         rows,
         cpu_peak_rss_bytes,
         gpu_buffer_bytes,
+        gpu_frame_wall_ms: (!walls.is_empty()).then(|| median(walls)),
+        gpu_counters,
         gpu_timing,
         gpu_error,
     })
@@ -348,6 +382,16 @@ pub fn format_case(c: &BenchCase) -> String {
         out.push_str(&format!(
             ", GPU buffers {:.1} MiB",
             b as f64 / (1 << 20) as f64
+        ));
+    }
+    if let (Some(wall), Some(k)) = (c.gpu_frame_wall_ms, &c.gpu_counters) {
+        out.push_str(&format!(
+            "\nGPU steady-state frame: {wall:.2} ms wall; {} allocations, {} submission(s), {} dispatches, {:.1} KiB uploaded, {:.1} KiB read back",
+            k.allocations,
+            k.submissions,
+            k.dispatches,
+            k.bytes_uploaded as f64 / 1024.0,
+            k.bytes_read_back as f64 / 1024.0
         ));
     }
     if let Some(e) = &c.gpu_error {

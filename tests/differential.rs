@@ -126,6 +126,57 @@ fn gpu_matches_the_plain_twin() {
     }
 }
 
+/// A frame of the last one's shape makes nothing on the device (no buffer, bind group or
+/// query set), submits once, uploads only its inputs and reads back only what was asked for;
+/// and it renders the same bytes as a fresh one. (Its own renderer: the shared one's kept
+/// shape changes with whatever the other tests render.)
+#[test]
+fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
+    let gpu = GpuRenderer::new().unwrap();
+    let settings = Settings {
+        resolution: 32,
+        ..Settings::default()
+    };
+    let prep = small("cornell", 64, 36, &settings);
+    let first = gpu.render(&prep, Readback::default()).unwrap();
+    assert!(first.counters.allocations > 0, "{:?}", first.counters);
+    let second = gpu.render(&prep, Readback::default()).unwrap();
+    let c = second.counters;
+    assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
+    // Every pass once, the mips pass once per level below the first.
+    assert_eq!(c.dispatches, 9 + prep.params.levels - 1, "{c:?}");
+    let image_bytes = (64 * 36 * 4) as u64;
+    let stamps = if gpu.context.timestamps {
+        2 * 8 * c.dispatches as u64
+    } else {
+        0
+    };
+    assert_eq!(c.bytes_read_back, image_bytes + stamps, "{c:?}");
+    let inputs = 4 * prep.gamma_lut.len() as u64 + 80 * prep.voxel_triangles.len() as u64;
+    assert!(
+        c.bytes_uploaded > inputs && c.bytes_uploaded < 2 * inputs + (1 << 16),
+        "{c:?}"
+    );
+    assert_eq!(first.image, second.image);
+    assert_eq!(second.image, render(&prep).image);
+    // Asking for the grid as well makes its staging copy once, then nothing again.
+    let both = Readback {
+        grid: true,
+        gbuffer: false,
+    };
+    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 1);
+    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
+    // Another shape (another image size) makes its own objects.
+    let other = small("cornell", 48, 27, &settings);
+    assert!(
+        gpu.render(&other, Readback::default())
+            .unwrap()
+            .counters
+            .allocations
+            > 0
+    );
+}
+
 /// 512³ either works or names the limit it exceeds.
 #[test]
 fn gpu_the_largest_grid_works_or_names_the_limit() {

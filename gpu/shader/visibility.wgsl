@@ -89,6 +89,19 @@ fn raster_job(job: u32) {
     }
 }
 
+// Every pixel starts uncovered: the farthest depth and no triangle (the CPU's initial
+// values in `rasterize_twin`).
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn clear_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                @builtin(local_invocation_index) local: u32) {
+    let px = job_index(wg, groups, local);
+    if (px >= params.width * params.height) {
+        return;
+    }
+    atomicStore(&depth[px], 0xffffffffu);
+    atomicStore(&winner[px], NO_TRIANGLE);
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn raster_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
                @builtin(local_invocation_index) local: u32) {

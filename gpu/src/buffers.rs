@@ -1,14 +1,13 @@
 //! The buffers of a frame, one per WGSL binding name, and each stage's bind groups built from
-//! the bindings naga reads in its WGSL.
+//! the bindings naga reads in its WGSL. They are made once per frame shape (`Plan::shape`)
+//! and reused: a later frame of the same shape only writes its inputs into them and clears
+//! the sums on the GPU.
 
-use wgpu::util::DeviceExt;
-
-use conetrace_shared::frame::NO_TRIANGLE;
 use conetrace_shared::{Prepared, Stage};
 
 use crate::error::GpuError;
-use crate::layout::{GpuMipJob, GpuPixel};
-use crate::plan::Plan;
+use crate::layout::GpuMipJob;
+use crate::plan::{Plan, Shape};
 use crate::shaders::Binding;
 
 /// A stage's compiled module: its bindings (from the WGSL) and bind group layout.
@@ -18,13 +17,16 @@ pub struct StageKit {
     pub layout: wgpu::BindGroupLayout,
 }
 
-/// The buffers of one frame, by the WGSL name they are bound as.
+/// The buffers that the atomic sums accumulate into: zeroed at the start of every frame.
+pub const SUMS: [&str; 5] = ["counts", "alpha_sums", "sum_r", "sum_g", "sum_b"];
+
+/// The buffers of frames of one shape, by the name they are bound as.
 pub struct FrameBuffers {
+    pub shape: Shape,
     named: Vec<(&'static str, wgpu::Buffer)>,
-    voxel_jobs: wgpu::Buffer,
-    pixel_jobs: wgpu::Buffer,
     /// One uniform per mip pass: the child level it reads.
     mip_jobs: Vec<wgpu::Buffer>,
+    /// Bytes of all buffers.
     pub bytes: u64,
 }
 
@@ -38,114 +40,92 @@ impl FrameBuffers {
     /// under one name); `job` is the mips pass's level.
     fn for_binding(&self, stage: Stage, name: &str, copy: usize) -> Option<&wgpu::Buffer> {
         match (stage, name) {
-            (Stage::Visibility, "job_starts") => Some(&self.pixel_jobs),
-            (_, "job_starts") => Some(&self.voxel_jobs),
+            (Stage::Visibility, "job_starts") => self.get("pixel_job_starts"),
+            (_, "job_starts") => self.get("voxel_job_starts"),
             (Stage::Mips, "job") => self.mip_jobs.get(copy),
             _ => self.get(name),
         }
     }
 }
 
-/// Creates and fills every buffer of the frame.
-pub fn allocate(device: &wgpu::Device, plan: &Plan, prep: &Prepared) -> FrameBuffers {
+/// Creates every buffer of a frame shape (wgpu zeroes them); the mip jobs, which depend on
+/// the shape alone, are written once here. Returns the buffers and the bytes uploaded.
+pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (FrameBuffers, u64) {
     let storage =
         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-    let mut bytes = 0u64;
-    let mut init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-        bytes += contents.len() as u64;
-        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents,
-            usage,
+    let named: Vec<(&'static str, wgpu::Buffer)> = shape
+        .sizes
+        .iter()
+        .map(|&(name, size)| {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(name),
+                size,
+                usage: storage,
+                mapped_at_creation: false,
+            });
+            (name, buffer)
         })
-    };
-    let cast = bytemuck::cast_slice::<u32, u8>;
-    let pixels = plan.pixels as usize;
-    let mut named = vec![
-        (
-            "params",
-            init("params", bytemuck::bytes_of(&plan.params), storage),
-        ),
-        (
-            "voxel_triangles",
-            init(
-                "voxel_triangles",
-                bytemuck::cast_slice(&plan.voxel_triangles),
-                storage,
-            ),
-        ),
-        (
-            "raster_triangles",
-            init(
-                "raster_triangles",
-                bytemuck::cast_slice(&plan.raster_triangles),
-                storage,
-            ),
-        ),
-        (
-            "materials",
-            init("materials", bytemuck::cast_slice(&plan.materials), storage),
-        ),
-        (
-            "lights",
-            init("lights", bytemuck::cast_slice(&plan.lights), storage),
-        ),
-        (
-            "gamma_lut",
-            init("gamma_lut", cast(&prep.gamma_lut), storage),
-        ),
-        (
-            "depth",
-            init("depth", cast(&vec![u32::MAX; pixels]), storage),
-        ),
-        (
-            "winner",
-            init("winner", cast(&vec![NO_TRIANGLE; pixels]), storage),
-        ),
-    ];
-    let voxel_jobs = init("voxel job starts", cast(&plan.voxel_table.starts), storage);
-    let pixel_jobs = init("pixel job starts", cast(&plan.raster_table.starts), storage);
-    let mip_jobs = (0..plan.level_offsets.len().saturating_sub(1) as u32)
+        .collect();
+    let mut uploaded = 0;
+    let mip_jobs = (0..shape.mip_passes as u32)
         .map(|child_level| {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("mip job"),
+                size: size_of::<GpuMipJob>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
             let job = GpuMipJob {
                 child_level,
                 _pad: [0; 3],
             };
-            init(
-                "mip job",
-                bytemuck::bytes_of(&job),
-                wgpu::BufferUsages::UNIFORM,
-            )
+            queue.write_buffer(&buffer, 0, bytemuck::bytes_of(&job));
+            uploaded += size_of::<GpuMipJob>() as u64;
+            buffer
         })
         .collect();
-    let voxel_words = plan.voxels * 4;
-    for (name, size) in [
-        ("counts", voxel_words),
-        ("alpha_sums", voxel_words),
-        ("opacity", voxel_words),
-        ("sum_r", voxel_words),
-        ("sum_g", voxel_words),
-        ("sum_b", voxel_words),
-        ("grid", plan.grid_words * 4),
-        ("pixels", plan.pixels * size_of::<GpuPixel>() as u64),
-        ("image", plan.pixels * 4),
-    ] {
-        bytes += size;
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(name),
-            size,
-            usage: storage,
-            mapped_at_creation: false,
-        });
-        named.push((name, buffer));
-    }
-    FrameBuffers {
+    let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>()
+        + (shape.mip_passes * size_of::<GpuMipJob>()) as u64;
+    let buffers = FrameBuffers {
+        shape: shape.clone(),
         named,
-        voxel_jobs,
-        pixel_jobs,
         mip_jobs,
         bytes,
+    };
+    (buffers, uploaded)
+}
+
+/// Writes a frame's inputs into its buffers; returns the bytes uploaded.
+pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
+    let inputs: [(&str, &[u8]); 8] = [
+        ("params", bytemuck::bytes_of(&plan.params)),
+        (
+            "voxel_triangles",
+            bytemuck::cast_slice(&plan.voxel_triangles),
+        ),
+        (
+            "raster_triangles",
+            bytemuck::cast_slice(&plan.raster_triangles),
+        ),
+        ("materials", bytemuck::cast_slice(&plan.materials)),
+        ("lights", bytemuck::cast_slice(&plan.lights)),
+        ("gamma_lut", bytemuck::cast_slice(&prep.gamma_lut)),
+        (
+            "voxel_job_starts",
+            bytemuck::cast_slice(&plan.voxel_table.starts),
+        ),
+        (
+            "pixel_job_starts",
+            bytemuck::cast_slice(&plan.raster_table.starts),
+        ),
+    ];
+    let mut bytes = 0;
+    for (name, data) in inputs {
+        let buffer = buffers.get(name).expect("every input has its buffer");
+        queue.write_buffer(buffer, 0, data);
+        bytes += data.len() as u64;
     }
+    bytes
 }
 
 /// Each stage's bind groups, built from its WGSL bindings by name: one per stage, and one

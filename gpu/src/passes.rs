@@ -40,7 +40,7 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
 }
 
 /// Every pass of a frame, in the order they run.
-pub const PASSES: [PassSpec; 9] = [
+pub const PASSES: [PassSpec; 10] = [
     // The voxelize and inject stages share their entry points (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -67,6 +67,12 @@ pub const PASSES: [PassSpec; 9] = [
         Work::Voxels,
     ),
     pass(Stage::Mips, "build_mip", "build_mip", Work::MipParents),
+    pass(
+        Stage::Visibility,
+        "clear_pixels",
+        "clear_pixels",
+        Work::Pixels,
+    ),
     PassSpec {
         stage: Stage::Visibility,
         label: "raster_depth",

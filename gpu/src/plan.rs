@@ -22,6 +22,7 @@ pub struct Plan {
     pub raster_triangles: Vec<GpuRasterTriangle>,
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
+    pub gamma_lut_len: usize,
     pub voxel_table: JobTable,
     pub raster_table: JobTable,
     /// Workgroups of each kind of work; `MipParents` has one entry per mip pass.
@@ -32,7 +33,55 @@ pub struct Plan {
     pub pixels_groups: (u32, u32),
 }
 
+/// The byte size of every buffer a plan needs: frames of the same shape reuse one set of
+/// buffers and bind groups.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Shape {
+    pub sizes: Vec<(&'static str, u64)>,
+    pub mip_passes: usize,
+}
+
 impl Plan {
+    /// The buffers by the WGSL name they are bound as (`voxel_job_starts` and
+    /// `pixel_job_starts` are both `job_starts` in WGSL), with their sizes.
+    pub fn shape(&self) -> Shape {
+        let bytes = |n: usize, each: usize| (n * each) as u64;
+        let voxels = self.voxels * 4;
+        Shape {
+            sizes: vec![
+                ("params", size_of::<GpuFrameParams>() as u64),
+                (
+                    "voxel_triangles",
+                    bytes(self.voxel_triangles.len(), size_of::<GpuVoxelTriangle>()),
+                ),
+                (
+                    "raster_triangles",
+                    bytes(self.raster_triangles.len(), size_of::<GpuRasterTriangle>()),
+                ),
+                (
+                    "materials",
+                    bytes(self.materials.len(), size_of::<GpuMaterial>()),
+                ),
+                ("lights", bytes(self.lights.len(), size_of::<GpuLight>())),
+                ("gamma_lut", bytes(self.gamma_lut_len, 4)),
+                ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
+                ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
+                ("counts", voxels),
+                ("alpha_sums", voxels),
+                ("opacity", voxels),
+                ("sum_r", voxels),
+                ("sum_g", voxels),
+                ("sum_b", voxels),
+                ("grid", self.grid_words * 4),
+                ("depth", self.pixels * 4),
+                ("winner", self.pixels * 4),
+                ("pixels", self.pixels * size_of::<GpuPixel>() as u64),
+                ("image", self.pixels * 4),
+            ],
+            mip_passes: self.mip_parents.len(),
+        }
+    }
+
     pub fn groups(&self, work: Work) -> Vec<(u32, u32)> {
         match work {
             Work::VoxelRows => vec![self.voxel_rows],
@@ -146,6 +195,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
         raster_triangles,
         materials,
         lights,
+        gamma_lut_len: prep.gamma_lut.len(),
         voxel_table,
         raster_table,
     })

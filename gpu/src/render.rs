@@ -1,22 +1,24 @@
-//! One frame on the GPU, in five steps: **plan** (`plan.rs`: every buffer's contents or size
-//! and every dispatch's workgroups, checked against the adapter's limits before anything
-//! exists on the device), **allocate** and **bind** (`buffers.rs`: one buffer per WGSL binding
-//! name, each stage's bind groups from the bindings naga reads in its WGSL), **dispatch**
-//! (`passes.rs`' table, one submission per stage so that it can be timed: by timestamp
-//! queries where the adapter has them, else by the wall clock) and **read back** (the image,
-//! and when asked the voxel grid and the G-buffer).
+//! One frame on the GPU: **plan** (`plan.rs`: every buffer's contents or size and every
+//! dispatch's workgroups, checked against the adapter's limits before anything exists on the
+//! device), **allocate** and **bind** (`buffers.rs`: one buffer per WGSL binding name, each
+//! stage's bind groups from the bindings naga reads in its WGSL; only when the frame's shape
+//! differs from the last one's), **upload** (the inputs written into the kept buffers),
+//! **dispatch** (`passes.rs`' table, the sums cleared on the GPU first, every pass in one
+//! submission, timed by timestamp queries where the adapter has them) and **read back** (the
+//! image, and when asked the voxel grid and the G-buffer, through kept staging buffers).
 
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use conetrace_shared::frame::{GBuffer, VoxelGrid};
 use conetrace_shared::{Prepared, Stage, StageTimes};
 
-use crate::buffers::{allocate, bind, StageKit};
+use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, SUMS};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::layout::GpuPixel;
 use crate::passes::PASSES;
-use crate::plan::{plan, Plan};
+use crate::plan::plan;
 use crate::shaders::{self, Access, Binding};
 
 /// What to read back besides the image.
@@ -29,7 +31,10 @@ pub struct Readback {
 /// How the stage times were measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TimingSource {
+    /// Timestamp queries around every dispatch.
     Timestamps,
+    /// The adapter has no timestamps: the wall clock of the whole frame's submission only,
+    /// with no time per stage.
     WallClock,
 }
 
@@ -51,20 +56,37 @@ pub struct GpuFrame {
     pub image: Vec<u32>,
     pub grid: Option<VoxelGrid>,
     pub gbuffer: Option<GBuffer>,
-    /// GPU time of each stage; the total is their sum.
+    /// GPU time of each stage and their sum (with timestamps), or the frame's total alone.
     pub timings: StageTimes,
-    /// Host time to create and fill the buffers and bind groups, and to read back.
+    /// Host time to plan the frame and write its inputs (and to make its buffers and bind
+    /// groups when its shape is new), and to copy the results out once the GPU is done.
     pub upload: Duration,
     pub readback: Duration,
     pub timing_source: TimingSource,
     /// Bytes of all GPU buffers of the frame.
     pub buffer_bytes: u64,
+    pub counters: FrameCounters,
 }
 
-/// The timestamp queries of a frame: two per dispatch, and how many dispatches each stage ran.
-struct Stamps {
-    queries: wgpu::QuerySet,
-    per_stage: Vec<usize>,
+/// What one frame did on the device.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameCounters {
+    /// Buffers, bind groups and query sets created (none for a frame of the last one's shape).
+    pub allocations: u32,
+    pub submissions: u32,
+    pub dispatches: u32,
+    pub bytes_uploaded: u64,
+    pub bytes_read_back: u64,
+}
+
+/// The device objects of frames of one shape, kept from one frame to the next.
+struct Resources {
+    buffers: FrameBuffers,
+    bind_groups: Vec<Vec<wgpu::BindGroup>>,
+    /// Mappable copies of what has been read back so far, by buffer name.
+    staging: Vec<(&'static str, wgpu::Buffer)>,
+    /// The timestamp queries (two per dispatch), their resolve buffer and its mappable copy.
+    stamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
 }
 
 /// The compiled pipelines on one device.
@@ -73,6 +95,8 @@ pub struct GpuRenderer {
     kits: Vec<StageKit>,
     /// One pipeline per entry of [`PASSES`], in the same order.
     pipelines: Vec<wgpu::ComputePipeline>,
+    /// The last frame's buffers and bind groups, reused while the shape stays the same.
+    resources: Mutex<Option<Resources>>,
 }
 
 fn wgpu_error<T>(during: &str, result: Option<wgpu::Error>, value: T) -> Result<T, GpuError> {
@@ -164,6 +188,7 @@ impl GpuRenderer {
             context,
             kits,
             pipelines,
+            resources: Mutex::new(None),
         })
     }
 
@@ -173,170 +198,204 @@ impl GpuRenderer {
         plan(&self.context.limits, prep).map(|_| ())
     }
 
-    /// Runs every pass, one submission per stage, and returns each stage's wall-clock time
-    /// and, where the adapter has timestamps, the query set with two stamps per dispatch.
-    fn dispatch(
-        &self,
-        plan: &Plan,
-        bind_groups: &[Vec<wgpu::BindGroup>],
-    ) -> Result<(StageTimes, Option<Stamps>), GpuError> {
-        let ctx = &self.context;
-        let device = &ctx.device;
-        // Dispatches of each stage, in order: (pipeline, bind group, workgroups).
-        let mut stages = Vec::new();
-        for (s, stage) in Stage::ALL.iter().enumerate() {
-            let mut dispatches = Vec::new();
-            for (spec, pipeline) in PASSES.iter().zip(&self.pipelines) {
-                if spec.stage != *stage {
-                    continue;
-                }
-                for (copy, groups) in plan.groups(spec.work).into_iter().enumerate() {
-                    dispatches.push((pipeline, spec.label, &bind_groups[s][copy], groups));
-                }
-            }
-            stages.push((*stage, dispatches));
-        }
-        let dispatch_count: usize = stages.iter().map(|(_, d)| d.len()).sum();
-        let queries = ctx.timestamps.then(|| {
-            device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("stage timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2 * dispatch_count as u32,
-            })
-        });
-        let mut times = StageTimes::default();
-        let mut query = 0u32;
-        for (stage, dispatches) in &stages {
-            let t = Instant::now();
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some(stage.name()),
-            });
-            for (pipeline, label, bind_group, (x, y)) in dispatches {
-                let timestamp_writes = queries.as_ref().map(|q| wgpu::ComputePassTimestampWrites {
-                    query_set: q,
-                    beginning_of_pass_write_index: Some(query),
-                    end_of_pass_write_index: Some(query + 1),
-                });
-                query += 2;
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some(label),
-                    timestamp_writes,
-                });
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, Some(*bind_group), &[]);
-                pass.dispatch_workgroups(*x, *y, 1);
-            }
-            ctx.queue.submit([encoder.finish()]);
-            device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| GpuError::Wgpu {
-                    during: format!("the {stage} stage"),
-                    message: e.to_string(),
-                })?;
-            times.stages.push((*stage, t.elapsed()));
-        }
-        let per_stage = stages.iter().map(|(_, d)| d.len()).collect();
-        Ok((times, queries.map(|queries| Stamps { queries, per_stage })))
-    }
-
-    /// Renders a prepared frame.
+    /// Renders a prepared frame, reusing the last frame's device objects when its shape is
+    /// the same.
     pub fn render(&self, prep: &Prepared, readback: Readback) -> Result<GpuFrame, GpuError> {
         let ctx = &self.context;
-        let device = &ctx.device;
+        let (device, queue) = (&ctx.device, &ctx.queue);
         let p = &prep.params;
         let start = Instant::now();
-        let plan = plan(&self.context.limits, prep)?;
+        let plan = plan(&ctx.limits, prep)?;
+        let shape = plan.shape();
+        let mut counters = FrameCounters::default();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = allocate(device, &plan, prep);
-        let bind_groups = bind(device, &self.kits, &buffers)?;
-        let upload = start.elapsed();
-        let (mut timings, stamps) = self.dispatch(&plan, &bind_groups)?;
+        // A poisoned lock only means an earlier frame panicked; its objects are still valid.
+        let mut kept = self.resources.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.as_ref().is_none_or(|r| r.buffers.shape != shape) {
+            let (buffers, uploaded) = allocate(device, queue, &shape);
+            let bind_groups = bind(device, &self.kits, &buffers)?;
+            counters.allocations += (shape.sizes.len() + shape.mip_passes) as u32;
+            counters.allocations += bind_groups.iter().map(Vec::len).sum::<usize>() as u32;
+            counters.bytes_uploaded += uploaded;
+            *kept = Some(Resources {
+                buffers,
+                bind_groups,
+                staging: Vec::new(),
+                stamps: None,
+            });
+        }
+        let res = kept.as_mut().expect("made above");
+        counters.bytes_uploaded += upload(queue, &res.buffers, &plan, prep);
 
-        // Read back what was asked for, and the timestamps.
-        let t = Instant::now();
-        let named = |name: &str| buffers.get(name).expect("allocated");
-        let mut reads: Vec<(&wgpu::Buffer, u64)> = vec![(named("image"), plan.pixels * 4)];
+        // Every dispatch in order: (stage, pipeline, label, bind group, workgroups).
+        let mut dispatches = Vec::new();
+        for (spec, pipeline) in PASSES.iter().zip(&self.pipelines) {
+            let s = Stage::ALL
+                .iter()
+                .position(|s| *s == spec.stage)
+                .unwrap_or(0);
+            for (copy, groups) in plan.groups(spec.work).into_iter().enumerate() {
+                dispatches.push((
+                    spec.stage,
+                    pipeline,
+                    spec.label,
+                    &res.bind_groups[s][copy],
+                    groups,
+                ));
+            }
+        }
+        counters.dispatches = dispatches.len() as u32;
+        let stamp_count = 2 * dispatches.len() as u32;
+        if ctx.timestamps
+            && res
+                .stamps
+                .as_ref()
+                .is_none_or(|(q, _, _)| q.count() != stamp_count)
+        {
+            let bytes = stamp_count as u64 * 8;
+            let buffer = |label, usage| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: bytes,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            res.stamps = Some((
+                device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("stage timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: stamp_count,
+                }),
+                buffer(
+                    "timestamps",
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                ),
+                buffer(
+                    "timestamps readback",
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                ),
+            ));
+            counters.allocations += 3;
+        }
+        let mut reads = vec!["image"];
         if readback.grid {
-            reads.push((named("grid"), plan.grid_words * 4));
+            reads.push("grid");
         }
         if readback.gbuffer {
-            reads.push((named("depth"), plan.pixels * 4));
-            reads.push((named("winner"), plan.pixels * 4));
-            reads.push((named("pixels"), plan.pixels * size_of::<GpuPixel>() as u64));
+            reads.extend(["depth", "winner", "pixels"]);
         }
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("readback"),
-        });
-        let query_buffer = stamps.as_ref().map(|Stamps { queries, per_stage }| {
-            let count = 2 * per_stage.iter().sum::<usize>() as u32;
-            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("timestamps"),
-                size: count as u64 * 8,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            encoder.resolve_query_set(queries, 0..count, &buffer, 0);
-            buffer
-        });
-        if let Some(qb) = &query_buffer {
-            reads.push((qb, qb.size()));
-        }
-        let staging: Vec<wgpu::Buffer> = reads
-            .iter()
-            .map(|(src, bytes)| {
-                let dst = device.create_buffer(&wgpu::BufferDescriptor {
+        for name in &reads {
+            if !res.staging.iter().any(|(n, _)| n == name) {
+                let size = res.buffers.get(name).expect("allocated").size();
+                let copy = device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("readback"),
-                    size: *bytes,
+                    size,
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
-                encoder.copy_buffer_to_buffer(src, 0, &dst, 0, *bytes);
-                dst
-            })
-            .collect();
-        ctx.queue.submit([encoder.finish()]);
-        for buffer in &staging {
+                res.staging.push((name, copy));
+                counters.allocations += 1;
+            }
+        }
+        let upload_time = start.elapsed();
+
+        // One submission: clear the sums, run every pass, copy the results out.
+        let t = Instant::now();
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("frame"),
+        });
+        for name in SUMS {
+            encoder.clear_buffer(res.buffers.get(name).expect("allocated"), 0, None);
+        }
+        for (i, (_, pipeline, label, bind_group, (x, y))) in dispatches.iter().enumerate() {
+            let timestamp_writes =
+                res.stamps
+                    .as_ref()
+                    .map(|(q, _, _)| wgpu::ComputePassTimestampWrites {
+                        query_set: q,
+                        beginning_of_pass_write_index: Some(2 * i as u32),
+                        end_of_pass_write_index: Some(2 * i as u32 + 1),
+                    });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, Some(*bind_group), &[]);
+            pass.dispatch_workgroups(*x, *y, 1);
+        }
+        let mut mapped: Vec<&wgpu::Buffer> = Vec::new();
+        for name in &reads {
+            let src = res.buffers.get(name).expect("allocated");
+            let (_, dst) = res
+                .staging
+                .iter()
+                .find(|(n, _)| n == name)
+                .expect("made above");
+            encoder.copy_buffer_to_buffer(src, 0, dst, 0, src.size());
+            counters.bytes_read_back += src.size();
+            mapped.push(dst);
+        }
+        if let Some((queries, resolve, copy)) = &res.stamps {
+            encoder.resolve_query_set(queries, 0..stamp_count, resolve, 0);
+            encoder.copy_buffer_to_buffer(resolve, 0, copy, 0, resolve.size());
+            counters.bytes_read_back += resolve.size();
+            mapped.push(copy);
+        }
+        queue.submit([encoder.finish()]);
+        counters.submissions = 1;
+        for buffer in &mapped {
             buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
         }
         device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| GpuError::Wgpu {
-                during: "the readback".into(),
+                during: "the frame".into(),
                 message: e.to_string(),
             })?;
+        let frame_time = t.elapsed();
         let error = pollster::block_on(scope.pop());
         wgpu_error("the frame", error, ())?;
-        let mut words: Vec<Vec<u32>> = staging
-            .iter()
-            .map(|b| {
-                let data = b.slice(..).get_mapped_range().map_err(|e| GpuError::Wgpu {
+        let t = Instant::now();
+        let mut words: Vec<Vec<u32>> = Vec::new();
+        for buffer in &mapped {
+            let data = buffer
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| GpuError::Wgpu {
                     during: "mapping a readback buffer".into(),
                     message: e.to_string(),
                 })?;
-                Ok(bytemuck::cast_slice::<u8, u32>(&data).to_vec())
-            })
-            .collect::<Result<_, GpuError>>()?;
+            words.push(bytemuck::cast_slice::<u8, u32>(&data).to_vec());
+            drop(data);
+            buffer.unmap();
+        }
         let readback_time = t.elapsed();
 
-        // Timestamps replace the wall clock: each stage is the sum of its dispatches.
-        let mut timing_source = TimingSource::WallClock;
-        if let Some(Stamps { per_stage, .. }) = &stamps {
-            let ticks_words = words.pop().expect("the timestamps were read back");
-            timing_source = TimingSource::Timestamps;
-            let period = ctx.queue.get_timestamp_period() as f64;
-            let ticks =
-                |i: usize| ticks_words[2 * i] as u64 | ((ticks_words[2 * i + 1] as u64) << 32);
-            let mut q = 0;
-            for (slot, dispatches) in timings.stages.iter_mut().zip(per_stage) {
-                let mut ns = 0.0;
-                for _ in 0..*dispatches {
-                    ns += ticks(q + 1).saturating_sub(ticks(q)) as f64 * period;
-                    q += 2;
-                }
-                slot.1 = Duration::from_nanos(ns as u64);
+        // Each stage is the sum of its dispatches' timestamps; without them, the frame alone.
+        let mut timings = StageTimes::default();
+        let timing_source = if res.stamps.is_some() {
+            let stamps = words.pop().expect("the timestamps were read back");
+            let period = queue.get_timestamp_period() as f64;
+            let ticks = |i: usize| stamps[2 * i] as u64 | ((stamps[2 * i + 1] as u64) << 32);
+            for stage in Stage::ALL {
+                let ns: f64 = dispatches
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, d)| d.0 == stage)
+                    .map(|(i, _)| ticks(2 * i + 1).saturating_sub(ticks(2 * i)) as f64 * period)
+                    .sum();
+                timings
+                    .stages
+                    .push((stage, Duration::from_nanos(ns as u64)));
             }
-        }
-        timings.total = timings.stages.iter().map(|(_, d)| *d).sum();
+            timings.total = timings.stages.iter().map(|(_, d)| *d).sum();
+            TimingSource::Timestamps
+        } else {
+            timings.total = frame_time;
+            TimingSource::WallClock
+        };
 
         let mut words = words.into_iter();
         let image = words.next().expect("the image was read back");
@@ -375,10 +434,11 @@ impl GpuRenderer {
             grid,
             gbuffer,
             timings,
-            upload,
+            upload: upload_time,
             readback: readback_time,
             timing_source,
-            buffer_bytes: buffers.bytes,
+            buffer_bytes: res.buffers.bytes,
+            counters,
         })
     }
 }

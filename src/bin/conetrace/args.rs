@@ -125,8 +125,9 @@ pub enum Command {
         /// 1..=4000000.
         #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=MAX_BENCH_TRIANGLES))]
         triangles: Vec<u64>,
-        /// Timed runs per backend and case (after one warm-up run), at least 1.
-        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        /// Timed runs per backend and case (after one warm-up run), at least 1. GPU frames
+        /// after the warm-up reuse its buffers and bind groups: `--frames` says so.
+        #[arg(long, visible_alias = "frames", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
         runs: u32,
         /// `cpu` times only the reference, `gpu` requires an adapter, `auto` uses one if present.
         #[arg(long, value_enum, default_value = "auto")]
