@@ -38,4 +38,4 @@ pub mod render;
 
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use error::GpuError;
-pub use render::{GpuFrame, GpuRenderer, Readback, TimingSource};
+pub use render::{FrameCounters, GpuFrame, GpuRenderer, Readback, TimingSource};
