@@ -12,15 +12,30 @@ use crate::metrics::{decode_display, luminance, Metrics};
 use crate::output::write_atomic;
 use crate::write_png;
 
+/// The heatmap's colour ramp: `(position, linear-display RGB)`.
+const HEAT_STOPS: [(f64, [f64; 3]); 5] = [
+    (0.0, [0.0, 0.0, 0.0]),
+    (0.3, [0.35, 0.05, 0.55]),
+    (0.6, [0.9, 0.3, 0.1]),
+    (0.85, [1.0, 0.85, 0.1]),
+    (1.0, [1.0, 1.0, 1.0]),
+];
+
+/// The ramp as a CSS gradient, for the report's colour scale.
+fn heat_gradient() -> String {
+    let stops: Vec<String> = HEAT_STOPS
+        .iter()
+        .map(|(x, c)| {
+            let [r, g, b] = c.map(|v| (v * 255.0).round() as u32);
+            format!("rgb({r},{g},{b}) {:.0}%", x * 100.0)
+        })
+        .collect();
+    format!("linear-gradient(to right, {})", stops.join(", "))
+}
+
 /// A perceptually ordered ramp black → purple → orange → yellow → white, for `x` in `0..=1`.
 fn heat_color(x: f64) -> u32 {
-    let stops = [
-        (0.0, [0.0, 0.0, 0.0]),
-        (0.3, [0.35, 0.05, 0.55]),
-        (0.6, [0.9, 0.3, 0.1]),
-        (0.85, [1.0, 0.85, 0.1]),
-        (1.0, [1.0, 1.0, 1.0]),
-    ];
+    let stops = HEAT_STOPS;
     let x = x.clamp(0.0, 1.0);
     let k = stops
         .windows(2)
@@ -57,16 +72,22 @@ pub fn escape_html(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// The report folder: `vct.png`, `truth.png`, `error.png` and an `index.html` with the numbers.
-pub fn write_report(
-    dir: &Path,
-    title: &str,
-    vct: &[u32],
-    truth: &TruthImage,
-    gamma: f32,
-    m: &Metrics,
-    notes: &str,
-) -> Result<()> {
+/// What the report shows.
+pub struct Report<'a> {
+    pub vct: &'a [u32],
+    pub truth: &'a TruthImage,
+    /// What is known of the truth: `512 spp, 1 bounces`, or where it came from.
+    pub truth_label: &'a str,
+    pub gamma: f32,
+    pub metrics: &'a Metrics,
+    /// HTML shown under the numbers.
+    pub notes: &'a str,
+}
+
+/// The report folder: `vct.png`, `truth.png`, `error.png` and an `index.html` with the numbers
+/// and the error's colour scale.
+pub fn write_report(dir: &Path, title: &str, r: &Report<'_>) -> Result<()> {
+    let (vct, truth, gamma, m) = (r.vct, r.truth, r.gamma, r.metrics);
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let (w, h) = (truth.width, truth.height);
     write_png(&dir.join("vct.png"), w, h, vct)?;
@@ -79,20 +100,24 @@ pub fn write_report(
         html,
         r#"<!doctype html>
 <html><head><meta charset="utf-8"><title>{title}</title>
-<style>body{{font-family:sans-serif;margin:2em;background:#f4f4f4}} figure{{display:inline-block;margin:0 1em 1em 0}}
-img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{border-collapse:collapse}} td,th{{padding:.3em .8em;border:1px solid #bbb;text-align:right}}</style>
+<style>body{{font-family:sans-serif;margin:2em;background:#f4f4f4}} figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}
+img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{border-collapse:collapse}} td,th{{padding:.3em .8em;border:1px solid #bbb;text-align:right}}
+.scale{{width:{iw}px;height:12px;border:1px solid #888;background:{gradient}}} .ticks{{width:{iw}px;display:flex;justify-content:space-between;font-size:.85em}}</style>
 </head><body>
 <h1>{title}</h1>
 <figure><img src="vct.png" alt="voxel cone tracing"><figcaption>Voxel cone tracing</figcaption></figure>
-<figure><img src="truth.png" alt="path traced truth"><figcaption>Path-traced truth ({spp} spp)</figcaption></figure>
-<figure><img src="error.png" alt="error heatmap"><figcaption>|luminance error|, black 0 → white {scale:.3}</figcaption></figure>
+<figure><img src="truth.png" alt="path traced truth"><figcaption>Path-traced truth ({label})</figcaption></figure>
+<figure><img src="error.png" alt="error heatmap"><div class="scale"></div><div class="ticks"><span>0</span><span>{half:.3}</span><span>{scale:.3}</span></div><figcaption>|luminance error|: white from the 99th percentile (at least 0.05) up</figcaption></figure>
 <table><tr><th>RMSE</th><th>relative MSE</th><th>PSNR</th><th>SSIM</th><th>brightness VCT/truth</th></tr>
 <tr><td>{rmse:.4}</td><td>{rel:.4}</td><td>{psnr:.2} dB</td><td>{ssim:.4}</td><td>{bright:.3}</td></tr></table>
 <p>{notes}</p>
 </body></html>
 "#,
         iw = w.clamp(160, 480),
-        spp = truth.spp,
+        gradient = heat_gradient(),
+        label = escape_html(r.truth_label),
+        half = scale / 2.0,
+        notes = r.notes,
         rmse = m.rmse,
         rel = m.rel_mse,
         psnr = m.psnr_db,

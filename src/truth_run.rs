@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::Result;
 
@@ -11,7 +11,13 @@ use conetrace_reference::truth::{PathTracer, TruthImage, TruthSettings};
 use conetrace_shared::Scene;
 
 /// Path-traces `scene` in the current rayon pool; `quiet` hides the progress and the notes.
-pub fn path_trace(scene: &Scene, settings: &TruthSettings, quiet: bool) -> Result<TruthImage> {
+/// With a `time_limit`, it stops at the first pass boundary after it, as Ctrl-C does.
+pub fn path_trace(
+    scene: &Scene,
+    settings: &TruthSettings,
+    time_limit: Option<Duration>,
+    quiet: bool,
+) -> Result<TruthImage> {
     let tracer = PathTracer::new(scene)?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -36,14 +42,24 @@ pub fn path_trace(scene: &Scene, settings: &TruthSettings, quiet: bool) -> Resul
         );
     }
     let start = Instant::now();
-    let image = tracer.render(settings, &|| stop.load(Ordering::SeqCst), &|done| {
-        bar.set_position(done as u64);
-        let rate = done as f64 * pixels / start.elapsed().as_secs_f64();
-        bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
-    });
+    let out_of_time = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
+    let image = tracer.render(
+        settings,
+        &|| stop.load(Ordering::SeqCst) || out_of_time(),
+        &|done| {
+            bar.set_position(done as u64);
+            let rate = done as f64 * pixels / start.elapsed().as_secs_f64();
+            bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
+        },
+    );
     bar.finish_and_clear();
     if image.spp < settings.spp && !quiet {
-        eprintln!("stopped after {} of {} spp", image.spp, settings.spp);
+        let why = if out_of_time() {
+            " (the time limit)"
+        } else {
+            ""
+        };
+        eprintln!("stopped after {} of {} spp{why}", image.spp, settings.spp);
     }
     Ok(image)
 }

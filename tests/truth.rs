@@ -211,6 +211,16 @@ fn cli_truth_compare_sweep_export() {
     .concat());
     assert!(out.contains("RMSE") && out.contains("SSIM"), "{out}");
     let html = std::fs::read_to_string(dir.join("rep/index.html")).unwrap();
+    // A truth read from a file is captioned with its file, not with a made-up sample count.
+    assert!(
+        html.contains("Path-traced truth (from t.exr, provenance unknown)")
+            && !html.contains("0 spp"),
+        "{html}"
+    );
+    assert!(
+        html.contains("linear-gradient(") && html.contains("class=\"scale\""),
+        "no colour scale"
+    );
     for image in ["vct.png", "truth.png", "error.png"] {
         assert!(
             html.contains(image) && dir.join("rep").join(image).is_file(),
@@ -375,4 +385,38 @@ fn interrupt_writes_what_has_converged() {
     );
     let truth = conetrace::truth_file::read_truth(&dir.join("t.exr")).unwrap();
     assert!(mean(&truth).max_element() > 0.01);
+}
+
+/// `--time-limit` stops the truth at the first pass boundary after it and keeps the samples.
+#[test]
+fn the_time_limit_stops_the_truth_and_keeps_what_converged() {
+    let dir = common::scratch_dir("truth-time-limit");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args([
+            "truth", "--spp", "1000000", "--width", "24", "--height", "16",
+        ])
+        .args(["--time-limit", "0.3", "--out", "t.exr"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("of 1000000 spp (the time limit)"),
+        "{stderr}"
+    );
+    let truth = conetrace::truth_file::read_truth(&dir.join("t.exr")).unwrap();
+    assert!(mean(&truth).max_element() > 0.01);
+    for bad in ["0", "-1", "nan", "inf", "soon"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
+            .args(["truth", "--time-limit", bad, "--out", "t.exr"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains("--time-limit"),
+            "{bad}: {stderr}"
+        );
+    }
 }

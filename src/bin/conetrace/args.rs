@@ -175,6 +175,17 @@ pub struct TruthArgs {
     /// Random seed; the image is the same for any thread count.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Stop at the first pass boundary after this many seconds and keep what has converged.
+    #[arg(long, value_parser = parse_seconds)]
+    pub time_limit: Option<std::time::Duration>,
+}
+
+/// A positive, finite number of seconds, for `--time-limit`.
+pub fn parse_seconds(s: &str) -> Result<std::time::Duration, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e9 => Ok(std::time::Duration::from_secs_f64(v)),
+        _ => Err("expected a positive number of seconds, e.g. 30 or 0.5".into()),
+    }
 }
 
 #[derive(Args)]

@@ -11,7 +11,7 @@ use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::metrics::{check_metric_size, metrics, Metrics};
 use conetrace::output::{check_dir, check_file, write_atomic};
 use conetrace::reference::{self, truth::TruthImage};
-use conetrace::report::{escape_html, write_report};
+use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
@@ -77,7 +77,7 @@ fn truth_for(against: &AgainstTruth, scene: &Scene, settings: &Settings) -> Resu
         Some(truth) => Ok(truth),
         None => against.frame.pool()?.install(|| {
             let truth = against.truth.settings(settings);
-            path_trace(scene, &truth, against.frame.quiet)
+            path_trace(scene, &truth, against.truth.time_limit, against.frame.quiet)
         }),
     }
 }
@@ -205,9 +205,14 @@ pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
     let (scene, settings) = frame.scene(None)?;
     // The deep checks (volume, degenerate-only scenes) before the long render.
     prepare(&scene, &settings)?;
-    let image = frame
-        .pool()?
-        .install(|| path_trace(&scene, &args.settings(&settings), frame.quiet))?;
+    let image = frame.pool()?.install(|| {
+        path_trace(
+            &scene,
+            &args.settings(&settings),
+            args.time_limit,
+            frame.quiet,
+        )
+    })?;
     let png = write_truth(&out, &image, settings.gamma)?;
     if !frame.quiet {
         eprintln!(
@@ -230,23 +235,33 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
     let vct = frame.render_vct(&prepared)?;
     let m = metrics(&vct, &truth, settings.gamma)?;
     print_metrics(&m);
+    // What is known of the truth: how it was rendered now, or only which file it came from.
+    let truth_label = match &against.truth_file {
+        Some(path) => format!(
+            "from {}, provenance unknown",
+            path.file_name().unwrap_or_default().to_string_lossy()
+        ),
+        None => format!("{} spp, {} bounces", truth.spp, against.truth.bounces),
+    };
     let notes = format!(
-        "Scene <code>{}</code>, {}³ voxels ({:?}), {}×{}; truth with {} bounces.",
+        "Scene <code>{}</code>, {}³ voxels ({:?}), {}×{}.",
         escape_html(&scene.name),
         settings.resolution,
         settings.voxelize,
         scene.camera.width,
         scene.camera.height,
-        against.truth.bounces
     );
     write_report(
         &out_dir,
         &format!("VCT against path-traced truth: {}", scene.name),
-        &vct,
-        &truth,
-        settings.gamma,
-        &m,
-        &notes,
+        &Report {
+            vct: &vct,
+            truth: &truth,
+            truth_label: &truth_label,
+            gamma: settings.gamma,
+            metrics: &m,
+            notes: &notes,
+        },
     )?;
     println!("wrote {}", out_dir.join("index.html").display());
     Ok(())
