@@ -147,7 +147,7 @@ fn truth_samples(c: &mut Criterion) {
             .num_threads(threads)
             .build()
             .unwrap();
-        let mut sums = vec![[0.0f32; 3]; 160 * 90];
+        let mut sums = vec![conetrace::reference::truth::PixelSums::default(); 160 * 90];
         group.bench_function(
             BenchmarkId::new("samples", format!("{threads} threads")),
             |b| b.iter(|| pool.install(|| tracer.render_pass(&settings, 0, &mut sums))),

@@ -46,9 +46,54 @@ pub fn decode_display(pixels: &[u32], gamma: f32) -> Vec<[f32; 3]> {
         .collect()
 }
 
+/// Rec. 709 luminance weights of linear RGB.
+const LUMA: [f64; 3] = [0.2126, 0.7152, 0.0722];
+
 /// Rec. 709 luminance of linear RGB.
 pub fn luminance(c: [f32; 3]) -> f64 {
-    0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64
+    (0..3).map(|i| LUMA[i] * c[i] as f64).sum()
+}
+
+/// The smallest standard error a difference is measured against: half an 8-bit step. The
+/// VCT's output is quantized to 1/255 anyway, and a truth pixel without noise (the
+/// background) would otherwise divide by zero.
+const SIGMA_FLOOR: f64 = 0.5 / 255.0;
+
+/// Whether the VCT's differences from the truth are above the truth's own noise.
+#[derive(Clone, Debug, Serialize)]
+pub struct NoiseTest {
+    /// Fraction of pixels whose luminance differs from the truth's by more than 3 standard
+    /// errors of the truth.
+    pub beyond_3_sigma: f64,
+    /// `|z|` of every pixel, row-major: the difference over the standard error.
+    #[serde(skip)]
+    pub z: Vec<f64>,
+}
+
+/// The noise test of a VCT image against a truth with a standard-error image; `None` for a
+/// truth without one. Luminance's standard error treats the channels' errors as independent.
+pub fn noise_test(vct: &[u32], truth: &TruthImage, gamma: f32) -> Option<NoiseTest> {
+    let std_error = truth.std_error.as_ref()?;
+    let v = decode_display(vct, gamma);
+    let z: Vec<f64> = v
+        .iter()
+        .zip(&truth.pixels)
+        .zip(std_error)
+        .map(|((a, b), e)| {
+            let d = luminance(*a) - luminance(b.map(|c| c.clamp(0.0, 1.0)));
+            let sigma = (0..3)
+                .map(|c| (LUMA[c] * e[c] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                .max(SIGMA_FLOOR);
+            d.abs() / sigma
+        })
+        .collect();
+    let beyond = z.iter().filter(|&&z| z > 3.0).count();
+    Some(NoiseTest {
+        beyond_3_sigma: beyond as f64 / z.len().max(1) as f64,
+        z,
+    })
 }
 
 /// Mean SSIM of two display-luminance images in `0..=1`: the standard index of Wang et al. 2004

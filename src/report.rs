@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 
 use conetrace_reference::truth::{display_rgba8, TruthImage};
 
-use crate::metrics::{decode_display, luminance, Metrics};
+use crate::metrics::{decode_display, luminance, Metrics, NoiseTest};
 use crate::output::write_atomic;
 use crate::write_png;
 
@@ -80,6 +80,8 @@ pub struct Report<'a> {
     pub truth_label: &'a str,
     pub gamma: f32,
     pub metrics: &'a Metrics,
+    /// The noise test, when the truth has a standard error.
+    pub noise: Option<&'a NoiseTest>,
     /// HTML shown under the numbers.
     pub notes: &'a str,
 }
@@ -94,6 +96,18 @@ pub fn write_report(dir: &Path, title: &str, r: &Report<'_>) -> Result<()> {
     write_png(&dir.join("truth.png"), w, h, &display_rgba8(truth, gamma))?;
     let (heat, scale) = heatmap(vct, truth, gamma);
     write_png(&dir.join("error.png"), w, h, &heat)?;
+    // |z| on the same ramp, white at 6 standard errors.
+    let z_figure = match r.noise {
+        Some(noise) => {
+            let map: Vec<u32> = noise.z.iter().map(|z| heat_color(z / 6.0)).collect();
+            write_png(&dir.join("zscore.png"), w, h, &map)?;
+            format!(
+                r#"<figure><img src="zscore.png" alt="z-score map"><div class="scale"></div><div class="ticks"><span>0</span><span>3σ</span><span>6σ</span></div><figcaption>|VCT − truth| in standard errors of the truth: {:.1}% of pixels beyond 3σ</figcaption></figure>"#,
+                100.0 * noise.beyond_3_sigma
+            )
+        }
+        None => String::new(),
+    };
     let title = escape_html(title);
     let mut html = String::new();
     let _ = write!(
@@ -108,6 +122,7 @@ img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{borde
 <figure><img src="vct.png" alt="voxel cone tracing"><figcaption>Voxel cone tracing</figcaption></figure>
 <figure><img src="truth.png" alt="path traced truth"><figcaption>Path-traced truth ({label})</figcaption></figure>
 <figure><img src="error.png" alt="error heatmap"><div class="scale"></div><div class="ticks"><span>0</span><span>{half:.3}</span><span>{scale:.3}</span></div><figcaption>|luminance error|: white from the 99th percentile (at least 0.05) up</figcaption></figure>
+{z_figure}
 <table><tr><th>RMSE</th><th>relative MSE</th><th>PSNR</th><th>SSIM</th><th>brightness VCT/truth</th></tr>
 <tr><td>{rmse:.4}</td><td>{rel:.4}</td><td>{psnr:.2} dB</td><td>{ssim:.4}</td><td>{bright:.3}</td></tr></table>
 <p>{notes}</p>

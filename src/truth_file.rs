@@ -1,5 +1,6 @@
-//! The truth image on disk: linear OpenEXR (plus a display PNG), read back with every check
-//! a file from elsewhere needs.
+//! The truth image on disk: linear OpenEXR (plus a display PNG, and beside it
+//! `<name>.stderr.exr`, each pixel's standard error), read back with every check a file from
+//! elsewhere needs.
 
 use std::path::Path;
 
@@ -10,12 +11,24 @@ use conetrace_reference::truth::{display_rgba8, TruthImage};
 use crate::output::write_image;
 use crate::write_png;
 
-/// Writes the truth as linear EXR and as a display PNG with the VCT's gamma.
+/// Where the standard-error image of the truth at `exr` lives: `t.exr` → `t.stderr.exr`.
+pub fn std_error_path(exr: &Path) -> std::path::PathBuf {
+    exr.with_extension("stderr.exr")
+}
+
+fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 3]]) -> Result<()> {
+    let data: Vec<f32> = pixels.iter().flatten().copied().collect();
+    let img = image::Rgb32FImage::from_raw(width, height, data).context("truth image size")?;
+    write_image(path, &img.into(), image::ImageFormat::OpenExr)
+}
+
+/// Writes the truth as linear EXR, its standard error (when it has one) beside it, and a
+/// display PNG with the VCT's gamma; returns the PNG's path.
 pub fn write_truth(exr: &Path, truth: &TruthImage, gamma: f32) -> Result<std::path::PathBuf> {
-    let data: Vec<f32> = truth.pixels.iter().flatten().copied().collect();
-    let img = image::Rgb32FImage::from_raw(truth.width, truth.height, data)
-        .context("truth image size")?;
-    write_image(exr, &img.into(), image::ImageFormat::OpenExr)?;
+    write_exr(exr, truth.width, truth.height, &truth.pixels)?;
+    if let Some(std_error) = &truth.std_error {
+        write_exr(&std_error_path(exr), truth.width, truth.height, std_error)?;
+    }
     let png = exr.with_extension("png");
     write_png(
         &png,
@@ -26,10 +39,38 @@ pub fn write_truth(exr: &Path, truth: &TruthImage, gamma: f32) -> Result<std::pa
     Ok(png)
 }
 
-/// Reads a linear EXR written by [`write_truth`] (or any RGB EXR): a file that is not an
+/// Reads a linear EXR written by [`write_truth`] (or any RGB EXR), and its standard error from
+/// `<name>.stderr.exr` when that is beside it: a file that is not an
 /// OpenEXR image (a PNG is display-encoded, not radiance), one larger than the rasterizer's
 /// 2048² or one with a negative, NaN or infinite pixel is an error naming the file.
 pub fn read_truth(path: &Path) -> Result<TruthImage> {
+    let (width, height, pixels) = read_exr(path)?;
+    // The standard error beside it, when there is one of the same size.
+    let beside = std_error_path(path);
+    let std_error = if beside.is_file() {
+        let (w, h, e) = read_exr(&beside)?;
+        if (w, h) != (width, height) {
+            bail!(
+                "{} is {w}x{h}, but {} is {width}x{height}",
+                beside.display(),
+                path.display()
+            );
+        }
+        Some(e)
+    } else {
+        None
+    };
+    Ok(TruthImage {
+        width,
+        height,
+        pixels,
+        spp: 0,
+        std_error,
+    })
+}
+
+/// A linear RGB EXR's size and pixels, every pixel finite and non-negative.
+fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
     use conetrace_shared::input::{limits, read_capped};
     use conetrace_shared::scene::MAX_IMAGE_SIDE;
     let bytes = read_capped(path, limits::EXR, "an EXR image")?;
@@ -70,10 +111,5 @@ pub fn read_truth(path: &Path) -> Result<TruthImage> {
             pixels[i]
         );
     }
-    Ok(TruthImage {
-        width,
-        height,
-        pixels,
-        spp: 0,
-    })
+    Ok((width, height, pixels))
 }

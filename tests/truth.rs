@@ -152,6 +152,21 @@ fn error_falls_as_one_over_root_spp() {
             "RMSE ratio {ratio} for {what} spp (expected about 2): {e4} {e16} {e64}"
         );
     }
+    // Each image's own standard error predicts that error: its root mean square over the
+    // pixels is the RMSE an image of that many samples has against the truth.
+    let predicted = |spp: u32| {
+        let e = at(spp, 5).std_error.expect("two or more samples");
+        (e.iter().flatten().map(|&s| (s as f64).powi(2)).sum::<f64>() / (3 * e.len()) as f64).sqrt()
+    };
+    for (spp, actual) in [(16, e16), (64, e64)] {
+        let ratio = predicted(spp) / actual;
+        assert!(
+            (0.7..1.4).contains(&ratio),
+            "{spp} spp: standard error {} against RMSE {actual}",
+            predicted(spp)
+        );
+    }
+    assert!(at(1, 5).std_error.is_none());
 }
 
 #[test]
@@ -419,4 +434,66 @@ fn the_time_limit_stops_the_truth_and_keeps_what_converged() {
             "{bad}: {stderr}"
         );
     }
+}
+
+/// With a standard-error image beside the truth (`truth` writes one), `compare` says how many
+/// pixels differ by more than 3σ of the truth's noise and maps |z|; more samples shrink the
+/// noise and not the VCT's bias, so the fraction grows with the truth's samples.
+#[test]
+fn compare_tests_the_differences_against_the_truths_noise() {
+    let dir = common::scratch_dir("truth-noise");
+    let bin = env!("CARGO_BIN_EXE_conetrace");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin)
+            .args(args)
+            .args(["--width", "48", "--height", "27", "--quiet"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let beyond = |spp: &str| {
+        run(&["truth", "--spp", spp, "--bounces", "1", "--out", "t.exr"]);
+        assert!(dir.join("t.stderr.exr").is_file());
+        let out = run(&[
+            "compare",
+            "--truth",
+            "t.exr",
+            "--voxels",
+            "16",
+            "--out-dir",
+            "rep",
+        ]);
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("beyond 3σ"))
+            .unwrap_or_else(|| panic!("{out}"));
+        let html = std::fs::read_to_string(dir.join("rep/index.html")).unwrap();
+        assert!(html.contains("zscore.png") && dir.join("rep/zscore.png").is_file());
+        line.split(": ")
+            .nth(1)
+            .unwrap()
+            .trim_end_matches("% of pixels")
+            .parse::<f64>()
+            .unwrap()
+    };
+    let (few, many) = (beyond("4"), beyond("256"));
+    assert!(few < many, "beyond 3σ: {few}% at 4 spp, {many}% at 256 spp");
+    // Without the standard-error file the report says so instead of guessing.
+    std::fs::remove_file(dir.join("t.stderr.exr")).unwrap();
+    let out = run(&[
+        "compare",
+        "--truth",
+        "t.exr",
+        "--voxels",
+        "16",
+        "--out-dir",
+        "rep2",
+    ]);
+    assert!(out.contains("no standard-error image"), "{out}");
 }

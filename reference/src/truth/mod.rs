@@ -59,6 +59,39 @@ pub struct TruthImage {
     pub pixels: Vec<[f32; 3]>,
     /// Samples per pixel actually taken (fewer when stopped early).
     pub spp: u32,
+    /// The standard error of each pixel's mean, per channel, from the spread of its samples
+    /// (each pass's sample is independent); `None` below 2 samples, or for a file without one.
+    pub std_error: Option<Vec<[f32; 3]>>,
+}
+
+/// Running sums of one pixel's samples: the `f32` sum whose mean is the image (the bytes of
+/// every truth image depend on it), and `f64` sums of the samples and of their squares, for
+/// the standard error.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PixelSums {
+    pub sum: [f32; 3],
+    pub moments: [[f64; 3]; 2],
+}
+
+impl PixelSums {
+    fn add(&mut self, l: Vec3) {
+        for c in 0..3 {
+            self.sum[c] += l[c];
+            self.moments[0][c] += l[c] as f64;
+            self.moments[1][c] += (l[c] as f64).powi(2);
+        }
+    }
+
+    /// The standard error of the mean of `n >= 2` samples: `sqrt(s² / n)`, `s²` the unbiased
+    /// sample variance.
+    fn std_error(&self, n: u32) -> [f32; 3] {
+        let n = n as f64;
+        std::array::from_fn(|c| {
+            let [s1, s2] = [self.moments[0][c], self.moments[1][c]];
+            let variance = ((s2 - s1 * s1 / n) / (n - 1.0)).max(0.0);
+            (variance / n).sqrt() as f32
+        })
+    }
 }
 
 /// The scene, ready for ray queries.
@@ -364,7 +397,7 @@ impl PathTracer {
     }
 
     /// One sample (`index`) of every pixel, added to `sums`.
-    pub fn render_pass(&self, settings: &TruthSettings, index: u32, sums: &mut [[f32; 3]]) {
+    pub fn render_pass(&self, settings: &TruthSettings, index: u32, sums: &mut [PixelSums]) {
         let width = self.camera.width as usize;
         sums.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
             for (x, sum) in row.iter_mut().enumerate() {
@@ -373,11 +406,7 @@ impl PathTracer {
                 let (o, d) = self.camera_ray(x as f32 + rng.next_f32(), y as f32 + rng.next_f32());
                 let l = self.radiance(o, d, settings, &mut rng);
                 // A path that found NaN or infinity (a degenerate sample) contributes nothing.
-                if l.is_finite() {
-                    sum[0] += l.x;
-                    sum[1] += l.y;
-                    sum[2] += l.z;
-                }
+                sum.add(if l.is_finite() { l } else { Vec3::ZERO });
             }
         });
     }
@@ -392,7 +421,7 @@ impl PathTracer {
         progress: &dyn Fn(u32),
     ) -> TruthImage {
         let (w, h) = (self.camera.width, self.camera.height);
-        let mut sums = vec![[0.0f32; 3]; (w * h) as usize];
+        let mut sums = vec![PixelSums::default(); (w * h) as usize];
         let mut done = 0;
         while done < settings.spp && (done == 0 || !stop()) {
             self.render_pass(settings, done, &mut sums);
@@ -403,8 +432,9 @@ impl PathTracer {
         TruthImage {
             width: w,
             height: h,
-            pixels: sums.iter().map(|s| s.map(|c| c * scale)).collect(),
+            pixels: sums.iter().map(|s| s.sum.map(|c| c * scale)).collect(),
             spp: done,
+            std_error: (done >= 2).then(|| sums.iter().map(|s| s.std_error(done)).collect()),
         }
     }
 }

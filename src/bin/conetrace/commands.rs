@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use conetrace::bench::{format_case, run_matrix, BenchMatrix};
 use conetrace::export::export_scene;
 use conetrace::gpu::{GpuRenderer, Readback};
-use conetrace::metrics::{check_metric_size, metrics, Metrics};
+use conetrace::metrics::{check_metric_size, metrics, noise_test, Metrics};
 use conetrace::output::{check_dir, check_file, write_atomic};
 use conetrace::reference::{self, truth::TruthImage};
 use conetrace::report::{escape_html, write_report, Report};
@@ -235,6 +235,16 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
     let vct = frame.render_vct(&prepared)?;
     let m = metrics(&vct, &truth, settings.gamma)?;
     print_metrics(&m);
+    let noise = noise_test(&vct, &truth, settings.gamma);
+    match &noise {
+        Some(n) => println!(
+            "beyond 3σ of the truth's noise: {:.1}% of pixels",
+            100.0 * n.beyond_3_sigma
+        ),
+        None => println!(
+            "the truth has no standard-error image: differences are not tested against its noise"
+        ),
+    }
     // What is known of the truth: how it was rendered now, or only which file it came from.
     let truth_label = match &against.truth_file {
         Some(path) => format!(
@@ -260,6 +270,7 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
             truth_label: &truth_label,
             gamma: settings.gamma,
             metrics: &m,
+            noise: noise.as_ref(),
             notes: &notes,
         },
     )?;
