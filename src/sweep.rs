@@ -11,7 +11,7 @@ use conetrace_shared::{prepare, Prepared, Scene, Settings};
 use crate::metrics::{metrics, Metrics};
 use crate::output::write_atomic;
 use crate::plot::write_sweep_plot;
-use crate::truth_file::write_truth;
+use crate::truth_file::{write_truth, Provenance};
 use crate::write_png;
 
 /// The Markdown table's header; [`table_row`] gives its rows.
@@ -25,18 +25,23 @@ pub fn table_row(voxels: u32, m: &Metrics) -> String {
 }
 
 /// Renders `scene` at every resolution with `render`, measures each against `truth`, and
-/// writes `truth.exr`, `vct<N>.png`, `sweep.json` and `plot.svg` into `out_dir`; `row` is
+/// writes `truth.exr` (with its `provenance`, when known), `vct<N>.png`, `sweep.json` and `plot.svg` into `out_dir`; `row` is
 /// told each result as it comes.
 pub fn sweep(
     scene: &Scene,
     settings: &Settings,
-    truth: &TruthImage,
+    (truth, provenance): (&TruthImage, Option<&Provenance>),
     resolutions: &[u32],
     out_dir: &Path,
     render: &dyn Fn(&Prepared) -> Result<Vec<u32>>,
     row: &mut dyn FnMut(u32, &Metrics),
 ) -> Result<Vec<(u32, Metrics)>> {
-    write_truth(&out_dir.join("truth.exr"), truth, settings.gamma)?;
+    write_truth(
+        &out_dir.join("truth.exr"),
+        truth,
+        settings.gamma,
+        provenance,
+    )?;
     let mut rows = Vec::new();
     for &r in resolutions {
         let s = Settings {

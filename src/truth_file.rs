@@ -1,6 +1,8 @@
 //! The truth image on disk: linear OpenEXR (plus a display PNG, and beside it
 //! `<name>.stderr.exr`, each pixel's standard error), read back with every check a file from
-//! elsewhere needs.
+//! elsewhere needs. Both EXR files carry the truth's provenance as text attributes
+//! (`conetrace.scene`, `.spp`, `.bounces`, `.seed`, `.sampler`), so that `compare` can refuse
+//! a truth of another scene and label its report from the file.
 
 use std::path::Path;
 
@@ -8,7 +10,7 @@ use anyhow::{bail, Context, Result};
 
 use conetrace_reference::truth::{display_rgba8, TruthImage};
 
-use crate::output::write_image;
+use crate::output::write_atomic;
 use crate::write_png;
 
 /// Where the standard-error image of the truth at `exr` lives: `t.exr` → `t.stderr.exr`.
@@ -16,18 +18,143 @@ pub fn std_error_path(exr: &Path) -> std::path::PathBuf {
     exr.with_extension("stderr.exr")
 }
 
-fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 3]]) -> Result<()> {
-    let data: Vec<f32> = pixels.iter().flatten().copied().collect();
-    let img = image::Rgb32FImage::from_raw(width, height, data).context("truth image size")?;
-    write_image(path, &img.into(), image::ImageFormat::OpenExr)
+/// How a truth was made: what `compare` checks and the report says.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Provenance {
+    /// [`scene_hash`] of the scene it renders.
+    pub scene: String,
+    pub spp: u32,
+    pub bounces: u32,
+    pub seed: u64,
+    /// How the samples were drawn (`independent`: one random sequence per sample).
+    pub sampler: String,
 }
 
-/// Writes the truth as linear EXR, its standard error (when it has one) beside it, and a
-/// display PNG with the VCT's gamma; returns the PNG's path.
-pub fn write_truth(exr: &Path, truth: &TruthImage, gamma: f32) -> Result<std::path::PathBuf> {
-    write_exr(exr, truth.width, truth.height, &truth.pixels)?;
+impl Provenance {
+    const KEYS: [&'static str; 5] = ["scene", "spp", "bounces", "seed", "sampler"];
+
+    fn values(&self) -> [String; 5] {
+        [
+            self.scene.clone(),
+            self.spp.to_string(),
+            self.bounces.to_string(),
+            self.seed.to_string(),
+            self.sampler.clone(),
+        ]
+    }
+
+    /// From an EXR's attributes: `None` when it has none of ours (another renderer's image),
+    /// an error when they are there but malformed.
+    fn from_attributes(
+        path: &Path,
+        other: &std::collections::HashMap<
+            exr::meta::attribute::Text,
+            exr::meta::attribute::AttributeValue,
+        >,
+    ) -> Result<Option<Provenance>> {
+        let get = |key: &str| match other.get(&exr::meta::attribute::Text::from(
+            format!("conetrace.{key}").as_str(),
+        )) {
+            Some(exr::meta::attribute::AttributeValue::Text(t)) => Some(t.to_string()),
+            _ => None,
+        };
+        let values: Vec<Option<String>> = Self::KEYS.iter().map(|k| get(k)).collect();
+        if values.iter().all(Option::is_none) {
+            return Ok(None);
+        }
+        let field = |i: usize| -> Result<String> {
+            values[i].clone().with_context(|| {
+                format!(
+                    "{}: attribute conetrace.{} is missing",
+                    path.display(),
+                    Self::KEYS[i]
+                )
+            })
+        };
+        let number = |i: usize| -> Result<u64> {
+            field(i)?.parse().with_context(|| {
+                format!(
+                    "{}: attribute conetrace.{} is not a number",
+                    path.display(),
+                    Self::KEYS[i]
+                )
+            })
+        };
+        Ok(Some(Provenance {
+            scene: field(0)?,
+            spp: number(1)?.try_into().context("spp")?,
+            bounces: number(2)?.try_into().context("bounces")?,
+            seed: number(3)?,
+            sampler: field(4)?,
+        }))
+    }
+}
+
+/// A stable name for a scene's content (meshes, materials, lights, camera): 64-bit FNV-1a of
+/// its debug form, in which every float is printed exactly.
+pub fn scene_hash(scene: &conetrace_shared::Scene) -> String {
+    let text = format!("{scene:?}");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+fn write_exr(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: &[[f32; 3]],
+    provenance: Option<&Provenance>,
+) -> Result<()> {
+    use exr::meta::attribute::{AttributeValue, Text};
+    use exr::prelude::*;
+    let w = width as usize;
+    let mut attributes = LayerAttributes::named("truth");
+    for (key, value) in Provenance::KEYS
+        .iter()
+        .zip(provenance.iter().flat_map(|p| p.values()))
+    {
+        attributes.other.insert(
+            Text::from(format!("conetrace.{key}").as_str()),
+            AttributeValue::Text(Text::from(value.as_str())),
+        );
+    }
+    let layer = Layer::new(
+        (w, height as usize),
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        SpecificChannels::rgb(|p: Vec2<usize>| {
+            let [r, g, b] = pixels[p.y() * w + p.x()];
+            (r, g, b)
+        }),
+    );
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .with_context(|| format!("encoding {}", path.display()))?;
+    write_atomic(path, bytes.get_ref())
+}
+
+/// Writes the truth as linear EXR with its provenance (when known), its standard error (when
+/// it has one) beside it, and a display PNG with the VCT's gamma; returns the PNG's path.
+pub fn write_truth(
+    exr: &Path,
+    truth: &TruthImage,
+    gamma: f32,
+    provenance: Option<&Provenance>,
+) -> Result<std::path::PathBuf> {
+    write_exr(exr, truth.width, truth.height, &truth.pixels, provenance)?;
     if let Some(std_error) = &truth.std_error {
-        write_exr(&std_error_path(exr), truth.width, truth.height, std_error)?;
+        write_exr(
+            &std_error_path(exr),
+            truth.width,
+            truth.height,
+            std_error,
+            provenance,
+        )?;
     }
     let png = exr.with_extension("png");
     write_png(
@@ -67,6 +194,18 @@ pub fn read_truth(path: &Path) -> Result<TruthImage> {
         spp: 0,
         std_error,
     })
+}
+
+/// The provenance attributes of a truth EXR; `None` for a file without them.
+pub fn read_provenance(path: &Path) -> Result<Option<Provenance>> {
+    use conetrace_shared::input::{limits, read_capped};
+    let bytes = read_capped(path, limits::EXR, "an EXR image")?;
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false)
+        .with_context(|| format!("reading the attributes of {}", path.display()))?;
+    match meta.headers.first() {
+        Some(header) => Provenance::from_attributes(path, &header.own_attributes.other),
+        None => Ok(None),
+    }
 }
 
 /// A linear RGB EXR's size and pixels, every pixel finite and non-negative.

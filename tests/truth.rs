@@ -226,9 +226,9 @@ fn cli_truth_compare_sweep_export() {
     .concat());
     assert!(out.contains("RMSE") && out.contains("SSIM"), "{out}");
     let html = std::fs::read_to_string(dir.join("rep/index.html")).unwrap();
-    // A truth read from a file is captioned with its file, not with a made-up sample count.
+    // A truth read from a file is captioned from the provenance it carries, and its file.
     assert!(
-        html.contains("Path-traced truth (from t.exr, provenance unknown)")
+        html.contains("Path-traced truth (4 spp, 8 bounces, seed 1; from t.exr)")
             && !html.contains("0 spp"),
         "{html}"
     );
@@ -279,6 +279,48 @@ fn cli_truth_compare_sweep_export() {
         .output()
         .unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("32x18"));
+    // The truth of another scene (same size) is refused, naming both scene hashes.
+    let other = std::process::Command::new(bin)
+        .args(["compare", "--scene", "glass", "--truth", "t.exr"])
+        .args(size)
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert!(
+        !other.status.success() && stderr.contains("renders another scene"),
+        "{stderr}"
+    );
+    // A truth without provenance (another renderer's image) is accepted with a warning.
+    let plain = conetrace::truth_file::read_truth(&dir.join("t.exr")).unwrap();
+    let data: Vec<f32> = plain.pixels.iter().flatten().copied().collect();
+    image::DynamicImage::from(image::Rgb32FImage::from_raw(32, 18, data).unwrap())
+        .save(dir.join("plain.exr"))
+        .unwrap();
+    let warned = std::process::Command::new(bin)
+        .args([
+            "compare",
+            "--truth",
+            "plain.exr",
+            "--voxels",
+            "16",
+            "--out-dir",
+            "rep3",
+        ])
+        .args(["--width", "32", "--height", "18"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&warned.stderr);
+    assert!(
+        warned.status.success() && stderr.contains("carries no conetrace provenance"),
+        "{stderr}"
+    );
+    let html = std::fs::read_to_string(dir.join("rep3/index.html")).unwrap();
+    assert!(
+        html.contains("(provenance unknown; from plain.exr)"),
+        "{html}"
+    );
     run(&["export", "--scene", "glass", "--out", "exported"]);
     let camera: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("exported/camera.json")).unwrap())

@@ -15,7 +15,7 @@ use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
-use conetrace::truth_file::{read_truth, write_truth};
+use conetrace::truth_file::{read_provenance, read_truth, scene_hash, write_truth, Provenance};
 use conetrace::truth_run::path_trace;
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
@@ -54,8 +54,15 @@ fn print_timings(timings: &StageTimes, host: &[(&str, Duration)]) {
     }
 }
 
-/// Reads a truth EXR for `--truth`, checked against the image size, before any rendering.
-fn read_truth_for(path: &Path, scene: &Scene) -> Result<TruthImage> {
+/// Reads a truth EXR for `--truth`, checked against the image size and, where the file says
+/// what it renders, against the scene, before any rendering. A file without provenance
+/// (another renderer's image of an exported scene) is accepted with a warning.
+fn read_truth_for(
+    path: &Path,
+    scene: &Scene,
+    quiet: bool,
+) -> Result<(TruthImage, Option<Provenance>)> {
+    // The image first: its checks say what is wrong with a file that is not a truth at all.
     let truth = read_truth(path)?;
     if (truth.width, truth.height) != (scene.camera.width, scene.camera.height) {
         bail!(
@@ -67,19 +74,49 @@ fn read_truth_for(path: &Path, scene: &Scene) -> Result<TruthImage> {
             scene.camera.height
         );
     }
-    Ok(truth)
+    let provenance = read_provenance(path)?;
+    match &provenance {
+        Some(p) if p.scene != scene_hash(scene) => bail!(
+            "{} renders another scene (its conetrace.scene is {}, this scene's is {}): render the truth of this scene, with the same scene options",
+            path.display(),
+            p.scene,
+            scene_hash(scene)
+        ),
+        None if !quiet => eprintln!(
+            "warning: {} carries no conetrace provenance (another renderer's image?): its scene, samples and bounces are unknown",
+            path.display()
+        ),
+        _ => {}
+    }
+    Ok((truth, provenance))
+}
+
+/// The provenance of a truth rendered now.
+fn rendered(scene: &Scene, truth: &TruthImage, args: &TruthArgs) -> Provenance {
+    Provenance {
+        scene: scene_hash(scene),
+        spp: truth.spp,
+        bounces: args.bounces,
+        seed: args.seed,
+        sampler: "independent".into(),
+    }
 }
 
 /// The truth from `--truth` (read and checked before any rendering) or path-traced now.
-fn truth_for(against: &AgainstTruth, scene: &Scene, settings: &Settings) -> Result<TruthImage> {
-    let file = against.truth_file.as_deref();
-    match file.map(|p| read_truth_for(p, scene)).transpose()? {
-        Some(truth) => Ok(truth),
-        None => against.frame.pool()?.install(|| {
-            let truth = against.truth.settings(settings);
-            path_trace(scene, &truth, against.truth.time_limit, against.frame.quiet)
-        }),
+fn truth_for(
+    against: &AgainstTruth,
+    scene: &Scene,
+    settings: &Settings,
+) -> Result<(TruthImage, Option<Provenance>)> {
+    if let Some(path) = &against.truth_file {
+        return read_truth_for(path, scene, against.frame.quiet);
     }
+    let truth = against.frame.pool()?.install(|| {
+        let truth = against.truth.settings(settings);
+        path_trace(scene, &truth, against.truth.time_limit, against.frame.quiet)
+    })?;
+    let provenance = rendered(scene, &truth, &against.truth);
+    Ok((truth, Some(provenance)))
 }
 
 pub fn render(frame: FrameArgs, out: PathBuf) -> Result<()> {
@@ -213,7 +250,8 @@ pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
             frame.quiet,
         )
     })?;
-    let png = write_truth(&out, &image, settings.gamma)?;
+    let provenance = rendered(&scene, &image, &args);
+    let png = write_truth(&out, &image, settings.gamma, Some(&provenance))?;
     if !frame.quiet {
         eprintln!(
             "wrote {} and {} ({} spp)",
@@ -231,7 +269,7 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
     let (scene, settings) = frame.scene(None)?;
     check_metric_size(scene.camera.width, scene.camera.height)?;
     let prepared = prepare(&scene, &settings)?;
-    let truth = truth_for(&against, &scene, &settings)?;
+    let (truth, provenance) = truth_for(&against, &scene, &settings)?;
     let vct = frame.render_vct(&prepared)?;
     let m = metrics(&vct, &truth, settings.gamma)?;
     print_metrics(&m);
@@ -245,13 +283,17 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
             "the truth has no standard-error image: differences are not tested against its noise"
         ),
     }
-    // What is known of the truth: how it was rendered now, or only which file it came from.
+    // What is known of the truth: its provenance, and the file it came from.
+    let made = match &provenance {
+        Some(p) => format!("{} spp, {} bounces, seed {}", p.spp, p.bounces, p.seed),
+        None => "provenance unknown".into(),
+    };
     let truth_label = match &against.truth_file {
         Some(path) => format!(
-            "from {}, provenance unknown",
+            "{made}; from {}",
             path.file_name().unwrap_or_default().to_string_lossy()
         ),
-        None => format!("{} spp, {} bounces", truth.spp, against.truth.bounces),
+        None => made,
     };
     let notes = format!(
         "Scene <code>{}</code>, {}³ voxels ({:?}), {}×{}.",
@@ -288,12 +330,12 @@ pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> 
     }
     // The rest of preparation's checks do not depend on the resolution.
     prepare(&scene, &settings)?;
-    let truth = truth_for(&against, &scene, &settings)?;
+    let (truth, provenance) = truth_for(&against, &scene, &settings)?;
     println!("{TABLE_HEADER}");
     conetrace::sweep::sweep(
         &scene,
         &settings,
-        &truth,
+        (&truth, provenance.as_ref()),
         &resolutions,
         &out_dir,
         &|prepared| frame.render_vct(prepared),
