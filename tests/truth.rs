@@ -191,21 +191,8 @@ fn identical_for_any_thread_count() {
 /// `truth`, `compare`, `sweep` and `export` from the command line, on a tiny image.
 #[test]
 fn cli_truth_compare_sweep_export() {
-    let bin = env!("CARGO_BIN_EXE_conetrace");
     let dir = common::scratch_dir("truth-cli");
-    let run = |args: &[&str]| {
-        let out = std::process::Command::new(bin)
-            .args(args)
-            .current_dir(&dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    };
+    let run = |args: &[&str]| common::conetrace_ok(&dir, args);
     let size = ["--width", "32", "--height", "18", "--quiet"];
     run(&[&["truth", "--spp", "4", "--out", "t.exr"][..], &size].concat());
     assert!(dir.join("t.exr").is_file() && dir.join("t.png").is_file());
@@ -271,21 +258,22 @@ fn cli_truth_compare_sweep_export() {
         assert!(svg.contains(label), "the plot has no `{label}`");
     }
     // A mismatched truth size is an error that says so.
-    let bad = std::process::Command::new(bin)
-        .args([
+    let bad = common::conetrace_in(
+        &dir,
+        &[
             "compare", "--truth", "t.exr", "--width", "40", "--height", "18", "--quiet",
-        ])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("32x18"));
     // The truth of another scene (same size) is refused, naming both scene hashes.
-    let other = std::process::Command::new(bin)
-        .args(["compare", "--scene", "glass", "--truth", "t.exr"])
-        .args(size)
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+    let other = common::conetrace_in(
+        &dir,
+        &[
+            &["compare", "--scene", "glass", "--truth", "t.exr"][..],
+            &size,
+        ]
+        .concat(),
+    );
     let stderr = String::from_utf8_lossy(&other.stderr);
     assert!(
         !other.status.success() && stderr.contains("renders another scene"),
@@ -297,8 +285,9 @@ fn cli_truth_compare_sweep_export() {
     image::DynamicImage::from(image::Rgb32FImage::from_raw(32, 18, data).unwrap())
         .save(dir.join("plain.exr"))
         .unwrap();
-    let warned = std::process::Command::new(bin)
-        .args([
+    let warned = common::conetrace_in(
+        &dir,
+        &[
             "compare",
             "--truth",
             "plain.exr",
@@ -306,11 +295,12 @@ fn cli_truth_compare_sweep_export() {
             "16",
             "--out-dir",
             "rep3",
-        ])
-        .args(["--width", "32", "--height", "18"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+            "--width",
+            "32",
+            "--height",
+            "18",
+        ],
+    );
     let stderr = String::from_utf8_lossy(&warned.stderr);
     assert!(
         warned.status.success() && stderr.contains("carries no conetrace provenance"),
@@ -448,14 +438,22 @@ fn interrupt_writes_what_has_converged() {
 #[test]
 fn the_time_limit_stops_the_truth_and_keeps_what_converged() {
     let dir = common::scratch_dir("truth-time-limit");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
-        .args([
-            "truth", "--spp", "1000000", "--width", "24", "--height", "16",
-        ])
-        .args(["--time-limit", "0.3", "--out", "t.exr"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+    let out = common::conetrace_in(
+        &dir,
+        &[
+            "truth",
+            "--spp",
+            "1000000",
+            "--width",
+            "24",
+            "--height",
+            "16",
+            "--time-limit",
+            "0.3",
+            "--out",
+            "t.exr",
+        ],
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
@@ -465,11 +463,7 @@ fn the_time_limit_stops_the_truth_and_keeps_what_converged() {
     let truth = conetrace::truth_file::read_truth(&dir.join("t.exr")).unwrap();
     assert!(mean(&truth).max_element() > 0.01);
     for bad in ["0", "-1", "nan", "inf", "soon"] {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
-            .args(["truth", "--time-limit", bad, "--out", "t.exr"])
-            .current_dir(&dir)
-            .output()
-            .unwrap();
+        let out = common::conetrace_in(&dir, &["truth", "--time-limit", bad, "--out", "t.exr"]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(
             !out.status.success() && stderr.contains("--time-limit"),
@@ -484,33 +478,25 @@ fn the_time_limit_stops_the_truth_and_keeps_what_converged() {
 #[test]
 fn compare_tests_the_differences_against_the_truths_noise() {
     let dir = common::scratch_dir("truth-noise");
-    let bin = env!("CARGO_BIN_EXE_conetrace");
     let run = |args: &[&str]| {
-        let out = std::process::Command::new(bin)
-            .args(args)
-            .args(["--width", "48", "--height", "27", "--quiet"])
-            .current_dir(&dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).into_owned()
+        let size = ["--width", "48", "--height", "27", "--quiet"];
+        common::conetrace_ok(&dir, &[args, &size].concat())
     };
-    let beyond = |spp: &str| {
-        run(&["truth", "--spp", spp, "--bounces", "1", "--out", "t.exr"]);
-        assert!(dir.join("t.stderr.exr").is_file());
-        let out = run(&[
+    let compare = |out_dir: &str| {
+        run(&[
             "compare",
             "--truth",
             "t.exr",
             "--voxels",
             "16",
             "--out-dir",
-            "rep",
-        ]);
+            out_dir,
+        ])
+    };
+    let beyond = |spp: &str| {
+        run(&["truth", "--spp", spp, "--bounces", "1", "--out", "t.exr"]);
+        assert!(dir.join("t.stderr.exr").is_file());
+        let out = compare("rep");
         let line = out
             .lines()
             .find(|l| l.starts_with("beyond 3σ"))
@@ -528,14 +514,6 @@ fn compare_tests_the_differences_against_the_truths_noise() {
     assert!(few < many, "beyond 3σ: {few}% at 4 spp, {many}% at 256 spp");
     // Without the standard-error file the report says so instead of guessing.
     std::fs::remove_file(dir.join("t.stderr.exr")).unwrap();
-    let out = run(&[
-        "compare",
-        "--truth",
-        "t.exr",
-        "--voxels",
-        "16",
-        "--out-dir",
-        "rep2",
-    ]);
+    let out = compare("rep2");
     assert!(out.contains("no standard-error image"), "{out}");
 }
