@@ -25,6 +25,8 @@ pub struct Plan {
     pub gamma_lut_len: usize,
     pub voxel_table: JobTable,
     pub raster_table: JobTable,
+    /// Every buffer's size, by the name it is bound as.
+    pub shape: Shape,
     /// Workgroups of each kind of work; `MipParents` has one entry per mip pass.
     pub voxel_rows: (u32, u32),
     pub voxels_groups: (u32, u32),
@@ -35,7 +37,7 @@ pub struct Plan {
 
 /// The byte size of every buffer a plan needs: frames of the same shape reuse one set of
 /// buffers and bind groups.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Shape {
     pub sizes: Vec<(&'static str, u64)>,
     pub mip_passes: usize,
@@ -44,7 +46,7 @@ pub struct Shape {
 impl Plan {
     /// The buffers by the WGSL name they are bound as (`voxel_job_starts` and
     /// `pixel_job_starts` are both `job_starts` in WGSL), with their sizes.
-    pub fn shape(&self) -> Shape {
+    fn buffer_sizes(&self) -> Shape {
         let bytes = |n: usize, each: usize| (n * each) as u64;
         let voxels = self.voxels * 4;
         Shape {
@@ -134,53 +136,11 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
         prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
         "rasterization",
     )?;
-    let bytes = |n: usize, each: usize| (n * each) as u64;
-    let sizes: [(&str, u64); 10] = [
-        (
-            "voxel triangle buffer",
-            bytes(voxel_triangles.len(), size_of::<GpuVoxelTriangle>()),
-        ),
-        (
-            "raster triangle buffer",
-            bytes(raster_triangles.len(), size_of::<GpuRasterTriangle>()),
-        ),
-        ("voxelization job table", bytes(voxel_table.starts.len(), 4)),
-        (
-            "rasterization job table",
-            bytes(raster_table.starts.len(), 4),
-        ),
-        ("voxel count buffer (one u32 per voxel)", voxels * 4),
-        ("voxel grid buffer (all mip levels)", grid_words * 4),
-        ("G-buffer", pixels * size_of::<GpuPixel>() as u64),
-        ("image buffer", pixels * 4),
-        (
-            "material buffer",
-            bytes(materials.len(), size_of::<GpuMaterial>()),
-        ),
-        ("light buffer", bytes(lights.len(), size_of::<GpuLight>())),
-    ];
-    for (what, bytes) in sizes {
-        for (limit, max) in [
-            (
-                "max_storage_buffer_binding_size",
-                limits.max_storage_buffer_binding_size,
-            ),
-            ("max_buffer_size", limits.max_buffer_size),
-        ] {
-            if bytes > max {
-                return Err(GpuError::BufferTooLarge {
-                    what: what.into(),
-                    bytes,
-                    limit,
-                    max,
-                });
-            }
-        }
-    }
     let mip_parents = (1..p.levels)
         .map(|l| workgroups(limits, ((p.resolution >> l) as u64).pow(3), "mips"))
         .collect::<Result<_, _>>()?;
-    Ok(Plan {
+    let mut plan = Plan {
+        shape: Shape::default(),
         voxel_rows: workgroups(limits, voxel_table.jobs() as u64, "voxelization")?,
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
@@ -198,5 +158,51 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
         gamma_lut_len: prep.gamma_lut.len(),
         voxel_table,
         raster_table,
-    })
+    };
+    plan.shape = plan.buffer_sizes();
+    check_sizes(limits, &plan.shape)?;
+    Ok(plan)
+}
+
+/// What a buffer holds, for the error that says it is too large.
+fn describe(name: &str) -> &str {
+    match name {
+        "voxel_triangles" => "voxel triangle buffer",
+        "raster_triangles" => "raster triangle buffer",
+        "voxel_job_starts" => "voxelization job table",
+        "pixel_job_starts" => "rasterization job table",
+        "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" => {
+            "voxel count buffer (one u32 per voxel)"
+        }
+        "grid" => "voxel grid buffer (all mip levels)",
+        "pixels" => "G-buffer",
+        "depth" | "winner" => "G-buffer depth buffer",
+        "image" => "image buffer",
+        "materials" => "material buffer",
+        "lights" => "light buffer",
+        other => other,
+    }
+}
+
+/// Every buffer of the frame within the adapter's binding and buffer limits.
+fn check_sizes(limits: &wgpu::Limits, shape: &Shape) -> Result<(), GpuError> {
+    for &(name, bytes) in &shape.sizes {
+        for (limit, max) in [
+            (
+                "max_storage_buffer_binding_size",
+                limits.max_storage_buffer_binding_size,
+            ),
+            ("max_buffer_size", limits.max_buffer_size),
+        ] {
+            if bytes > max {
+                return Err(GpuError::BufferTooLarge {
+                    what: describe(name).into(),
+                    bytes,
+                    limit,
+                    max,
+                });
+            }
+        }
+    }
+    Ok(())
 }

@@ -206,13 +206,13 @@ impl GpuRenderer {
         let p = &prep.params;
         let start = Instant::now();
         let plan = plan(&ctx.limits, prep)?;
-        let shape = plan.shape();
+        let shape = &plan.shape;
         let mut counters = FrameCounters::default();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         // A poisoned lock only means an earlier frame panicked; its objects are still valid.
         let mut kept = self.resources.lock().unwrap_or_else(|e| e.into_inner());
-        if kept.as_ref().is_none_or(|r| r.buffers.shape != shape) {
-            let (buffers, uploaded) = allocate(device, queue, &shape);
+        if kept.as_ref().is_none_or(|r| r.buffers.shape != *shape) {
+            let (buffers, uploaded) = allocate(device, queue, shape);
             let bind_groups = bind(device, &self.kits, &buffers)?;
             counters.allocations += (shape.sizes.len() + shape.mip_passes) as u32;
             counters.allocations += bind_groups.iter().map(Vec::len).sum::<usize>() as u32;
