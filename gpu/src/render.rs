@@ -133,13 +133,14 @@ impl GpuRenderer {
             during: "reading the WGSL bindings".into(),
             message,
         };
-        let context = GpuContext::new(shaders::storage_buffers_needed().map_err(wgsl_error)?)?;
+        // Each stage's WGSL is read once: its bindings give the adapter check and the layouts.
+        let all_bindings = shaders::all_bindings().map_err(wgsl_error)?;
+        let context = GpuContext::new(shaders::storage_buffers_in(&all_bindings))?;
         let device = &context.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut kits = Vec::new();
         let mut modules = Vec::new();
-        for stage in Stage::ALL {
-            let bindings = shaders::bindings(stage).map_err(wgsl_error)?;
+        for (stage, bindings) in Stage::ALL.into_iter().zip(all_bindings) {
             let entries: Vec<_> = bindings.iter().map(layout_entry).collect();
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(stage.name()),
@@ -164,11 +165,7 @@ impl GpuRenderer {
         let pipelines = PASSES
             .iter()
             .map(|spec| {
-                let i = Stage::ALL
-                    .iter()
-                    .position(|s| *s == spec.stage)
-                    .unwrap_or(0);
-                let (shader, layout) = &modules[i];
+                let (shader, layout) = &modules[spec.stage.index()];
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(spec.label),
                     layout: Some(layout),
@@ -230,10 +227,7 @@ impl GpuRenderer {
         // Every dispatch in order: (stage, pipeline, label, bind group, workgroups).
         let mut dispatches = Vec::new();
         for (spec, pipeline) in PASSES.iter().zip(&self.pipelines) {
-            let s = Stage::ALL
-                .iter()
-                .position(|s| *s == spec.stage)
-                .unwrap_or(0);
+            let s = spec.stage.index();
             for (copy, groups) in plan.groups(spec.work).into_iter().enumerate() {
                 dispatches.push((
                     spec.stage,

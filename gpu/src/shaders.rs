@@ -146,18 +146,24 @@ pub fn bindings(stage: Stage) -> Result<Vec<Binding>, String> {
     Ok(out)
 }
 
-/// The most storage buffers any stage binds: what the adapter's
+/// Every stage's bindings, in [`Stage::ALL`] order.
+pub fn all_bindings() -> Result<Vec<Vec<Binding>>, String> {
+    Stage::ALL.into_iter().map(bindings).collect()
+}
+
+/// The most storage buffers any of these stages binds: what the adapter's
 /// `max_storage_buffers_per_shader_stage` must allow.
+pub fn storage_buffers_in(stages: &[Vec<Binding>]) -> u32 {
+    stages
+        .iter()
+        .map(|b| b.iter().filter(|b| b.access != Access::Uniform).count() as u32)
+        .max()
+        .unwrap_or(0)
+}
+
+/// The most storage buffers any stage binds.
 pub fn storage_buffers_needed() -> Result<u32, String> {
-    let mut most = 0;
-    for stage in Stage::ALL {
-        let storage = bindings(stage)?
-            .iter()
-            .filter(|b| b.access != Access::Uniform)
-            .count();
-        most = most.max(storage as u32);
-    }
-    Ok(most)
+    Ok(storage_buffers_in(&all_bindings()?))
 }
 
 #[cfg(test)]

@@ -29,6 +29,11 @@ impl Stage {
         Stage::Shade,
     ];
 
+    /// Its place in [`Stage::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// The stage's name: the file stem of its kernels and its label in every table.
     pub fn name(self) -> &'static str {
         match self {
@@ -71,5 +76,18 @@ impl StageTimes {
         let value = f();
         self.stages.push((stage, start.elapsed()));
         value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `index` is the declaration order, which `ALL` must follow.
+    #[test]
+    fn index_is_the_place_in_all() {
+        for (i, stage) in Stage::ALL.into_iter().enumerate() {
+            assert_eq!(stage.index(), i, "{stage}");
+        }
     }
 }
