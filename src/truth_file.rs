@@ -171,11 +171,17 @@ pub fn write_truth(
 /// OpenEXR image (a PNG is display-encoded, not radiance), one larger than the rasterizer's
 /// 2048² or one with a negative, NaN or infinite pixel is an error naming the file.
 pub fn read_truth(path: &Path) -> Result<TruthImage> {
-    let (width, height, pixels) = read_exr(path)?;
+    Ok(read_truth_with_provenance(path)?.0)
+}
+
+/// [`read_truth`] and the provenance attributes of the file, from one read of it; `None` for
+/// a file without them (another renderer's image).
+pub fn read_truth_with_provenance(path: &Path) -> Result<(TruthImage, Option<Provenance>)> {
+    let (width, height, pixels, provenance) = read_exr(path)?;
     // The standard error beside it, when there is one of the same size.
     let beside = std_error_path(path);
     let std_error = if beside.is_file() {
-        let (w, h, e) = read_exr(&beside)?;
+        let (w, h, e, _) = read_exr(&beside)?;
         if (w, h) != (width, height) {
             bail!(
                 "{} is {w}x{h}, but {} is {width}x{height}",
@@ -187,29 +193,19 @@ pub fn read_truth(path: &Path) -> Result<TruthImage> {
     } else {
         None
     };
-    Ok(TruthImage {
+    let truth = TruthImage {
         width,
         height,
         pixels,
         spp: 0,
         std_error,
-    })
+    };
+    Ok((truth, provenance))
 }
 
-/// The provenance attributes of a truth EXR; `None` for a file without them.
-pub fn read_provenance(path: &Path) -> Result<Option<Provenance>> {
-    use conetrace_shared::input::{limits, read_capped};
-    let bytes = read_capped(path, limits::EXR, "an EXR image")?;
-    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false)
-        .with_context(|| format!("reading the attributes of {}", path.display()))?;
-    match meta.headers.first() {
-        Some(header) => Provenance::from_attributes(path, &header.own_attributes.other),
-        None => Ok(None),
-    }
-}
-
-/// A linear RGB EXR's size and pixels, every pixel finite and non-negative.
-fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
+/// A linear RGB EXR's size, pixels (every one finite and non-negative) and provenance.
+#[allow(clippy::type_complexity)]
+fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>, Option<Provenance>)> {
     use conetrace_shared::input::{limits, read_capped};
     use conetrace_shared::scene::MAX_IMAGE_SIDE;
     let bytes = read_capped(path, limits::EXR, "an EXR image")?;
@@ -250,5 +246,12 @@ fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
             pixels[i]
         );
     }
-    Ok((width, height, pixels))
+    // The attributes, from the header of the bytes just decoded.
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false)
+        .with_context(|| format!("reading the attributes of {}", path.display()))?;
+    let provenance = match meta.headers.first() {
+        Some(header) => Provenance::from_attributes(path, &header.own_attributes.other)?,
+        None => None,
+    };
+    Ok((width, height, pixels, provenance))
 }

@@ -15,7 +15,7 @@ use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
-use conetrace::truth_file::{read_provenance, read_truth, scene_hash, write_truth, Provenance};
+use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
 use conetrace::truth_run::path_trace;
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
@@ -63,7 +63,7 @@ fn read_truth_for(
     quiet: bool,
 ) -> Result<(TruthImage, Option<Provenance>)> {
     // The image first: its checks say what is wrong with a file that is not a truth at all.
-    let truth = read_truth(path)?;
+    let (truth, provenance) = read_truth_with_provenance(path)?;
     if (truth.width, truth.height) != (scene.camera.width, scene.camera.height) {
         bail!(
             "{} is {}x{}, but the VCT image is {}x{}: pass the same --width and --height",
@@ -74,13 +74,12 @@ fn read_truth_for(
             scene.camera.height
         );
     }
-    let provenance = read_provenance(path)?;
+    let hash = scene_hash(scene);
     match &provenance {
-        Some(p) if p.scene != scene_hash(scene) => bail!(
-            "{} renders another scene (its conetrace.scene is {}, this scene's is {}): render the truth of this scene, with the same scene options",
+        Some(p) if p.scene != hash => bail!(
+            "{} renders another scene (its conetrace.scene is {}, this scene's is {hash}): render the truth of this scene, with the same scene options",
             path.display(),
             p.scene,
-            scene_hash(scene)
         ),
         None if !quiet => eprintln!(
             "warning: {} carries no conetrace provenance (another renderer's image?): its scene, samples and bounces are unknown",
