@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use conetrace_gpu::{GpuError, GpuRenderer, Readback};
 use conetrace_reference::{render, Frame};
-use conetrace_shared::fixed::channel8;
+use conetrace_shared::fixed::{channel16, channel8};
 use conetrace_shared::frame::{GBuffer, VoxelGrid};
 use conetrace_shared::Prepared;
 
@@ -95,27 +95,30 @@ pub fn compare_slices<T: PartialEq + fmt::Debug>(
     })
 }
 
-/// An RGBA8 value written out by channel.
-fn rgba(v: u32) -> String {
-    format!(
-        "rgba({}, {}, {}, {})",
-        channel8(v, 0),
-        channel8(v, 1),
-        channel8(v, 2),
-        channel8(v, 3)
-    )
+/// An RGBA8 pixel written out by channel.
+fn rgba8(v: u32) -> String {
+    let [r, g, b, a] = [0, 1, 2, 3].map(|c| channel8(v, c));
+    format!("rgba({r}, {g}, {b}, {a})")
 }
 
-fn compare_rgba(
+/// An `RGBA16` voxel written out by channel (`Q12`: 4096 is 1.0).
+fn rgba16(v: u64) -> String {
+    let [r, g, b, a] = [0, 1, 2, 3].map(|c| channel16(v, c));
+    format!("rgba16({r}, {g}, {b}, {a})")
+}
+
+/// [`compare_slices`] with the first differing values written out by `show`.
+fn compare_shown<T: PartialEq + fmt::Debug + Copy>(
     stage: &str,
-    expected: &[u32],
-    actual: &[u32],
+    expected: &[T],
+    actual: &[T],
     locate: impl Fn(usize) -> String,
+    show: fn(T) -> String,
 ) -> Option<Mismatch> {
     compare_slices(stage, expected, actual, locate).map(|mut m| {
         if m.first < expected.len() && m.first < actual.len() {
-            m.expected = rgba(expected[m.first]);
-            m.actual = rgba(actual[m.first]);
+            m.expected = show(expected[m.first]);
+            m.actual = show(actual[m.first]);
         }
         m
     })
@@ -162,7 +165,7 @@ pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
                 i / (side * side)
             )
         };
-        out.extend(compare_rgba(&level_stage(l), a, b, locate));
+        out.extend(compare_shown(&level_stage(l), a, b, locate, rgba16));
     }
     Report(out)
 }
@@ -186,9 +189,13 @@ pub fn compare_gbuffers(expected: &GBuffer, actual: &GBuffer) -> Report {
 pub fn compare_images(expected: &[u32], actual: &[u32], width: u32) -> Report {
     let w = width as usize;
     Report(
-        compare_rgba(IMAGE_STAGE, expected, actual, |i| {
-            format!("pixel ({}, {})", i % w, i / w)
-        })
+        compare_shown(
+            IMAGE_STAGE,
+            expected,
+            actual,
+            |i| format!("pixel ({}, {})", i % w, i / w),
+            rgba8,
+        )
         .into_iter()
         .collect(),
     )

@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{add3, channel8, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
+use conetrace_shared::fixed::{add3, channel16, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
 use conetrace_shared::Prepared;
 
 use conetrace_reference::cone::OPAQUE;
@@ -42,7 +42,7 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
         let i = q.map(|c| (c >> 12) >> level);
         if q.iter().all(|&c| c >= 0 && c < n) && i.iter().all(|&c| c < side) {
             let v = data[voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32)];
-            let s = [0, 1, 2, 3].map(|c| ((channel8(v, c) as i32) << 12) / 255);
+            let s = [0, 1, 2, 3].map(|c| channel16(v, c) as i32);
             let free = ONE - acc[3];
             for c in 0..4 {
                 acc[c] += mul12(free, s[c]);
@@ -64,18 +64,20 @@ pub fn voxel_view(prep: &Prepared, grid: &VoxelGrid, level: u32) -> Vec<u32> {
         .collect()
 }
 
-/// Level 0 of the grid as a `.npy` file: shape `(N, N, N, 4)`, `u8`, C order, so `a[z, y, x]`
-/// is the voxel at `x + N·(y + N·z)`, the grid's own layout.
+/// Level 0 of the grid as a `.npy` file: shape `(N, N, N, 4)`, `u16` (`Q12`: 4096 is 1.0;
+/// premultiplied RGB and alpha), C order, so `a[z, y, x]` is the voxel at `x + N·(y + N·z)`,
+/// the grid's own layout.
 pub fn level0_npy(grid: &VoxelGrid) -> anyhow::Result<Vec<u8>> {
     use npyz::WriterBuilder;
     let n = grid.resolution as u64;
     let mut bytes = Vec::new();
-    let mut writer = npyz::WriteOptions::new()
+    let mut writer = npyz::WriteOptions::<u16>::new()
         .default_dtype()
         .shape(&[n, n, n, 4])
         .writer(&mut bytes)
         .begin_nd()?;
-    writer.extend(grid.levels[0].iter().flat_map(|v| v.to_le_bytes()))?;
+    let channels = |&v: &u64| [0, 1, 2, 3].map(|c| channel16(v, c) as u16);
+    writer.extend(grid.levels[0].iter().flat_map(channels))?;
     writer.finish()?;
     Ok(bytes)
 }

@@ -7,6 +7,7 @@ use std::process::Command;
 
 use common::scratch_dir;
 use conetrace::load_scene;
+use conetrace::shared::fixed::channel16;
 use conetrace::shared::{builtin_scene, prepare, Settings};
 
 const CAMERA: &str =
@@ -371,7 +372,7 @@ fn a_volume_table_is_used() {
     );
 }
 
-/// `voxels --npy` writes level 0 as a `(N, N, N, 4)` u8 array in the grid's own order.
+/// `voxels --npy` writes level 0 as a `(N, N, N, 4)` u16 array in the grid's own order.
 #[test]
 fn voxels_npy_is_the_level_zero_grid() {
     let dir = scratch_dir("npy");
@@ -395,7 +396,7 @@ fn voxels_npy_is_the_level_zero_grid() {
     let bytes = std::fs::read(dir.join("g.npy")).unwrap();
     let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
     assert_eq!(npy.shape(), &[16, 16, 16, 4]);
-    let data: Vec<u8> = npy.into_vec().unwrap();
+    let data: Vec<u16> = npy.into_vec().unwrap();
     let mut scene = builtin_scene("cornell").unwrap();
     scene.camera.width = 640;
     scene.camera.height = 360;
@@ -408,9 +409,9 @@ fn voxels_npy_is_the_level_zero_grid() {
     )
     .unwrap();
     let grid = conetrace::reference::build_grid(&prep, &mut Default::default());
-    let expected: Vec<u8> = grid.levels[0]
+    let expected: Vec<u16> = grid.levels[0]
         .iter()
-        .flat_map(|v| v.to_le_bytes())
+        .flat_map(|&v| [0, 1, 2, 3].map(|c| channel16(v, c) as u16))
         .collect();
     assert_eq!(data, expected);
 }

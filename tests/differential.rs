@@ -159,12 +159,12 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     );
     assert_eq!(first.image, second.image);
     assert_eq!(second.image, render(&prep).image);
-    // Asking for the grid as well makes its staging copy once, then nothing again.
+    // Asking for the grid as well makes its two staging copies once, then nothing again.
     let both = Readback {
         grid: true,
         gbuffer: false,
     };
-    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 1);
+    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 2);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
     // Another shape (another image size) makes its own objects.
     let other = small("cornell", 48, 27, &settings);

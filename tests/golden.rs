@@ -49,7 +49,12 @@ fn hashes(scene: &str, voxelize: VoxelizeMode) -> [u64; 3] {
         );
     [
         fnv(frame.image.iter().copied()),
-        fnv(frame.grid.levels.iter().flatten().copied()),
+        fnv(frame
+            .grid
+            .levels
+            .iter()
+            .flatten()
+            .flat_map(|&v| [v as u32, (v >> 32) as u32])),
         fnv(gbuffer),
     ]
 }
@@ -60,29 +65,29 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xd1a03c58e21e6b14, 0x4db71147521a3c4f, 0x32c559b59a4c6c85],
+            [0xee0f74acb78d77a6, 0xd9c856c293af3f11, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0xfe32505de018963f, 0xb82d92dae5f813a2, 0x32c559b59a4c6c85],
+            [0xefd9e3118031a05f, 0xddb6ac1e3d46569e, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0xa3ebef0a5dd431db, 0xfc0916027c60e5b8, 0x502291034c09ace9],
+            [0x758a1337487d370c, 0xf2036bf7f88de1c1, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x902f889d11b69b53, 0xb333ef9898666b8d, 0x642d0472f18c5817],
+            [0x5924afdfd6a18af4, 0x76692768bd213165, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x59dc50a8081f128d, 0xd3f9741974a71376, 0xab0f03c3c90b27aa],
+            [0xab2b9bdb5c27e3ca, 0x23cac26dd09513b, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

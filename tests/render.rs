@@ -5,7 +5,7 @@ mod common;
 
 use common::small;
 use conetrace::reference::{render, visibility::NO_TRIANGLE, Frame};
-use conetrace::shared::fixed::channel8;
+use conetrace::shared::fixed::{channel16, channel8};
 use conetrace::shared::{Settings, Toggle, BUILTIN_SCENES};
 
 /// Cornell materials, by index in `builtin.rs`.
@@ -133,7 +133,7 @@ fn the_emissive_sphere_glows() {
     );
     let voxels = frame.grid.levels[0]
         .iter()
-        .filter(|&&v| channel8(v, 0) > 200 && channel8(v, 2) < 180)
+        .filter(|&&v| channel16(v, 0) > 3200 && channel16(v, 2) < 2900)
         .count();
     assert!(voxels > 5, "the sphere's emission is not in the voxels");
 }

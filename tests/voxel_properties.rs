@@ -22,7 +22,7 @@ use std::collections::{BTreeSet, VecDeque};
 use conetrace::reference::fragments::voxelize_triangle;
 use conetrace::reference::mips::build_mips;
 use conetrace::reference::voxelize::coverage_pass;
-use conetrace::shared::fixed::channel8;
+use conetrace::shared::fixed::channel16;
 use conetrace::shared::prepare::prepare;
 use conetrace::shared::shapes::{cuboid, sphere};
 use conetrace::shared::snap::{voxel_triangle, SNAP_DILATION};
@@ -356,7 +356,7 @@ proptest! {
     }
 
     #[test]
-    fn mips_average_by_eight(level0 in prop::collection::vec(any::<u32>(), 8 * 8 * 8), empty in 0usize..8) {
+    fn mips_average_by_eight(level0 in prop::collection::vec(any::<u64>(), 8 * 8 * 8), empty in 0usize..8) {
         // A random 8³ level 0, with one empty and one fully opaque 2×2×2 block.
         let mut level0 = level0;
         let block = |i: usize| {
@@ -367,7 +367,7 @@ proptest! {
             level0[v] = 0;
         }
         for v in block(empty + 9) {
-            level0[v] |= 0xff00_0000;
+            level0[v] = (level0[v] & 0x0000_ffff_ffff_ffff) | (4096 << 48);
         }
         let levels = build_mips(level0, 8);
         prop_assert_eq!(levels.len(), 4);
@@ -381,15 +381,15 @@ proptest! {
                         for c in 0..4 {
                             let sum: u32 = (0..8)
                                 .map(|k| levels[l - 1][(2 * x + (k & 1)) + child_side * ((2 * y + ((k >> 1) & 1)) + child_side * (2 * z + (k >> 2)))])
-                                .map(|v| channel8(v, c as u32))
+                                .map(|v| channel16(v, c as u32))
                                 .sum();
-                            let p = channel8(parent, c as u32);
+                            let p = channel16(parent, c as u32);
                             prop_assert!(8 * p <= sum + 4 && sum + 4 < 8 * p + 8, "level {} channel {}: {} from {}", l, c, p, sum);
                             if sum == 0 {
                                 prop_assert_eq!(p, 0);
                             }
-                            if c == 3 && sum == 8 * 255 {
-                                prop_assert_eq!(p, 255);
+                            if c == 3 && sum == 8 * 4096 {
+                                prop_assert_eq!(p, 4096);
                             }
                         }
                     }

@@ -4,13 +4,15 @@ fn texel(level_offset: u32, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
     if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
         return vec4<i32>(0);
     }
-    let v = grid[level_offset + voxel_index(u32(side), u32(x), u32(y), u32(z))];
-    return vec4<i32>(i32(channel8(v, 0u)), i32(channel8(v, 1u)), i32(channel8(v, 2u)), i32(channel8(v, 3u)));
+    let i = level_offset + voxel_index(u32(side), u32(x), u32(y), u32(z));
+    let rg = grid_rg[i];
+    let ba = grid_ba[i];
+    return vec4<i32>(i32(half16(rg, 0u)), i32(half16(rg, 1u)), i32(half16(ba, 0u)), i32(half16(ba, 1u)));
 }
 
-// (a·(256 - f) + b·f) >> shift, with one multiply.
-fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32, shift: u32) -> vec4<i32> {
-    return ((a << vec4<u32>(8u)) + (b - a) * f) >> vec4<u32>(shift);
+// (a·(256 - f) + b·f) >> 8, with one multiply.
+fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32) -> vec4<i32> {
+    return ((a << vec4<u32>(8u)) + (b - a) * f) >> vec4<u32>(8u);
 }
 
 fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
@@ -25,11 +27,11 @@ fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
         let dz = k >> 1u;
         let a = texel(offset, side, i.x, i.y + dy, i.z + dz);
         let b = texel(offset, side, i.x + 1, i.y + dy, i.z + dz);
-        yz[k] = lerp8(a, b, f.x, 0u);
+        yz[k] = lerp8(a, b, f.x);
     }
-    let z0 = lerp8(yz[0], yz[1], f.y, 8u);
-    let z1 = lerp8(yz[2], yz[3], f.y, 8u);
-    return lerp8(z0, z1, f.z, 8u);
+    let z0 = lerp8(yz[0], yz[1], f.y);
+    let z1 = lerp8(yz[2], yz[3], f.y);
+    return lerp8(z0, z1, f.z);
 }
 
 fn sample_grid(level_q8: i32, p: vec3<i32>) -> vec4<i32> {
@@ -43,8 +45,7 @@ fn sample_grid(level_q8: i32, p: vec3<i32>) -> vec4<i32> {
         let s1 = sample_level(u32(l0 + 1), p);
         s = s0 + (((s1 - s0) * f) >> vec4<u32>(8u));
     }
-    // From channel·256 to Q12: ×257/4096, exact at full scale (see cone.rs).
-    return (s + (s >> vec4<u32>(8u)) + vec4<i32>(8)) >> vec4<u32>(4u);
+    return s;
 }
 
 fn in_volume(q: vec3<i32>) -> bool {

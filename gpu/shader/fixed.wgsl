@@ -210,3 +210,13 @@ fn pack_rgba8(r: u32, g: u32, b: u32, a: u32) -> u32 {
 fn channel8(p: u32, c: u32) -> u32 {
     return (p >> (8u * c)) & 0xffu;
 }
+
+// An RGBA16 voxel is two words: red | green << 16 in grid_rg, blue | alpha << 16 in grid_ba.
+
+fn pack16(lo: u32, hi: u32) -> u32 {
+    return lo | (hi << 16u);
+}
+
+fn half16(word: u32, half: u32) -> u32 {
+    return (word >> (16u * half)) & 0xffffu;
+}

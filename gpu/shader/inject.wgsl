@@ -1,6 +1,7 @@
 // Twin of reference/src/inject.rs (`radiance_pass`), the inject stage: the direct light of
 // every voxel fragment, summed with atomic adds per channel (`emit_fragment`), then averaged
-// into the RGBA8 grid (`resolve_voxel`). The entry points are fragments.wgsl's.
+// into the RGBA16 grid, two words per voxel (`resolve_voxel`). The entry points are
+// fragments.wgsl's.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
@@ -11,8 +12,9 @@
 @group(0) @binding(6) var<storage, read_write> sum_r: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> sum_g: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> sum_b: array<atomic<u32>>;
-@group(0) @binding(9) var<storage, read_write> grid: array<u32>;
-@group(0) @binding(10) var<storage, read> job_starts: array<u32>;
+@group(0) @binding(9) var<storage, read_write> grid_rg: array<u32>;
+@group(0) @binding(10) var<storage, read_write> grid_ba: array<u32>;
+@group(0) @binding(11) var<storage, read> job_starts: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);
@@ -61,8 +63,7 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     }
     var out = vec3<u32>(0u);
     for (var c = 0u; c < 3u; c++) {
-        let c8 = u32((clamp(radiance[c], 0, ONE) * 255 + ONE / 2) >> 12u);
-        out[c] = (c8 * m.opacity8 + 127u) / 255u;
+        out[c] = (u32(clamp(radiance[c], 0, VOXEL_MAX)) * m.opacity8 + 127u) / 255u;
     }
     return out;
 }
@@ -81,11 +82,16 @@ fn emit_fragment(tri: u32, v: vec3<i32>) {
     }
 }
 
+fn alpha_q12(opacity8: u32) -> u32 {
+    return (opacity8 * u32(ONE) + 127u) / 255u;
+}
+
 // The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel).
 fn resolve_voxel(i: u32) {
     let count = counts[i];
     let r = resolve_mean(atomicLoad(&sum_r[i]), count);
     let g = resolve_mean(atomicLoad(&sum_g[i]), count);
     let b = resolve_mean(atomicLoad(&sum_b[i]), count);
-    grid[i] = pack_rgba8(r, g, b, opacity[i]);
+    grid_rg[i] = pack16(r, g);
+    grid_ba[i] = pack16(b, alpha_q12(opacity[i]));
 }

@@ -74,7 +74,8 @@ impl Plan {
                 ("sum_r", voxels),
                 ("sum_g", voxels),
                 ("sum_b", voxels),
-                ("grid", self.grid_words * 4),
+                ("grid_rg", self.grid_words * 4),
+                ("grid_ba", self.grid_words * 4),
                 ("depth", self.pixels * 4),
                 ("winner", self.pixels * 4),
                 ("pixels", self.pixels * size_of::<GpuPixel>() as u64),
@@ -174,7 +175,7 @@ fn describe(name: &str) -> &str {
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" => {
             "voxel count buffer (one u32 per voxel)"
         }
-        "grid" => "voxel grid buffer (all mip levels)",
+        "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "pixels" => "G-buffer",
         "depth" | "winner" => "G-buffer depth buffer",
         "image" => "image buffer",
@@ -205,4 +206,41 @@ fn check_sizes(limits: &wgpu::Limits, shape: &Shape) -> Result<(), GpuError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use conetrace_shared::{builtin_scene, prepare, Settings};
+
+    /// llvmpipe's limits: 128 MiB per storage binding.
+    fn llvmpipe() -> wgpu::Limits {
+        wgpu::Limits {
+            max_storage_buffer_binding_size: 128 << 20,
+            max_buffer_size: 2047 << 20,
+            max_compute_workgroups_per_dimension: 65535,
+            ..wgpu::Limits::default()
+        }
+    }
+
+    /// Every buffer of a 256³ frame at 1280×720 fits a 128 MiB binding; 512³ does not, and the
+    /// error names the voxel buffers.
+    #[test]
+    fn a_256_cubed_frame_fits_llvmpipe() {
+        let scene = builtin_scene("cornell").unwrap();
+        let at = |resolution| {
+            let settings = Settings {
+                resolution,
+                ..Settings::default()
+            };
+            plan(&llvmpipe(), &prepare(&scene, &settings).unwrap())
+        };
+        let fits = at(256).unwrap();
+        let largest = fits.shape.sizes.iter().map(|s| s.1).max().unwrap();
+        assert!(largest <= 128 << 20, "{largest} bytes");
+        match at(512) {
+            Err(GpuError::BufferTooLarge { what, .. }) => assert!(what.contains("voxel"), "{what}"),
+            other => panic!("512³ planned: {:?}", other.map(|p| p.shape)),
+        }
+    }
 }

@@ -274,7 +274,7 @@ impl GpuRenderer {
         }
         let mut reads = vec!["image"];
         if readback.grid {
-            reads.push("grid");
+            reads.extend(["grid_rg", "grid_ba"]);
         }
         if readback.gbuffer {
             reads.extend(["depth", "winner", "pixels"]);
@@ -394,11 +394,16 @@ impl GpuRenderer {
         let mut words = words.into_iter();
         let image = words.next().expect("the image was read back");
         let grid = readback.grid.then(|| {
-            let all = words.next().expect("the grid was read back");
+            let rg = words.next().expect("the grid was read back");
+            let ba = words.next().expect("the grid was read back");
             let levels = (0..p.levels as usize)
                 .map(|l| {
                     let from = plan.level_offsets[l] as usize;
-                    all[from..from + ((p.resolution >> l) as usize).pow(3)].to_vec()
+                    let to = from + ((p.resolution >> l) as usize).pow(3);
+                    let halves = rg[from..to].iter().zip(&ba[from..to]);
+                    halves
+                        .map(|(&lo, &hi)| lo as u64 | (hi as u64) << 32)
+                        .collect()
                 })
                 .collect();
             VoxelGrid {

@@ -4,7 +4,7 @@
 //! definitions, so the two sides cannot drift; bindings come from the WGSL, read by naga, so
 //! they are written once.
 
-use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS};
+use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::NO_TRIANGLE;
 use conetrace_shared::settings::Toggle;
 use conetrace_shared::snap::SNAP_DILATION;
@@ -65,6 +65,7 @@ pub fn constants() -> String {
         ("ONE_Q15", ONE_Q15),
         ("OPAQUE", OPAQUE),
         ("SNAP_DILATION", SNAP_DILATION),
+        ("VOXEL_MAX", VOXEL_MAX),
     ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }

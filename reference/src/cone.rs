@@ -3,7 +3,8 @@
 //!
 //! A cone of aperture `a` (diameter per unit distance, `2·tan(half-angle)`) at distance `t`
 //! has diameter `d = max(1 voxel, a·t)` and samples level `log2(d)` (fractional, `Q8`), so one
-//! texel of that level spans the cone. Samples are `Q12` premultiplied RGBA, accumulated front
+//! texel of that level spans the cone. Samples are `Q12` premultiplied RGBA (the voxels'
+//! `RGBA16` channels are `Q12` already; each lerp keeps `Q12`, flooring), accumulated front
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
 //!
@@ -14,7 +15,7 @@
 //! frame ([`ConeSchedule`]). The tests hold the two byte-equal.
 
 use conetrace_shared::fixed::{
-    add3, channel8, log2_q8, mul12, mul_shr, scale_unit, scale_wide, ONE,
+    add3, channel16, log2_q8, mul12, mul_shr, scale_unit, scale_wide, ONE,
 };
 use conetrace_shared::types::FrameParams;
 
@@ -27,10 +28,10 @@ pub use conetrace_shared::fixed::OPAQUE;
 /// Premultiplied RGBA in `Q12`.
 pub type Rgba = [i32; 4];
 
-/// The 8-bit channels of four packed RGBA8 values, in order.
+/// The 16-bit channels of four `RGBA16` voxels, in order.
 #[inline(always)]
-fn unpack(v: [u32; 4]) -> [i32; 16] {
-    std::array::from_fn(|k| ((v[k / 4] >> (8 * (k % 4))) & 0xff) as i32)
+fn unpack(v: [u64; 4]) -> [i32; 16] {
+    std::array::from_fn(|k| ((v[k / 4] >> (16 * (k % 4))) & 0xffff) as i32)
 }
 
 /// How a cone tracer reads the grid: the twin's way or the fast path's.
@@ -38,7 +39,7 @@ pub trait ConeTracing: Sync {
     /// Mip levels of the grid.
     fn levels(&self) -> usize;
     /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units):
-    /// the channel value times 256, in `0..=255·256`.
+    /// premultiplied RGBA in `Q12`.
     fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
@@ -60,7 +61,7 @@ impl TwinGrid<'_> {
         }
         let v = self.grid.levels[level as usize]
             [voxel_index(side as u32, x as u32, y as u32, z as u32)];
-        [0, 1, 2, 3].map(|c| channel8(v, c) as i32)
+        [0, 1, 2, 3].map(|c| channel16(v, c) as i32)
     }
 }
 
@@ -78,11 +79,11 @@ impl ConeTracing for TwinGrid<'_> {
             let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
             let a = self.texel(level, i[0], i[1] + dy, i[2] + dz);
             let b = self.texel(level, i[0] + 1, i[1] + dy, i[2] + dz);
-            lerp8(a, b, f[0], 0)
+            lerp8(a, b, f[0])
         });
-        let z0 = lerp8(yz[0], yz[1], f[1], 8);
-        let z1 = lerp8(yz[2], yz[3], f[1], 8);
-        lerp8(z0, z1, f[2], 8)
+        let z0 = lerp8(yz[0], yz[1], f[1]);
+        let z1 = lerp8(yz[2], yz[3], f[1]);
+        lerp8(z0, z1, f[2])
     }
 
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
@@ -112,7 +113,7 @@ pub struct TracedGrid {
 struct PaddedLevel {
     /// `side + 2`: the distance between rows of the padded copy.
     stride: usize,
-    texels: Vec<u32>,
+    texels: Vec<u64>,
     /// Indexed like the footprint's first texel.
     occupied: Vec<bool>,
 }
@@ -139,9 +140,9 @@ impl TracedGrid {
 }
 
 /// A copy of a level of `side³` texels inside a border of zeros one texel wide.
-fn padded(level: &[u32], side: usize) -> Vec<u32> {
+fn padded(level: &[u64], side: usize) -> Vec<u64> {
     let stride = side + 2;
-    let mut out = vec![0u32; stride.pow(3)];
+    let mut out = vec![0u64; stride.pow(3)];
     out.par_chunks_mut(stride * stride)
         .skip(1)
         .take(side)
@@ -158,7 +159,7 @@ fn padded(level: &[u32], side: usize) -> Vec<u32> {
 /// Whether each footprint of a `side³` array holds a non-zero texel: the OR of the four rows
 /// of each (y, z), then of neighbours along x. Flags on the last row, column or slice (no
 /// footprint starts there) are false.
-fn footprint_flags(level: &[u32], side: usize) -> Vec<bool> {
+fn footprint_flags(level: &[u64], side: usize) -> Vec<bool> {
     let mut flags = vec![false; level.len()];
     flags
         .par_chunks_mut(side * side)
@@ -176,11 +177,11 @@ fn footprint_flags(level: &[u32], side: usize) -> Vec<bool> {
     flags
 }
 
-/// `(a·(256 - f) + b·f) >> shift` lane by lane, written `(256·a + (b - a)·f) >> shift`: the
-/// same integer, with one multiply.
+/// `(a·(256 - f) + b·f) >> 8` lane by lane, written `(256·a + (b - a)·f) >> 8`: the same
+/// integer, with one multiply (below 2^24 for 16-bit lanes).
 #[inline(always)]
-fn lerp8<const N: usize>(a: [i32; N], b: [i32; N], f: i32, shift: u32) -> [i32; N] {
-    std::array::from_fn(|k| ((a[k] << 8) + (b[k] - a[k]) * f) >> shift)
+fn lerp8<const N: usize>(a: [i32; N], b: [i32; N], f: i32) -> [i32; N] {
+    std::array::from_fn(|k| ((a[k] << 8) + (b[k] - a[k]) * f) >> 8)
 }
 
 /// Rows `a` and `b` (four lanes each) of `lanes`, side by side.
@@ -237,19 +238,19 @@ fn sample_padded(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
         return [0; 4];
     }
     let footprint = &padded.texels[base..base + s * s + s + 2];
-    let mut left = [0u32; 4];
-    let mut right = [0u32; 4];
+    let mut left = [0u64; 4];
+    let mut right = [0u64; 4];
     for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
         left[k] = footprint[row];
         right[k] = footprint[row + 1];
     }
-    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0], 0);
-    let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1], 8);
+    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0]);
+    let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1]);
     let [a0, a1, a2, a3, b0, b1, b2, b3] = planes;
-    lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2], 8)
+    lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2])
 }
 
-/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12` (255 → 4096).
+/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12`.
 #[inline(always)]
 pub fn sample_grid<G: ConeTracing>(grid: &G, level_q8: i32, p: [i32; 3]) -> Rgba {
     let last = grid.levels() as i32 - 1;
@@ -263,11 +264,6 @@ pub fn sample_grid<G: ConeTracing>(grid: &G, level_q8: i32, p: [i32; 3]) -> Rgba
         for c in 0..4 {
             s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
         }
-    }
-    // From channel·256 (`255·256` at full) to `Q12`: ×257/4096, which is 4096/(255·256)
-    // exactly at full scale, rounded to nearest.
-    for v in s.iter_mut() {
-        *v = (*v + (*v >> 8) + 8) >> 4;
     }
     s
 }
@@ -368,11 +364,11 @@ mod tests {
     fn the_fast_sampler_is_the_twin() {
         let side = 16u32;
         let mut x = 0x1234_5678u32;
-        let level0: Vec<u32> = (0..side.pow(3))
+        let level0: Vec<u64> = (0..side.pow(3))
             .map(|_| {
-                crate::grid::noise(&mut x);
+                let lo = crate::grid::noise(&mut x) as u64;
                 if x.is_multiple_of(3) {
-                    x
+                    lo | ((crate::grid::noise(&mut x) as u64) << 32)
                 } else {
                     0
                 }
@@ -401,7 +397,7 @@ mod tests {
     #[test]
     fn the_padded_copy_has_every_texel_inside_a_zero_border() {
         let side = 4usize;
-        let level: Vec<u32> = (1..=side.pow(3) as u32).collect();
+        let level: Vec<u64> = (1..=side.pow(3) as u64).collect();
         let copy = padded(&level, side);
         let stride = side + 2;
         for z in 0..stride {
@@ -427,11 +423,11 @@ mod tests {
         let side = 6usize;
         let mut x = 0x2545_f491u32;
         // Sparse texels: most footprints empty, some not.
-        let level: Vec<u32> = (0..side.pow(3))
+        let level: Vec<u64> = (0..side.pow(3))
             .map(|_| {
                 crate::grid::noise(&mut x);
                 if x.is_multiple_of(11) {
-                    x >> 8
+                    (x >> 8) as u64
                 } else {
                     0
                 }

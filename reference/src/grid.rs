@@ -23,7 +23,7 @@ pub fn atomic_values(a: Vec<AtomicU32>) -> Vec<u32> {
 /// The four rows of a `side³` level that a 2×2 block in (y, z) starting at `(y, z)` spans, in
 /// the order `(y, z)`, `(y + 1, z)`, `(y, z + 1)`, `(y + 1, z + 1)`: what a mip parent and a
 /// cone-sample footprint both read.
-pub fn four_rows(level: &[u32], side: usize, y: usize, z: usize) -> [&[u32]; 4] {
+pub fn four_rows<T>(level: &[T], side: usize, y: usize, z: usize) -> [&[T]; 4] {
     [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(dy, dz)| {
         let start = voxel_index(side as u32, 0, (y + dy) as u32, (z + dz) as u32);
         &level[start..start + side]

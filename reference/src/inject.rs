@@ -2,9 +2,12 @@
 //!
 //! 1. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
 //!    each point light at the voxel centre, optionally shadowed through the opacity grid),
-//!    premultiplies it by its opacity, and adds the 8-bit result to its voxel's sums.
+//!    clamps it to the voxel format's range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`),
+//!    premultiplies it by its opacity, and adds the result to its voxel's sums.
 //! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
-//!    the voxel's opacity into the level-0 RGBA8 grid.
+//!    the voxel's opacity (as `Q12`) into the level-0 `RGBA16` grid.
+//!
+//! The sums are `u32`: they hold at least 65537 fragments of full radiance per voxel.
 //!
 //! Sums are integer atomic adds, so the grid is the same for any order of fragments.
 //! Twin: `gpu/shader/inject.wgsl`.
@@ -13,7 +16,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{add3, mul_shr, pack_rgba8, ONE};
+use conetrace_shared::fixed::{add3, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
 use conetrace_shared::Prepared;
 
@@ -56,7 +59,7 @@ pub fn injection_visibility(
     transmittance
 }
 
-/// Direct light leaving one fragment, premultiplied by its opacity, 8 bits per channel.
+/// Direct light leaving one fragment, premultiplied by its opacity, `Q12` in `0..=VOXEL_MAX`.
 pub fn fragment_radiance(
     prep: &Prepared,
     opacity: &[u32],
@@ -87,14 +90,17 @@ pub fn fragment_radiance(
             radiance[c] += mul_shr(lit[c], vis, 12);
         }
     }
-    radiance.map(|r| {
-        let c8 = ((r.clamp(0, ONE) * 255 + ONE / 2) >> 12) as u32;
-        (c8 * m.opacity8 + 127) / 255
-    })
+    // Premultiplied by the 8-bit opacity, rounding to nearest: at most 0xffff·255, a u32.
+    radiance.map(|r| (r.clamp(0, VOXEL_MAX) as u32 * m.opacity8 + 127) / 255)
+}
+
+/// An 8-bit opacity as the voxel's `Q12` alpha, rounding to nearest (255 is exactly 1.0).
+pub fn alpha_q12(opacity8: u32) -> u32 {
+    (opacity8 * ONE as u32 + 127) / 255
 }
 
 /// Radiance and the resolve: the level-0 voxel grid.
-pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u32> {
+pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u64> {
     let p = &prep.params;
     let voxels = (p.resolution as usize).pow(3);
     let sums: [Vec<AtomicU32>; 3] = [
@@ -117,7 +123,7 @@ pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u32> {
         .map(|i| {
             let count = coverage.count[i];
             let [r, g, b] = [0, 1, 2].map(|c| resolve_mean(sums[c][i], count));
-            pack_rgba8(r, g, b, coverage.opacity[i])
+            pack_rgba16([r, g, b, alpha_q12(coverage.opacity[i])])
         })
         .collect()
 }

@@ -51,7 +51,7 @@ pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
 fn grid_by(
     prep: &Prepared,
     timings: &mut StageTimes,
-    mips: fn(Vec<u32>, u32) -> Vec<Vec<u32>>,
+    mips: fn(Vec<u64>, u32) -> Vec<Vec<u64>>,
 ) -> VoxelGrid {
     let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
     let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
@@ -86,7 +86,7 @@ pub fn render_twin(prep: &Prepared) -> Frame {
 
 fn render_by(
     prep: &Prepared,
-    mips: fn(Vec<u32>, u32) -> Vec<Vec<u32>>,
+    mips: fn(Vec<u64>, u32) -> Vec<Vec<u64>>,
     rasterize: fn(&[RasterTriangle], &FrameParams) -> GBuffer,
     shade: fn(&Prepared, &VoxelGrid, &GBuffer) -> Vec<u32>,
 ) -> Frame {

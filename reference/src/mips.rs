@@ -2,32 +2,31 @@
 //! channel (premultiplied colour and alpha alike): `(sum of 8 + 4) >> 3`, rounding halves up.
 //!
 //! [`build_mips_twin`] transcribes `mips.wgsl`: one parent voxel per invocation, channel by
-//! channel. [`build_mips`], the fast path, sums two channels at once in the 16-bit halves of a
-//! `u32` (red and blue, green and alpha) and walks rows two voxels at a time: a sum of eight
-//! 8-bit values is at most 2040, so no carry crosses into the other half, and a test holds the
+//! channel. [`build_mips`], the fast path, sums two channels at once in the 32-bit halves of a
+//! `u64` (red and blue, green and alpha) and walks rows two voxels at a time: a sum of eight
+//! 16-bit values is below 2^19, so no carry crosses into the other half, and a test holds the
 //! two byte-equal.
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{channel8, pack_rgba8};
+use conetrace_shared::fixed::{channel16, pack_rgba16};
 
 use crate::grid::{four_rows, voxel_index};
 
 /// Twin of `mip_voxel` in `mips.wgsl`: one parent voxel from its eight children, channel by
 /// channel.
-pub fn mip_voxel_twin(children: [u32; 8]) -> u32 {
+pub fn mip_voxel_twin(children: [u64; 8]) -> u64 {
     let mut sum = [0u32; 4];
     for v in children {
         for c in 0..4 {
-            sum[c] += channel8(v, c as u32);
+            sum[c] += channel16(v, c as u32);
         }
     }
-    let m = sum.map(|s| (s + 4) >> 3);
-    pack_rgba8(m[0], m[1], m[2], m[3])
+    pack_rgba16(sum.map(|s| (s + 4) >> 3))
 }
 
 /// Twin of `build_mip`, level after level: every parent voxel reads its eight children.
-pub fn build_mips_twin(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
+pub fn build_mips_twin(level0: Vec<u64>, resolution: u32) -> Vec<Vec<u64>> {
     let mut levels = vec![level0];
     let mut side = resolution;
     while side > 1 {
@@ -37,7 +36,7 @@ pub fn build_mips_twin(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
             .into_par_iter()
             .map(|i| {
                 let (x, y, z) = (i % half, (i / half) % half, i / (half * half));
-                let children: [u32; 8] = std::array::from_fn(|k| {
+                let children: [u64; 8] = std::array::from_fn(|k| {
                     let (dx, dy, dz) = ((k & 1) as u32, ((k >> 1) & 1) as u32, (k >> 2) as u32);
                     child[voxel_index(side, 2 * x + dx, 2 * y + dy, 2 * z + dz)]
                 });
@@ -52,27 +51,27 @@ pub fn build_mips_twin(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
 
 /// The fast path's parent voxel from its eight children (any order), two channels per add.
 #[inline(always)]
-pub fn mip_voxel(children: [u32; 8]) -> u32 {
-    const LANES: u32 = 0x00ff_00ff;
-    let mut red_blue = 0u32;
-    let mut green_alpha = 0u32;
+pub fn mip_voxel(children: [u64; 8]) -> u64 {
+    const LANES: u64 = 0x0000_ffff_0000_ffff;
+    let mut red_blue = 0u64;
+    let mut green_alpha = 0u64;
     for v in children {
         red_blue += v & LANES;
-        green_alpha += (v >> 8) & LANES;
+        green_alpha += (v >> 16) & LANES;
     }
-    let round = 0x0004_0004;
-    (((red_blue + round) >> 3) & LANES) | ((((green_alpha + round) >> 3) & LANES) << 8)
+    let round = 0x0000_0004_0000_0004;
+    (((red_blue + round) >> 3) & LANES) | ((((green_alpha + round) >> 3) & LANES) << 16)
 }
 
 /// The fast path: all levels from level 0 (`N³`) down to `1³`. Each parent row is made from
 /// the four child rows below it, walked two voxels at a time.
-pub fn build_mips(level0: Vec<u32>, resolution: u32) -> Vec<Vec<u32>> {
+pub fn build_mips(level0: Vec<u64>, resolution: u32) -> Vec<Vec<u64>> {
     let mut levels = vec![level0];
     let mut side = resolution as usize;
     while side > 1 {
         let child = levels.last().unwrap();
         let half = side / 2;
-        let mut parent = vec![0u32; half * half * half];
+        let mut parent = vec![0u64; half * half * half];
         parent
             .par_chunks_mut(half * half)
             .enumerate()
@@ -101,13 +100,14 @@ mod tests {
     fn the_fast_path_is_the_twin() {
         let mut x = 0x9e37_79b9u32;
         for side in [2u32, 4, 16] {
-            let level0: Vec<u32> = (0..side.pow(3))
+            let level0: Vec<u64> = (0..side.pow(3))
                 .map(|i| {
-                    crate::grid::noise(&mut x);
+                    let lo = crate::grid::noise(&mut x) as u64;
+                    let hi = crate::grid::noise(&mut x) as u64;
                     match i % 5 {
                         0 => 0,
-                        1 => u32::MAX,
-                        _ => x,
+                        1 => u64::MAX,
+                        _ => lo | (hi << 32),
                     }
                 })
                 .collect();

@@ -11,10 +11,11 @@
 //!
 //! | name | meaning | 1.0 is | range used | rounding |
 //! |---|---|---|---|---|
-//! | `Q12` | real values in kernels: colours, radiance, directions, cosines, grid positions | `4096` | `i32`; colours `0..=8.0`, positions up to `±2^19` voxels | products floor (arithmetic shift) |
+//! | `Q12` | real values in kernels: colours, radiance, directions, cosines, grid positions | `4096` | `i32`; colours `0..=16.0`, positions up to `±2^19` voxels | products floor (arithmetic shift) |
 //! | `Q15` | barycentric and perspective weights | `32768` | `0..=1` | floor |
 //! | `Q8` (log) | mip levels and base-2 logarithms | `256` | `0..=9` levels | floor, see [`log2_q8`] |
-//! | `RGBA8` | voxels and pixels: 8 bits per channel, premultiplied colour, alpha = opacity | `255` | `0..=255` | see each resolve step |
+//! | `RGBA16` | voxels: four `Q12` channels of 16 bits, premultiplied colour (HDR: up to [`VOXEL_MAX`], just under 16.0) and alpha = opacity (`0..=4096`) | `4096` | `0..=65535` | see each resolve step |
+//! | `RGBA8` | pixels and the opacity grid: 8 bits per channel | `255` | `0..=255` | see each resolve step |
 //!
 //! Voxelization and rasterization use their own snapped coordinate formats, documented in
 //! `prepare.rs` beside the code that produces them (`VOXEL_COORD_BITS`, `SUBPIXEL_BITS`).
@@ -318,6 +319,26 @@ pub fn channel8(p: u32, c: u32) -> u32 {
     (p >> (8 * c)) & 0xff
 }
 
+/// Largest channel of an `RGBA16` voxel, `Q12`: radiance saturates just under 16.0.
+pub const VOXEL_MAX: i32 = 0xffff;
+
+/// Packs four 16-bit channels (each already in `0..=0xffff`) into one voxel. The low word
+/// holds red and green (the GPU's `grid_rg`), the high word blue and alpha (`grid_ba`): two
+/// 32-bit buffers, each within a storage binding at 256³, where one of 64-bit voxels is not.
+pub fn pack_rgba16(c: [u32; 4]) -> u64 {
+    pack16(c[0], c[1]) as u64 | ((pack16(c[2], c[3]) as u64) << 32)
+}
+
+/// Two 16-bit halves in one word, `lo` in the low half.
+pub fn pack16(lo: u32, hi: u32) -> u32 {
+    lo | (hi << 16)
+}
+
+/// Channel `c` (0 = red … 3 = alpha) of an `RGBA16` voxel.
+pub fn channel16(v: u64, c: u32) -> u32 {
+    ((v >> (16 * c)) & 0xffff) as u32
+}
+
 /// Converts a real value to `Q12`, rounding to nearest. Host side only.
 pub fn to_q12(x: f64) -> i32 {
     (x * ONE as f64)
@@ -502,5 +523,7 @@ mod tests {
     fn rgba8_round_trips() {
         let p = pack_rgba8(1, 2, 3, 255);
         assert_eq!([0, 1, 2, 3].map(|c| channel8(p, c)), [1, 2, 3, 255]);
+        let v = pack_rgba16([1, 0xffff, 3, 4096]);
+        assert_eq!([0, 1, 2, 3].map(|c| channel16(v, c)), [1, 0xffff, 3, 4096]);
     }
 }

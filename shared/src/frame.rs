@@ -1,14 +1,14 @@
 //! The products of a frame that both backends produce and the tests compare byte for byte.
 
 /// The voxel grid: level 0 at `N³` and its box-filtered mip levels down to `1³`, each voxel an
-/// RGBA8 value (premultiplied colour, alpha = opacity) packed into a `u32`, red in the low byte,
-/// stored x-fastest: index `x + N·(y + N·z)`.
+/// `RGBA16` value (premultiplied `Q12` colour with headroom to 16.0, alpha = opacity; see
+/// `fixed::pack_rgba16`), stored x-fastest: index `x + N·(y + N·z)`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct VoxelGrid {
     /// Voxels per side of level 0.
     pub resolution: u32,
     /// `levels[l]` holds `(N >> l)³` voxels.
-    pub levels: Vec<Vec<u32>>,
+    pub levels: Vec<Vec<u64>>,
 }
 
 impl VoxelGrid {
@@ -19,7 +19,7 @@ impl VoxelGrid {
 
     /// Number of voxels with non-zero alpha at `level`.
     pub fn occupied(&self, level: usize) -> usize {
-        self.levels[level].iter().filter(|&&v| v >> 24 != 0).count()
+        self.levels[level].iter().filter(|&&v| v >> 48 != 0).count()
     }
 }
 

@@ -51,8 +51,8 @@ pub enum Command {
         /// Only these levels (default: all).
         #[arg(long, value_delimiter = ',')]
         levels: Vec<u32>,
-        /// Also write level 0 as a NumPy array `a[z, y, x, c]` of RGBA8 (`c`: red, green,
-        /// blue, opacity), and print the volume's world-space minimum corner and size.
+        /// Also write level 0 as a NumPy array `a[z, y, x, c]` of `uint16` `Q12` values (4096 is
+        /// 1.0; `c`: premultiplied red, green, blue, then opacity), and print the volume's world-space minimum corner and size.
         #[arg(long)]
         npy: Option<PathBuf>,
     },

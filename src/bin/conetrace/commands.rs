@@ -166,7 +166,7 @@ pub fn voxels(
         write_atomic(path, &level0_npy(&grid)?)?;
         let v = &prepared.volume;
         println!(
-            "wrote {}: {n}³ voxels, a[z, y, x, c] RGBA8; volume min corner {:?}, size {} (voxel {})",
+            "wrote {}: {n}³ voxels, a[z, y, x, c] uint16 Q12 (4096 = 1.0); volume min corner {:?}, size {} (voxel {})",
             path.display(),
             v.min_corner().to_array(),
             v.size,
