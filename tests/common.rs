@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use conetrace::reference::{render, Frame};
-use conetrace::shared::{builtin_scene, prepare, Prepared, Settings};
+use conetrace::shared::{builtin_scene, prepare, LightFalloff, Prepared, Settings, Toggle};
 
 /// A built-in scene prepared at a small size, with `settings`.
 pub fn small(name: &str, width: u32, height: u32, settings: &Settings) -> Prepared {
@@ -10,6 +10,27 @@ pub fn small(name: &str, width: u32, height: u32, settings: &Settings) -> Prepar
     scene.camera.width = width;
     scene.camera.height = height;
     prepare(&scene, settings).unwrap()
+}
+
+/// Every setting that switches a different path through the kernels, away from `base`: each
+/// lighting term off, and each non-default mode; named for the test's messages.
+pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
+    let mut out: Vec<(String, Settings)> = Toggle::ALL
+        .iter()
+        .map(|t| {
+            let mut s = base.clone();
+            *t.field(&mut s) = false;
+            (format!("without {}", t.name()), s)
+        })
+        .collect();
+    out.push((
+        "light_falloff = report".into(),
+        Settings {
+            light_falloff: LightFalloff::Report,
+            ..base.clone()
+        },
+    ));
+    out
 }
 
 /// Renders in a fresh rayon pool of `threads` workers.

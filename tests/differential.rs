@@ -9,10 +9,10 @@ mod common;
 
 use std::sync::OnceLock;
 
-use common::small;
+use common::{setting_variants, small};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::render;
-use conetrace::shared::{Prepared, Settings, Toggle, VoxelizeMode, BUILTIN_SCENES};
+use conetrace::shared::{Prepared, Settings, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::verify::{
     compare_gbuffers, compare_grids, compare_images, difference_image, verify, verify_frame,
     Report, Verification,
@@ -97,18 +97,15 @@ fn gpu_second_image_size_matches() {
 }
 
 #[test]
-fn gpu_every_toggle_matches() {
+fn gpu_every_toggle_and_mode_matches() {
     let base = Settings {
         resolution: 32,
         ..Settings::default()
     };
-    for toggle in Toggle::ALL {
-        let mut settings = base.clone();
-        *toggle.field(&mut settings) = false;
-        assert_identical(
-            &format!("glass-without-{}", toggle.name()),
-            &small("glass", 48, 32, &settings),
-        );
+    for (name, settings) in setting_variants(&base) {
+        for scene in ["glass", "glossy"] {
+            assert_identical(&format!("{scene} {name}"), &small(scene, 48, 32, &settings));
+        }
     }
 }
 

@@ -65,24 +65,24 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xee0f74acb78d77a6, 0xd9c856c293af3f11, 0x32c559b59a4c6c85],
+            [0xefedd84f660a0e50, 0x5871a10b384ead68, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0xefd9e3118031a05f, 0xddb6ac1e3d46569e, 0x32c559b59a4c6c85],
+            [0x94321c523a4b096c, 0x50ce49b8f370a25f, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0x758a1337487d370c, 0xf2036bf7f88de1c1, 0x502291034c09ace9],
+            [0x2d3a6fe55077a883, 0x3e7079e3c2226e45, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x5924afdfd6a18af4, 0x76692768bd213165, 0x642d0472f18c5817],
+            [0x74c0fa531aa32947, 0x8f23dd6df197965b, 0x642d0472f18c5817],
         ),
         (
             "emissive",

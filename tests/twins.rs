@@ -5,9 +5,9 @@
 
 mod common;
 
-use common::small;
+use common::{setting_variants, small};
 use conetrace::reference::{render, render_twin};
-use conetrace::shared::{Settings, Toggle, VoxelizeMode, BUILTIN_SCENES};
+use conetrace::shared::{Settings, VoxelizeMode, BUILTIN_SCENES};
 use conetrace::verify::compare_frames;
 
 fn assert_twin(name: &str, settings: &Settings) {
@@ -38,13 +38,12 @@ fn the_fast_path_is_the_twin_for_every_scene() {
 }
 
 #[test]
-fn the_fast_path_is_the_twin_with_each_term_off() {
-    for toggle in Toggle::ALL {
-        let mut settings = Settings {
-            resolution: 32,
-            ..Settings::default()
-        };
-        *toggle.field(&mut settings) = false;
+fn the_fast_path_is_the_twin_with_each_term_off_and_each_mode() {
+    let base = Settings {
+        resolution: 32,
+        ..Settings::default()
+    };
+    for (_, settings) in setting_variants(&base) {
         assert_twin("glass", &settings);
     }
 }

@@ -49,7 +49,7 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     for (var i = 0u; i < params.light_count; i++) {
         let light = lights[i];
         let ray = light_ray(light, center);
-        let lit = reflected_light(light, ray, m, n, n, ONE, params.attenuation_k);
+        let lit = reflected(incoming(light, ray), voxel_reflectance(m, n, ray.dir));
         if (all(lit == vec3<i32>(0))) {
             continue;
         }

@@ -121,7 +121,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
         for (var i = 0u; i < params.light_count; i++) {
             let light = lights[i];
             let ray = light_ray(light, pos);
-            let lit = reflected_light(light, ray, m, n, to_eye, opaque, params.attenuation_k);
+            let lit = reflected(incoming(light, ray), reflectance(m, n, ray.dir, to_eye, opaque));
             if (!any_positive(lit)) {
                 continue;
             }

@@ -50,6 +50,7 @@ struct RasterTriangle {
 struct KernelMaterial {
     diffuse: vec3<i32>,
     specular: vec3<i32>,
+    specular_norm: i32,
     emission: vec3<i32>,
     refraction_tint: vec3<i32>,
     transparency: i32,

@@ -146,7 +146,9 @@ impl From<&RasterTriangle> for GpuRasterTriangle {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuMaterial {
     pub diffuse: Vec3Padded,
-    pub specular: Vec3Padded,
+    /// `specular_norm` fills the 4 bytes after the `vec3`.
+    pub specular: [i32; 3],
+    pub specular_norm: i32,
     pub emission: Vec3Padded,
     /// `transparency` fills the 4 bytes after the `vec3`.
     pub refraction_tint: [i32; 3],
@@ -161,7 +163,8 @@ impl From<&KernelMaterial> for GpuMaterial {
     fn from(m: &KernelMaterial) -> Self {
         GpuMaterial {
             diffuse: padded(m.diffuse),
-            specular: padded(m.specular),
+            specular: m.specular,
+            specular_norm: m.specular_norm,
             emission: padded(m.emission),
             refraction_tint: m.refraction_tint,
             transparency: m.transparency,
@@ -295,6 +298,7 @@ mod tests {
                 GpuMaterial {
                     diffuse,
                     specular,
+                    specular_norm,
                     emission,
                     refraction_tint,
                     transparency,

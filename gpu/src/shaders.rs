@@ -8,7 +8,7 @@ use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::NO_TRIANGLE;
 use conetrace_shared::settings::Toggle;
 use conetrace_shared::snap::SNAP_DILATION;
-use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, SUBPIXEL_BITS};
+use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, MAX_INCOMING, SUBPIXEL_BITS};
 use conetrace_shared::Stage;
 
 /// Invocations per workgroup of every kernel.
@@ -60,12 +60,14 @@ pub fn constants() -> String {
         u32c(&toggle.wgsl_flag(), toggle.flag());
     }
     u32c("FLAG_CONSERVATIVE", flags::CONSERVATIVE);
+    u32c("FLAG_INVERSE_SQUARE", flags::INVERSE_SQUARE);
     for (name, v) in [
         ("ONE", ONE),
         ("ONE_Q15", ONE_Q15),
         ("OPAQUE", OPAQUE),
         ("SNAP_DILATION", SNAP_DILATION),
         ("VOXEL_MAX", VOXEL_MAX),
+        ("MAX_INCOMING", MAX_INCOMING),
     ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }

@@ -1,7 +1,8 @@
 //! The inject stage: direct light into the voxels, after the voxelize stage's coverage.
 //!
 //! 1. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
-//!    each point light at the voxel centre, optionally shadowed through the opacity grid),
+//!    each point light at the voxel centre as the same radiance in every direction, see
+//!    [`voxel_reflectance`], optionally shadowed through the opacity grid),
 //!    clamps it to the voxel format's range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`),
 //!    premultiplies it by its opacity, and adds the result to its voxel's sums.
 //! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
@@ -22,7 +23,7 @@ use conetrace_shared::Prepared;
 
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index};
-use crate::light::{light_ray, reflected_light};
+use crate::light::{incoming, light_ray, reflected, voxel_reflectance};
 use crate::voxelize::Coverage;
 
 /// Transmittance (`Q12`) from just off the voxel along its normal to the light, marching the
@@ -77,7 +78,10 @@ pub fn fragment_radiance(
     let mut radiance = m.emission;
     for light in &prep.lights {
         let ray = light_ray(light, center);
-        let lit = reflected_light(light, &ray, m, n, n, ONE, p.attenuation_k);
+        let lit = reflected(
+            incoming(light, &ray, p),
+            voxel_reflectance(m, n, ray.dir, p),
+        );
         if lit == [0, 0, 0] {
             continue;
         }

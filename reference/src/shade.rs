@@ -18,7 +18,7 @@ use conetrace_shared::Prepared;
 
 use crate::cone::{trace_cone, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};
 use crate::grid::VoxelGrid;
-use crate::light::{light_ray, reflected_light};
+use crate::light::{incoming, light_ray, reflectance, reflected};
 use crate::visibility::{GBuffer, NO_TRIANGLE};
 
 /// `v` mirrored about the unit normal `n`: `v - 2(n·v)n`.
@@ -199,7 +199,8 @@ pub fn shade_pixel<G: ConeTracing>(
     if p.has(flags::DIRECT) {
         for light in &prep.lights {
             let ray = light_ray(light, pos);
-            let lit = reflected_light(light, &ray, m, n, to_eye, opaque, p.attenuation_k);
+            let toward_eye = reflectance(m, n, ray.dir, to_eye, opaque, p);
+            let lit = reflected(incoming(light, &ray, p), toward_eye);
             if !any_positive(lit) {
                 continue;
             }

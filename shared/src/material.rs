@@ -3,7 +3,7 @@
 
 use crate::fixed::to_q12;
 use crate::scene::Material;
-use crate::settings::Settings;
+use crate::settings::{LightFalloff, Settings};
 use crate::types::KernelMaterial;
 
 /// Blinn-Phong exponent for a specular diffusion `s`: the inverse of the Beckmann-roughness
@@ -30,6 +30,10 @@ pub fn kernel_material(m: &Material, settings: &Settings) -> KernelMaterial {
     KernelMaterial {
         diffuse: q12_color(m.diffuse_color, m.diffuse_reflectivity),
         specular: q12_color(m.specular_color, m.specular_reflectivity),
+        specular_norm: match settings.light_falloff {
+            LightFalloff::InverseSquare => to_q12((specular_exponent(s) as f64 + 8.0) / 8.0),
+            LightFalloff::Report => to_q12(1.0),
+        },
         emission: q12_color(m.emissive_color, m.emissivity),
         refraction_tint: q12_color(m.specular_color, 1.0),
         transparency: to_q12(m.transparency as f64),

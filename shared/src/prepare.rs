@@ -7,14 +7,14 @@ use glam::Vec3;
 use crate::camera::CameraFrame;
 use crate::cones::diffuse_cones;
 use crate::error::SceneError;
-use crate::fixed::to_q12;
+use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
 use crate::material::{aperture, kernel_material, q12_color};
-use crate::scene::{Scene, Volume};
-use crate::settings::{Settings, Toggle, VoxelizeMode};
+use crate::scene::{PointLight, Scene, Volume};
+use crate::settings::{LightFalloff, Settings, Toggle, VoxelizeMode};
 use crate::snap::{grid_q12, push_voxel_triangles, voxel_coord_bits};
 use crate::types::{
-    flags, FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
+    flags, FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle, MAX_LIGHT_COLOR,
 };
 
 /// What preparation did to the input, for the user.
@@ -137,6 +137,10 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             | flag(
                 settings.voxelize == VoxelizeMode::Conservative,
                 flags::CONSERVATIVE,
+            )
+            | flag(
+                settings.light_falloff == LightFalloff::InverseSquare,
+                flags::INVERSE_SQUARE,
             ),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),
@@ -149,11 +153,9 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
     let lights = scene
         .lights
         .iter()
-        .map(|l| KernelLight {
-            position: grid_q12(&volume, Vec3::from(l.position)),
-            color: q12_color(l.color, l.intensity),
-        })
-        .collect();
+        .enumerate()
+        .map(|(i, l)| kernel_light(i, l, &volume, settings.light_falloff))
+        .collect::<Result<_, _>>()?;
     Ok(Prepared {
         params,
         volume,
@@ -167,6 +169,38 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         lights,
         gamma_lut: gamma_lut(settings.gamma),
         stats,
+    })
+}
+
+/// A point light in grid units. Inverse-square light is scaled to one voxel of distance with
+/// the Lambertian `1/π` folded in, so that kernels compute `color / d²` with `d` in voxels.
+fn kernel_light(
+    index: usize,
+    l: &PointLight,
+    volume: &Volume,
+    falloff: LightFalloff,
+) -> Result<KernelLight, SceneError> {
+    let scale = match falloff {
+        LightFalloff::InverseSquare => {
+            let voxel = volume.voxel_size() as f64;
+            1.0 / (std::f64::consts::PI * voxel * voxel)
+        }
+        LightFalloff::Report => 1.0,
+    };
+    let color = l.color.map(|c| c as f64 * l.intensity as f64 * scale);
+    let brightest = color.iter().cloned().fold(0.0, f64::max);
+    if brightest * ONE as f64 > MAX_LIGHT_COLOR as f64 {
+        return Err(SceneError::Invalid(format!(
+            "lights[{index}]: `color × intensity / (π·voxel²)` is {brightest:.0} at {}³ voxels of \
+             {} world units, above the fixed-point limit {}; lower `intensity` or the resolution",
+            volume.resolution,
+            volume.voxel_size(),
+            MAX_LIGHT_COLOR / ONE
+        )));
+    }
+    Ok(KernelLight {
+        position: grid_q12(volume, Vec3::from(l.position)),
+        color: color.map(to_q12),
     })
 }
 
@@ -199,5 +233,29 @@ mod tests {
         assert!(!p.raster_triangles.is_empty());
         assert_eq!(p.gamma_lut[0], 0);
         assert_eq!(p.gamma_lut[GAMMA_LUT_SIZE - 1], 255);
+    }
+
+    /// A light too bright for the fixed-point range at this voxel size is an error naming it,
+    /// not a wrapped integer; the same light with the report's falloff is fine.
+    #[test]
+    fn a_light_beyond_the_range_is_named() {
+        let mut scene = builtin_scene("cornell").unwrap();
+        scene.lights[0].intensity = 64.0;
+        let settings = Settings {
+            resolution: 512,
+            ..Settings::default()
+        };
+        let err = prepare(&scene, &settings).unwrap_err().to_string();
+        assert!(
+            err.contains("lights[0]") && err.contains("intensity"),
+            "{err}"
+        );
+        let report = Settings {
+            light_falloff: LightFalloff::Report,
+            ..settings.clone()
+        };
+        assert!(prepare(&scene, &report).is_ok());
+        scene.lights[0].intensity = 1.6;
+        assert!(prepare(&scene, &settings).is_ok());
     }
 }

@@ -150,8 +150,8 @@ impl Mesh {
     }
 }
 
-/// An isotropic point light. Radiance arriving at distance `d` is
-/// `color × intensity / (1 + (k·d)²)` (the report's attenuation, `k` in `Settings`).
+/// An isotropic point light of radiant intensity `color × intensity`: irradiance at distance
+/// `d` is `I·cos/d²` (or, with `light_falloff = "report"`, the report's `I / (1 + (k·d)²)`).
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointLight {

@@ -32,6 +32,40 @@ impl std::str::FromStr for VoxelizeMode {
     }
 }
 
+/// How the light of a point light falls off with distance, and how surfaces reflect it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LightFalloff {
+    /// The path tracer's physical model: radiant intensity `color × intensity`, irradiance
+    /// `I·cos/d²` (`d` in world units), Lambertian `kd/π` and energy-normalized Blinn-Phong
+    /// `ks·(e+8)/(8π)·(n·h)^e`; voxels hold the reflected light as seen from every direction
+    /// (the glossy lobe's energy spread as if diffuse).
+    #[default]
+    InverseSquare,
+    /// The report's: `color × intensity / (1 + (k·d)²)` with `k = attenuation_k`, reflected
+    /// as `kd·cos + ks·(n·h)^e` without normalization.
+    Report,
+}
+
+impl LightFalloff {
+    pub fn name(self) -> &'static str {
+        match self {
+            LightFalloff::InverseSquare => "inverse-square",
+            LightFalloff::Report => "report",
+        }
+    }
+}
+
+impl std::str::FromStr for LightFalloff {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        [LightFalloff::InverseSquare, LightFalloff::Report]
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| format!("unknown light falloff `{s}` (inverse-square, report)"))
+    }
+}
+
 /// A lighting term that can be switched off: one table for the settings field, the kernels'
 /// flag bit (`FrameParams::flags`), the WGSL constant and the command line's `--disable`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,7 +145,11 @@ pub struct Settings {
     /// Margin around the scene bounds when the volume is fitted, as a fraction of its size.
     pub volume_margin: f32,
 
-    /// `k` of the attenuation `1 / (1 + (k·d)²)`, `d` in world units.
+    /// How point lights fall off with distance: `inverse-square` (the path tracer's) or
+    /// `report`.
+    pub light_falloff: LightFalloff,
+    /// `k` of the report's attenuation `1 / (1 + (k·d)²)`, `d` in world units (only with
+    /// `light_falloff = "report"`).
     pub attenuation_k: f32,
     /// Test each point light's visibility through the opacity grid when injecting, so that
     /// voxels behind walls receive no direct light (the report injects unshadowed light).
@@ -162,6 +200,7 @@ impl Default for Settings {
             resolution: 64,
             voxelize: VoxelizeMode::Surface,
             volume_margin: 0.03,
+            light_falloff: LightFalloff::InverseSquare,
             attenuation_k: 1.1,
             shadowed_injection: true,
             direct: true,

@@ -41,6 +41,8 @@ pub mod flags {
     pub const SHADOWED_INJECTION: u32 = Toggle::ShadowedInjection.flag();
     /// `voxelize = "conservative"`.
     pub const CONSERVATIVE: u32 = 1 << Toggle::ALL.len();
+    /// `light_falloff = "inverse-square"` (else the report's).
+    pub const INVERSE_SQUARE: u32 = CONSERVATIVE << 1;
 }
 
 /// Per-frame constants of every kernel.
@@ -61,8 +63,8 @@ pub struct FrameParams {
     /// Right and up vectors scaled by the tangent of the half field of view, `Q12`.
     pub right: [i32; 3],
     pub up: [i32; 3],
-    /// Attenuation factor `k` per voxel of distance, `Q20` (a voxel is small, so `k` needs
-    /// the finer format), at most 2047.
+    /// The report's attenuation factor `k` per voxel of distance, `Q20` (a voxel is small, so
+    /// `k` needs the finer format), at most 2047.
     pub attenuation_k: i32,
     pub ambient: i32,
     pub indirect_diffuse_strength: i32,
@@ -131,6 +133,9 @@ pub struct KernelMaterial {
     pub diffuse: [i32; 3],
     /// `specular_color × specular_reflectivity`.
     pub specular: [i32; 3],
+    /// The point lights' Blinn-Phong lobe scale, `Q12`: `(e + 8)/8` with inverse-square
+    /// falloff (energy-normalized with the `1/π` folded into the light), 1.0 with the report's.
+    pub specular_norm: i32,
     /// `emissivity × emissive_color`.
     pub emission: [i32; 3],
     /// `specular_color`: tints the refraction cone.
@@ -146,11 +151,22 @@ pub struct KernelMaterial {
     pub specular_aperture: i32,
 }
 
+/// The most light a surface receives from one point light, `Q12` (256.0): far above anything
+/// a pixel (clamped to 1.0) or a voxel (to 16.0) shows, and small enough that reflecting it
+/// stays an `i32`.
+pub const MAX_INCOMING: i32 = 1 << 20;
+
+/// The brightest [`KernelLight::color`], `Q12` (256K): with lights taken as at least one voxel
+/// away, `color / d²` stays an `i32`.
+pub const MAX_LIGHT_COLOR: i32 = 1 << 30;
+
 /// A point light as the kernels read it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KernelLight {
     /// Grid position, `Q12`.
     pub position: [i32; 3],
-    /// `color × intensity`, `Q12`.
+    /// `Q12`. With inverse-square falloff, `color × intensity / (π·voxel²)`: the radiance a
+    /// white Lambertian surface facing the light reflects one voxel away from it (so distances
+    /// stay in voxels); with the report's, `color × intensity`.
     pub color: [i32; 3],
 }
