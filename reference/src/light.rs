@@ -132,7 +132,7 @@ mod tests {
         }
     }
 
-    /// Within 2^-13 of `c / d²` plus one unit of flooring, from one voxel to beyond any volume
+    /// Within 2^-13 of `c / d²` plus one unit of rounding, from one voxel to beyond any volume
     /// (lights may sit outside it), and `d` below one voxel counts as one.
     #[test]
     fn inverse_square_matches_formula() {
@@ -144,8 +144,7 @@ mod tests {
             {
                 let exact = c as f64 / (d as f64 / 4096.0).powi(2);
                 let got = inverse_square(c, d) as f64;
-                assert!(got <= exact + 1e-9, "c {c} d {d}: {got} > {exact}");
-                let err = exact - got;
+                let err = (exact - got).abs();
                 assert!(err <= exact / 8192.0 + 1.0, "c {c} d {d}: {got} vs {exact}");
                 worst = worst.max(err / exact.max(1.0));
             }
