@@ -13,6 +13,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Cr
 use conetrace::bench::{row_name, row_time, rows, with_triangles};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::{inject, mips, render, shade, visibility, voxelize};
+use conetrace::shared::types::flags;
 use conetrace::shared::Stage;
 use conetrace::shared::{builtin_scene, prepare, Prepared, Settings};
 
@@ -76,9 +77,11 @@ fn cpu_stages(c: &mut Criterion) {
         let id = label(r, size, t);
         let coverage = voxelize::coverage_pass(&prep);
         let level0 = inject::radiance_pass(&prep, &coverage);
-        let levels = mips::build_mips(level0.clone(), r);
+        let anisotropic = prep.params.has(flags::ANISOTROPIC);
+        let levels = mips::build_mips(level0.clone(), r, anisotropic);
         let grid = conetrace::shared::frame::VoxelGrid {
             resolution: r,
+            anisotropic,
             levels,
         };
         let gbuffer = visibility::rasterize(&prep.raster_triangles, &prep.params);
@@ -89,7 +92,7 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| inject::radiance_pass(&prep, &coverage))
         });
         group.bench_function(BenchmarkId::new(Stage::Mips.name(), &id), |b| {
-            b.iter(|| mips::build_mips(level0.clone(), r))
+            b.iter(|| mips::build_mips(level0.clone(), r, anisotropic))
         });
         group.bench_function(BenchmarkId::new(Stage::Visibility.name(), &id), |b| {
             b.iter(|| visibility::rasterize(&prep.raster_triangles, &prep.params))

@@ -157,13 +157,23 @@ pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
     }
     for (l, (a, b)) in expected.levels.iter().zip(&actual.levels).enumerate() {
         let side = expected.side(l) as usize;
+        let faces = expected.faces(l);
         let locate = |i: usize| {
-            format!(
+            let v = i / faces;
+            let at = format!(
                 "voxel ({}, {}, {})",
-                i % side,
-                (i / side) % side,
-                i / (side * side)
-            )
+                v % side,
+                (v / side) % side,
+                v / (side * side)
+            );
+            if faces == 1 {
+                at
+            } else {
+                format!(
+                    "{at} face {}",
+                    ["+x", "-x", "+y", "-y", "+z", "-z"][i % faces]
+                )
+            }
         };
         out.extend(compare_shown(&level_stage(l), a, b, locate, rgba16));
     }

@@ -1,14 +1,15 @@
 //! Pictures of the voxel grid (`conetrace voxels`), a debugging view in the same integer
 //! arithmetic as the kernels: for one mip level, a ray from the camera through every pixel
 //! marches the level in quarter-texel steps with nearest lookups, accumulating front to back,
-//! so each voxel shows as a cube of its stored colour (like the report's figures 4 and 5).
+//! so each voxel shows as a cube of its stored colour (like the report's figures 4 and 5); an
+//! anisotropic level shows the blend of directional values that a cone along the ray reads.
 
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{add3, channel16, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
 use conetrace_shared::Prepared;
 
-use conetrace_reference::cone::OPAQUE;
+use conetrace_reference::cone::{blend_faces, facing, OPAQUE};
 use conetrace_reference::grid::{voxel_index, VoxelGrid};
 use conetrace_reference::shade::encode_pixel;
 
@@ -29,6 +30,8 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
     let dir = camera_ray(prep, x, y);
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
+    let faces = grid.faces(level as usize);
+    let facing = facing(dir);
     let n = (p.resolution as i32) << 12;
     // From the eye to past the far side of the volume.
     let center = [n / 2, n / 2, n / 2];
@@ -41,8 +44,13 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
         let q = add3(p.eye, scale_wide(dir, t));
         let i = q.map(|c| (c >> 12) >> level);
         if q.iter().all(|&c| c >= 0 && c < n) && i.iter().all(|&c| c < side) {
-            let v = data[voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32)];
-            let s = [0, 1, 2, 3].map(|c| channel16(v, c) as i32);
+            let voxel = voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32);
+            let values = &data[voxel * faces..(voxel + 1) * faces];
+            let s = if faces == 1 {
+                [0, 1, 2, 3].map(|c| channel16(values[0], c) as i32)
+            } else {
+                blend_faces(values, &facing)
+            };
             let free = ONE - acc[3];
             for c in 0..4 {
                 acc[c] += mul12(free, s[c]);

@@ -12,9 +12,14 @@ pub fn small(name: &str, width: u32, height: u32, settings: &Settings) -> Prepar
     prepare(&scene, settings).unwrap()
 }
 
-/// Every setting that switches a different path through the kernels, away from `base`: each
-/// lighting term off, and each non-default mode; named for the test's messages.
+/// Every setting that switches a different path through the kernels, away from `base` (given
+/// an ambient term, so that ambient occlusion runs): each lighting term off, and each
+/// non-default mode; named for the test's messages.
 pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
+    let base = &Settings {
+        ambient: base.ambient.max(0.02),
+        ..base.clone()
+    };
     let mut out: Vec<(String, Settings)> = Toggle::ALL
         .iter()
         .map(|t| {
@@ -23,6 +28,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
             (format!("without {}", t.name()), s)
         })
         .collect();
+    out.push((
+        "anisotropic = false".into(),
+        Settings {
+            anisotropic: false,
+            ..base.clone()
+        },
+    ));
     out.push((
         "light_falloff = report".into(),
         Settings {

@@ -65,29 +65,29 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xefedd84f660a0e50, 0x5871a10b384ead68, 0x32c559b59a4c6c85],
+            [0x5fd11c2911dde094, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x94321c523a4b096c, 0x50ce49b8f370a25f, 0x32c559b59a4c6c85],
+            [0xad4011488010128e, 0x2ffba95240342093, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0x2d3a6fe55077a883, 0x3e7079e3c2226e45, 0x502291034c09ace9],
+            [0xff1c426371a2d761, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x74c0fa531aa32947, 0x8f23dd6df197965b, 0x642d0472f18c5817],
+            [0xc46bfb0a27f4969a, 0x1073e82d6be948a, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0xab2b9bdb5c27e3ca, 0x23cac26dd09513b, 0xab0f03c3c90b27aa],
+            [0x40c83e5559873a7d, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

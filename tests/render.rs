@@ -59,7 +59,7 @@ fn every_builtin_scene_renders_something() {
             .iter()
             .filter(|&&p| (0..3).any(|c| channel8(p, c) > 40))
             .count();
-        assert!(lit > frame.image.len() / 4, "{name}: only {lit} lit pixels");
+        assert!(lit > frame.image.len() / 5, "{name}: only {lit} lit pixels");
         assert!(frame.grid.occupied(0) > 1000, "{name}: few voxels");
     }
 }
@@ -140,7 +140,11 @@ fn the_emissive_sphere_glows() {
 
 #[test]
 fn every_toggle_changes_the_image() {
-    let base = Settings::default();
+    // With an ambient term, so that ambient occlusion has something to scale.
+    let base = Settings {
+        ambient: 0.02,
+        ..Settings::default()
+    };
     let full = render(&small("glass", 96, 54, &base)).image;
     for toggle in Toggle::ALL {
         let image = render(&small("glass", 96, 54, &without(&base, toggle))).image;

@@ -369,7 +369,7 @@ proptest! {
         for v in block(empty + 9) {
             level0[v] = (level0[v] & 0x0000_ffff_ffff_ffff) | (4096 << 48);
         }
-        let levels = build_mips(level0, 8);
+        let levels = build_mips(level0, 8, false);
         prop_assert_eq!(levels.len(), 4);
         for l in 1..levels.len() {
             let side = 8 >> l;

@@ -1,13 +1,45 @@
 // Twin of reference/src/cone.rs: hand-written quadrilinear sampling and cone tracing.
 
-fn texel(level_offset: u32, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
-    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
-        return vec4<i32>(0);
+// Values per voxel of a level: FACES for an anisotropic mip level, else 1.
+fn level_faces(level: u32) -> u32 {
+    if (has_flag(FLAG_ANISOTROPIC) && level > 0u) {
+        return FACES;
     }
-    let i = level_offset + voxel_index(u32(side), u32(x), u32(y), u32(z));
+    return 1u;
+}
+
+struct Facing {
+    face: vec3<u32>,
+    weight: vec3<i32>,
+}
+
+fn channels(i: u32) -> vec4<i32> {
     let rg = grid_rg[i];
     let ba = grid_ba[i];
     return vec4<i32>(i32(half16(rg, 0u)), i32(half16(rg, 1u)), i32(half16(ba, 0u)), i32(half16(ba, 1u)));
+}
+
+// The faces the cone travels along, weighted: the texel's six values start at `first`.
+fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
+    var sum = vec4<i32>(0);
+    for (var a = 0u; a < 3u; a++) {
+        let w = facing.weight[a];
+        if (w != 0) {
+            sum += w * channels(first + facing.face[a]);
+        }
+    }
+    return sum >> vec4<u32>(12u);
+}
+
+fn texel(level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
+    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
+        return vec4<i32>(0);
+    }
+    let i = level_offset + voxel_index(u32(side), u32(x), u32(y), u32(z)) * faces;
+    if (faces == 1u) {
+        return channels(i);
+    }
+    return blend_faces(i, facing);
 }
 
 // (a·(256 - f) + b·f) >> 8, with one multiply.
@@ -15,9 +47,10 @@ fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32) -> vec4<i32> {
     return ((a << vec4<u32>(8u)) + (b - a) * f) >> vec4<u32>(8u);
 }
 
-fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
+fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     let side = i32(params.resolution >> level);
     let offset = params.level_offsets[level];
+    let faces = level_faces(level);
     let q = (p >> vec3<u32>(level)) - vec3<i32>(ONE / 2);
     let i = q >> vec3<u32>(12u);
     let f = (q & vec3<i32>(ONE - 1)) >> vec3<u32>(4u);
@@ -25,8 +58,8 @@ fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
     for (var k = 0; k < 4; k++) {
         let dy = k & 1;
         let dz = k >> 1u;
-        let a = texel(offset, side, i.x, i.y + dy, i.z + dz);
-        let b = texel(offset, side, i.x + 1, i.y + dy, i.z + dz);
+        let a = texel(offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
+        let b = texel(offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
         yz[k] = lerp8(a, b, f.x);
     }
     let z0 = lerp8(yz[0], yz[1], f.y);
@@ -34,15 +67,34 @@ fn sample_level(level: u32, p: vec3<i32>) -> vec4<i32> {
     return lerp8(z0, z1, f.z);
 }
 
-fn sample_grid(level_q8: i32, p: vec3<i32>) -> vec4<i32> {
+fn facing(dir: vec3<i32>) -> Facing {
+    var face = vec3<u32>(0u, 2u, 4u);
+    for (var a = 0u; a < 3u; a++) {
+        if (dir[a] < 0) {
+            face[a] += 1u;
+        }
+    }
+    var weight = vec3<i32>(mul12(dir.x, dir.x), mul12(dir.y, dir.y), mul12(dir.z, dir.z));
+    var largest = 2u;
+    if (weight.x >= weight.y && weight.x >= weight.z) {
+        largest = 0u;
+    } else if (weight.y >= weight.z) {
+        largest = 1u;
+    }
+    let others = weight.x + weight.y + weight.z - weight[largest];
+    weight[largest] = ONE - others;
+    return Facing(face, weight);
+}
+
+fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     let last = i32(params.levels) - 1;
     let lv = clamp(level_q8, 0, last * 256);
     let l0 = lv >> 8u;
     let f = lv & 255;
-    let s0 = sample_level(u32(l0), p);
+    let s0 = sample_level(u32(l0), facing, p);
     var s = s0;
     if (f != 0) {
-        let s1 = sample_level(u32(l0 + 1), p);
+        let s1 = sample_level(u32(l0 + 1), facing, p);
         s = s0 + (((s1 - s0) * f) >> vec4<u32>(8u));
     }
     return s;
@@ -61,18 +113,24 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     return vec2<i32>(log2_q8(diameter), next);
 }
 
-fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, occlusion_only: bool) -> vec4<i32> {
+fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, shadow: bool) -> vec4<i32> {
     var acc = vec4<i32>(0);
     var t = 0;
+    let cone_facing = facing(dir);
     while (t < max_distance && acc.w < OPAQUE) {
         let q = origin + scale_unit(dir, t);
         if (!in_volume(q)) {
             break;
         }
-        let step = step_at(aperture, params.cone_step, t);
-        let s = sample_grid(step.x, q);
+        var step = step_at(aperture, params.cone_step, t);
+        if (shadow && 2 * t > max_distance) {
+            let rest = max_distance - t;
+            step = step_at(aperture, params.cone_step, rest);
+            step.y = t + (step.y - rest);
+        }
+        let s = sample_grid(step.x, cone_facing, q);
         let free = ONE - acc.w;
-        if (!occlusion_only) {
+        if (!shadow) {
             for (var c = 0u; c < 3u; c++) {
                 acc[c] += mul12(free, s[c]);
             }

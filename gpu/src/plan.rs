@@ -1,6 +1,8 @@
 //! The plan of a frame: every buffer's contents or size and every dispatch's workgroups,
 //! checked against the adapter's limits before anything exists on the device.
 
+use conetrace_shared::frame::faces;
+use conetrace_shared::types::flags;
 use conetrace_shared::Prepared;
 
 use crate::error::GpuError;
@@ -120,9 +122,10 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
     let pixels = (p.width * p.height) as u64;
     let mut level_offsets = Vec::new();
     let mut grid_words = 0u64;
+    let anisotropic = p.has(flags::ANISOTROPIC);
     for l in 0..p.levels {
         level_offsets.push(grid_words as u32);
-        grid_words += ((p.resolution >> l) as u64).pow(3);
+        grid_words += ((p.resolution >> l) as u64).pow(3) * faces(anisotropic, l as usize) as u64;
     }
     let params = GpuFrameParams::new(p, prep.lights.len() as u32, &level_offsets);
     let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);

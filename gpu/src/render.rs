@@ -10,7 +10,8 @@
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use conetrace_shared::frame::{GBuffer, VoxelGrid};
+use conetrace_shared::frame::{faces, GBuffer, VoxelGrid};
+use conetrace_shared::types::flags;
 use conetrace_shared::{Prepared, Stage, StageTimes};
 
 use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, SUMS};
@@ -396,10 +397,11 @@ impl GpuRenderer {
         let grid = readback.grid.then(|| {
             let rg = words.next().expect("the grid was read back");
             let ba = words.next().expect("the grid was read back");
+            let anisotropic = p.has(flags::ANISOTROPIC);
             let levels = (0..p.levels as usize)
                 .map(|l| {
                     let from = plan.level_offsets[l] as usize;
-                    let to = from + ((p.resolution >> l) as usize).pow(3);
+                    let to = from + ((p.resolution >> l) as usize).pow(3) * faces(anisotropic, l);
                     let halves = rg[from..to].iter().zip(&ba[from..to]);
                     halves
                         .map(|(&lo, &hi)| lo as u64 | (hi as u64) << 32)
@@ -408,6 +410,7 @@ impl GpuRenderer {
                 .collect();
             VoxelGrid {
                 resolution: p.resolution,
+                anisotropic,
                 levels,
             }
         });

@@ -8,6 +8,10 @@
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
 //!
+//! In an anisotropic grid, each texel above level 0 is read as the blend of the three
+//! directional values the cone faces (by the sign of each component of its direction),
+//! weighted by the squared components ([`Facing`], [`blend_faces`]), and then interpolated.
+//!
 //! Two ways to read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl`
 //! (bounds-checked texel reads, each step's level computed as it comes, step positions from
 //! `scale_unit`); [`TracedGrid`], the fast path, reads a zero-bordered copy without checks,
@@ -38,9 +42,9 @@ fn unpack(v: [u64; 4]) -> [i32; 16] {
 pub trait ConeTracing: Sync {
     /// Mip levels of the grid.
     fn levels(&self) -> usize;
-    /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units):
-    /// premultiplied RGBA in `Q12`.
-    fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4];
+    /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units)
+    /// as a cone of `facing` sees it: premultiplied RGBA in `Q12`.
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
     /// The steps of a cone of `aperture`.
@@ -52,16 +56,45 @@ pub struct TwinGrid<'a> {
     pub grid: &'a VoxelGrid,
 }
 
+/// The four channels of an `RGBA16` value.
+#[inline(always)]
+fn channels(v: u64) -> [i32; 4] {
+    [0, 1, 2, 3].map(|c| channel16(v, c) as i32)
+}
+
+/// One texel of an anisotropic level as a cone of `facing` sees it, from `faces`, its six
+/// values: `Σ weight·value >> 12` per channel (weights sum to 1.0 and channels are below 2^16,
+/// so the sums stay below 2^28); a zero weight reads nothing.
+#[inline(always)]
+pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
+    let mut sum = [0; 4];
+    for a in 0..3 {
+        let w = facing.weight[a];
+        if w != 0 {
+            let v = channels(faces[facing.face[a] as usize]);
+            for c in 0..4 {
+                sum[c] += w * v[c];
+            }
+        }
+    }
+    sum.map(|v| v >> 12)
+}
+
 impl TwinGrid<'_> {
     /// Twin of `texel`.
-    fn texel(&self, level: u32, x: i32, y: i32, z: i32) -> [i32; 4] {
+    fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
         let side = self.grid.side(level as usize) as i32;
         if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
             return [0; 4];
         }
-        let v = self.grid.levels[level as usize]
-            [voxel_index(side as u32, x as u32, y as u32, z as u32)];
-        [0, 1, 2, 3].map(|c| channel16(v, c) as i32)
+        let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
+        let faces = self.grid.faces(level as usize);
+        let values = &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces];
+        if faces == 1 {
+            channels(values[0])
+        } else {
+            blend_faces(values, facing)
+        }
     }
 }
 
@@ -71,14 +104,14 @@ impl ConeTracing for TwinGrid<'_> {
     }
 
     /// Twin of `sample_level`: four lerps along x, one per (y, z) row, then y, then z.
-    fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4] {
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
         let q = p.map(|c| (c >> level) - ONE / 2);
         let i = q.map(|c| c >> 12);
         let f = q.map(|c| (c & (ONE - 1)) >> 4);
         let yz: [[i32; 4]; 4] = std::array::from_fn(|k| {
             let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-            let a = self.texel(level, i[0], i[1] + dy, i[2] + dz);
-            let b = self.texel(level, i[0] + 1, i[1] + dy, i[2] + dz);
+            let a = self.texel(level, facing, i[0], i[1] + dy, i[2] + dz);
+            let b = self.texel(level, facing, i[0] + 1, i[1] + dy, i[2] + dz);
             lerp8(a, b, f[0])
         });
         let z0 = lerp8(yz[0], yz[1], f[1]);
@@ -111,10 +144,12 @@ pub struct TracedGrid {
 }
 
 struct PaddedLevel {
-    /// `side + 2`: the distance between rows of the padded copy.
+    /// `side + 2`: the distance between rows of the padded copy, in voxels.
     stride: usize,
+    /// Values per voxel.
+    faces: usize,
     texels: Vec<u64>,
-    /// Indexed like the footprint's first texel.
+    /// Indexed like the footprint's first voxel.
     occupied: Vec<bool>,
 }
 
@@ -126,10 +161,21 @@ impl TracedGrid {
             .enumerate()
             .map(|(l, level)| {
                 let side = grid.side(l) as usize;
-                let texels = padded(level, side);
-                let occupied = footprint_flags(&texels, side + 2);
+                let faces = grid.faces(l);
+                let texels = padded(level, side, faces);
+                // A voxel counts as empty when every one of its values is.
+                let any: Vec<u64> = if faces == 1 {
+                    texels.clone()
+                } else {
+                    texels
+                        .par_chunks_exact(faces)
+                        .map(|v| v.iter().fold(0, |a, b| a | b))
+                        .collect()
+                };
+                let occupied = footprint_flags(&any, side + 2);
                 PaddedLevel {
                     stride: side + 2,
+                    faces,
                     texels,
                     occupied,
                 }
@@ -139,18 +185,20 @@ impl TracedGrid {
     }
 }
 
-/// A copy of a level of `side³` texels inside a border of zeros one texel wide.
-fn padded(level: &[u64], side: usize) -> Vec<u64> {
+/// A copy of a level of `side³` voxels of `faces` values inside a border of zeros one voxel
+/// wide.
+fn padded(level: &[u64], side: usize, faces: usize) -> Vec<u64> {
     let stride = side + 2;
-    let mut out = vec![0u64; stride.pow(3)];
-    out.par_chunks_mut(stride * stride)
+    let mut out = vec![0u64; stride.pow(3) * faces];
+    out.par_chunks_mut(stride * stride * faces)
         .skip(1)
         .take(side)
         .enumerate()
         .for_each(|(z, slab)| {
-            for (y, row) in slab.chunks_exact_mut(stride).skip(1).take(side).enumerate() {
-                let start = voxel_index(side as u32, 0, y as u32, z as u32);
-                row[1..=side].copy_from_slice(&level[start..start + side]);
+            let rows = slab.chunks_exact_mut(stride * faces).skip(1).take(side);
+            for (y, row) in rows.enumerate() {
+                let start = voxel_index(side as u32, 0, y as u32, z as u32) * faces;
+                row[faces..(side + 1) * faces].copy_from_slice(&level[start..start + side * faces]);
             }
         });
     out
@@ -196,8 +244,8 @@ impl ConeTracing for TracedGrid {
     }
 
     #[inline(always)]
-    fn sample_level(&self, level: u32, p: [i32; 3]) -> [i32; 4] {
-        sample_padded(self, level, p)
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+        sample_padded(self, level, facing, p)
     }
 
     /// One `i64` product per component: the same integers as the twin's `scale_unit`.
@@ -215,7 +263,7 @@ impl ConeTracing for TracedGrid {
 /// along z as one 16-lane, one 8-lane and one 4-lane lerp, which vectorize, from the padded
 /// copy, and nothing at all for an empty footprint.
 #[inline(always)]
-fn sample_padded(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
+fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
     let padded = &traced.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
     let q = [
@@ -237,30 +285,66 @@ fn sample_padded(traced: &TracedGrid, level: u32, p: [i32; 3]) -> [i32; 4] {
     if !padded.occupied[base] {
         return [0; 4];
     }
-    let footprint = &padded.texels[base..base + s * s + s + 2];
-    let mut left = [0u64; 4];
-    let mut right = [0u64; 4];
-    for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
-        left[k] = footprint[row];
-        right[k] = footprint[row + 1];
-    }
-    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0]);
+    let n = padded.faces;
+    let footprint = &padded.texels[base * n..(base + s * s + s + 2) * n];
+    let rows = [0, s, s * s, s * s + s];
+    let (left, right) = if n == 1 {
+        (
+            unpack(rows.map(|row| footprint[row])),
+            unpack(rows.map(|row| footprint[row + 1])),
+        )
+    } else {
+        let texel = |at: usize| blend_faces(&footprint[at * n..(at + 1) * n], facing);
+        let lanes = |t: [[i32; 4]; 4]| -> [i32; 16] { std::array::from_fn(|k| t[k / 4][k % 4]) };
+        (
+            lanes(rows.map(texel)),
+            lanes(rows.map(|row| texel(row + 1))),
+        )
+    };
+    let rows: [i32; 16] = lerp8(left, right, f[0]);
     let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1]);
     let [a0, a1, a2, a3, b0, b1, b2, b3] = planes;
     lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2])
 }
 
+/// The directional values a cone reads and their weights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Facing {
+    /// Per axis, the face the cone travels along: `2·axis`, plus 1 when that component of
+    /// its direction is negative.
+    pub face: [u32; 3],
+    /// Per axis, the squared component (`Q12`); the largest takes the rounding, so that the
+    /// three sum to exactly 1.0.
+    pub weight: [i32; 3],
+}
+
+/// The [`Facing`] of a cone along the unit vector `dir`.
+pub fn facing(dir: [i32; 3]) -> Facing {
+    let face = [0, 1, 2].map(|a| 2 * a as u32 + (dir[a] < 0) as u32);
+    let mut weight = dir.map(|c| mul12(c, c));
+    let largest = if weight[0] >= weight[1] && weight[0] >= weight[2] {
+        0
+    } else if weight[1] >= weight[2] {
+        1
+    } else {
+        2
+    };
+    let others = weight[0] + weight[1] + weight[2] - weight[largest];
+    weight[largest] = ONE - others;
+    Facing { face, weight }
+}
+
 /// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12`.
 #[inline(always)]
-pub fn sample_grid<G: ConeTracing>(grid: &G, level_q8: i32, p: [i32; 3]) -> Rgba {
+pub fn sample_grid<G: ConeTracing>(grid: &G, level_q8: i32, facing: &Facing, p: [i32; 3]) -> Rgba {
     let last = grid.levels() as i32 - 1;
     let lv = level_q8.clamp(0, last * 256);
     let l0 = lv >> 8;
     let f = lv & 255;
-    let s0 = grid.sample_level(l0 as u32, p);
+    let s0 = grid.sample_level(l0 as u32, facing, p);
     let mut s = s0;
     if f != 0 {
-        let s1 = grid.sample_level((l0 + 1) as u32, p);
+        let s1 = grid.sample_level((l0 + 1) as u32, facing, p);
         for c in 0..4 {
             s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
         }
@@ -321,7 +405,9 @@ impl ConeSchedule {
 }
 
 /// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
-/// `max_distance` voxels (`Q12`). With `occlusion_only`, only alpha accumulates (shadow cones).
+/// `max_distance` voxels (`Q12`). A `shadow` cone accumulates only alpha, and is a double
+/// cone: past half way it narrows again, so that it ends in the point light as a point, and
+/// the surfaces around the light (a ceiling just above it) do not shadow it.
 pub fn trace_cone<G: ConeTracing>(
     grid: &G,
     p: &FrameParams,
@@ -329,20 +415,28 @@ pub fn trace_cone<G: ConeTracing>(
     dir: [i32; 3],
     cone: &ConeSchedule,
     max_distance: i32,
-    occlusion_only: bool,
+    shadow: bool,
 ) -> Rgba {
     let mut acc = [0; 4];
     let mut t = 0;
     let mut k = 0;
+    let facing = facing(dir);
     while t < max_distance && acc[3] < OPAQUE {
         let q = grid.position(origin, dir, t);
         if !in_volume(p, q) {
             break;
         }
-        let (level, next) = cone.step(k, t);
-        let s = sample_grid(grid, level, q);
+        let (level, next) = if shadow && 2 * t > max_distance {
+            // The step of a cone as wide as this one's remaining length.
+            let rest = max_distance - t;
+            let (level, after) = step_at(cone.aperture, cone.cone_step, rest);
+            (level, t + (after - rest))
+        } else {
+            cone.step(k, t)
+        };
+        let s = sample_grid(grid, level, &facing, q);
         let free = ONE - acc[3];
-        if !occlusion_only {
+        if !shadow {
             for c in 0..3 {
                 acc[c] += mul12(free, s[c]);
             }
@@ -374,23 +468,51 @@ mod tests {
                 }
             })
             .collect();
-        let grid = VoxelGrid {
-            resolution: side,
-            levels: crate::mips::build_mips(level0, side),
-        };
-        let (twin, fast) = (TwinGrid { grid: &grid }, TracedGrid::new(&grid));
-        let n = (side as i32) << 12;
-        for _ in 0..20_000 {
+        for anisotropic in [false, true] {
+            let grid = VoxelGrid {
+                resolution: side,
+                anisotropic,
+                levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
+            };
+            let (twin, fast) = (TwinGrid { grid: &grid }, TracedGrid::new(&grid));
+            let n = (side as i32) << 12;
+            for _ in 0..20_000 {
+                crate::grid::noise(&mut x);
+                let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
+                let level = x % 5;
+                let dir = conetrace_shared::fixed::normalize3(
+                    [x >> 5, x >> 9, x >> 13].map(|c| (c % 8192) as i32 - 4096),
+                );
+                let f = facing(dir);
+                assert_eq!(
+                    twin.sample_level(level, &f, p),
+                    fast.sample_level(level, &f, p),
+                    "level {level} {f:?} at {p:?}"
+                );
+                let lq8 = (x >> 3) as i32 % (5 * 256);
+                assert_eq!(
+                    sample_grid(&twin, lq8, &f, p),
+                    sample_grid(&fast, lq8, &f, p)
+                );
+            }
+        }
+    }
+
+    /// Facing weights sum to exactly 1.0 and pick the face the cone travels along.
+    #[test]
+    fn facing_weights_sum_to_one() {
+        let f = facing([0, -ONE, 0]);
+        assert_eq!(f.face, [0, 3, 4]);
+        assert_eq!(f.weight, [0, ONE, 0]);
+        let mut x = 0x0bad_cafeu32;
+        for _ in 0..1000 {
             crate::grid::noise(&mut x);
-            let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
-            let level = x % 5;
-            assert_eq!(
-                twin.sample_level(level, p),
-                fast.sample_level(level, p),
-                "level {level} at {p:?}"
+            let dir = conetrace_shared::fixed::normalize3(
+                [x, x >> 11, x >> 21].map(|c| (c % 2048) as i32 - 1024),
             );
-            let lq8 = (x >> 3) as i32 % (5 * 256);
-            assert_eq!(sample_grid(&twin, lq8, p), sample_grid(&fast, lq8, p));
+            let f = facing(dir);
+            assert_eq!(f.weight.iter().sum::<i32>(), ONE, "{dir:?}");
+            assert!(f.weight.iter().all(|&w| w >= 0));
         }
     }
 
@@ -398,7 +520,7 @@ mod tests {
     fn the_padded_copy_has_every_texel_inside_a_zero_border() {
         let side = 4usize;
         let level: Vec<u64> = (1..=side.pow(3) as u64).collect();
-        let copy = padded(&level, side);
+        let copy = padded(&level, side, 1);
         let stride = side + 2;
         for z in 0..stride {
             for y in 0..stride {

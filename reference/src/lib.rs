@@ -25,7 +25,7 @@ pub mod truth;
 
 use std::time::Instant;
 
-use conetrace_shared::types::{FrameParams, RasterTriangle};
+use conetrace_shared::types::{flags, FrameParams, RasterTriangle};
 use conetrace_shared::{Prepared, Stage, StageTimes};
 
 pub use grid::VoxelGrid;
@@ -51,13 +51,16 @@ pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
 fn grid_by(
     prep: &Prepared,
     timings: &mut StageTimes,
-    mips: fn(Vec<u64>, u32) -> Vec<Vec<u64>>,
+    mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
 ) -> VoxelGrid {
     let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
     let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
-    let levels = timings.time(Stage::Mips, || mips(level0, prep.params.resolution));
+    let p = &prep.params;
+    let anisotropic = p.has(flags::ANISOTROPIC);
+    let levels = timings.time(Stage::Mips, || mips(level0, p.resolution, anisotropic));
     VoxelGrid {
-        resolution: prep.params.resolution,
+        resolution: p.resolution,
+        anisotropic,
         levels,
     }
 }
@@ -86,7 +89,7 @@ pub fn render_twin(prep: &Prepared) -> Frame {
 
 fn render_by(
     prep: &Prepared,
-    mips: fn(Vec<u64>, u32) -> Vec<Vec<u64>>,
+    mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
     rasterize: fn(&[RasterTriangle], &FrameParams) -> GBuffer,
     shade: fn(&Prepared, &VoxelGrid, &GBuffer) -> Vec<u32>,
 ) -> Frame {

@@ -1,5 +1,17 @@
-//! Mip levels: each voxel of level `l + 1` is the 2×2×2 box filter of level `l`, per
+//! Mip levels, isotropic or anisotropic.
+//!
+//! **Isotropic**: each voxel of level `l + 1` is the 2×2×2 box filter of level `l`, per
 //! channel (premultiplied colour and alpha alike): `(sum of 8 + 4) >> 3`, rounding halves up.
+//! A wall one voxel thick then fades to alpha `2^-l` at level `l`, so wide cones see through
+//! it, and more so the finer the grid.
+//!
+//! **Anisotropic** (Crassin et al. 2011): six values per voxel, one per direction a cone may
+//! travel along an axis. For direction `+x`, each of the four 2-voxel columns along x is
+//! composited front to back (`front + (1 - front.alpha)·back`, the lower-x child in front),
+//! and the parent is the mean of the four columns, `(sum + 2) >> 2`; children on level 0 give
+//! the same value in every direction, children above it their own direction's. A wall facing
+//! the cone stays opaque at every level. The twin and the fast path share this one function
+//! ([`faces_of_parent`]): it has no faster form.
 //!
 //! [`build_mips_twin`] transcribes `mips.wgsl`: one parent voxel per invocation, channel by
 //! channel. [`build_mips`], the fast path, sums two channels at once in the 32-bit halves of a
@@ -9,9 +21,97 @@
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{channel16, pack_rgba16};
+use conetrace_shared::fixed::{channel16, mul12, pack_rgba16, ONE, VOXEL_MAX};
+use conetrace_shared::frame::{faces, FACES};
 
 use crate::grid::{four_rows, voxel_index};
+
+/// `front + (1 - front.alpha)·back`, per channel, colour clamped to the format.
+pub fn composite(front: u64, back: u64) -> [u32; 4] {
+    let free = ONE - channel16(front, 3) as i32;
+    std::array::from_fn(|c| {
+        let v = channel16(front, c as u32) as i32 + mul12(free, channel16(back, c as u32) as i32);
+        v.clamp(0, VOXEL_MAX) as u32
+    })
+}
+
+/// The six directional values of a parent voxel, from `child(dx, dy, dz, face)`: the child at
+/// that offset as seen along `face` (`+x, −x, +y, −y, +z, −z`).
+pub fn faces_of_parent(child: impl Fn(u32, u32, u32, usize) -> u64) -> [u64; FACES] {
+    std::array::from_fn(|face| {
+        let axis = face / 2;
+        let mut sum = [0u32; 4];
+        for column in 0..4u32 {
+            // The column's offsets on the other two axes, then the two ends along `axis`.
+            let (u, v) = (column & 1, column >> 1);
+            let at = |along: u32| {
+                let mut o = [0; 3];
+                o[axis] = along;
+                o[(axis + 1) % 3] = u;
+                o[(axis + 2) % 3] = v;
+                child(o[0], o[1], o[2], face)
+            };
+            // Travelling along +axis meets the lower child first.
+            let (front, back) = if face % 2 == 0 {
+                (at(0), at(1))
+            } else {
+                (at(1), at(0))
+            };
+            let c = composite(front, back);
+            for k in 0..4 {
+                sum[k] += c[k];
+            }
+        }
+        pack_rgba16(sum.map(|s| (s + 2) >> 2))
+    })
+}
+
+/// One anisotropic parent level from `child` (a level `side³` holding `child_faces` values per
+/// voxel).
+fn anisotropic_level(child: &[u64], side: usize, child_faces: usize) -> Vec<u64> {
+    let half = side / 2;
+    let mut parent = vec![0u64; half.pow(3) * FACES];
+    parent
+        .par_chunks_mut(FACES)
+        .enumerate()
+        .for_each(|(i, out)| {
+            let (x, y, z) = (i % half, (i / half) % half, i / (half * half));
+            let faces = faces_of_parent(|dx, dy, dz, face| {
+                let at = voxel_index(
+                    side as u32,
+                    (2 * x) as u32 + dx,
+                    (2 * y) as u32 + dy,
+                    (2 * z) as u32 + dz,
+                );
+                child[at * child_faces + face % child_faces]
+            });
+            out.copy_from_slice(&faces);
+        });
+    parent
+}
+
+/// The mip levels above `level0` (`N³`) down to `1³`, each parent level from the one below by
+/// `isotropic` or as six directions.
+fn build_levels(
+    level0: Vec<u64>,
+    resolution: u32,
+    anisotropic: bool,
+    isotropic: fn(&[u64], usize) -> Vec<u64>,
+) -> Vec<Vec<u64>> {
+    let mut levels = vec![level0];
+    let mut side = resolution as usize;
+    while side > 1 {
+        let child = levels.last().unwrap();
+        let parent = if anisotropic {
+            anisotropic_level(child, side, faces(true, levels.len() - 1))
+        } else {
+            isotropic(child, side)
+        };
+        levels.push(parent);
+        side /= 2;
+    }
+    levels
+}
 
 /// Twin of `mip_voxel` in `mips.wgsl`: one parent voxel from its eight children, channel by
 /// channel.
@@ -26,27 +126,21 @@ pub fn mip_voxel_twin(children: [u64; 8]) -> u64 {
 }
 
 /// Twin of `build_mip`, level after level: every parent voxel reads its eight children.
-pub fn build_mips_twin(level0: Vec<u64>, resolution: u32) -> Vec<Vec<u64>> {
-    let mut levels = vec![level0];
-    let mut side = resolution;
-    while side > 1 {
-        let child = levels.last().unwrap();
-        let half = side / 2;
-        let parent = (0..half.pow(3))
+pub fn build_mips_twin(level0: Vec<u64>, resolution: u32, anisotropic: bool) -> Vec<Vec<u64>> {
+    build_levels(level0, resolution, anisotropic, |child, side| {
+        let half = side as u32 / 2;
+        (0..half.pow(3))
             .into_par_iter()
             .map(|i| {
                 let (x, y, z) = (i % half, (i / half) % half, i / (half * half));
                 let children: [u64; 8] = std::array::from_fn(|k| {
                     let (dx, dy, dz) = ((k & 1) as u32, ((k >> 1) & 1) as u32, (k >> 2) as u32);
-                    child[voxel_index(side, 2 * x + dx, 2 * y + dy, 2 * z + dz)]
+                    child[voxel_index(side as u32, 2 * x + dx, 2 * y + dy, 2 * z + dz)]
                 });
                 mip_voxel_twin(children)
             })
-            .collect();
-        levels.push(parent);
-        side = half;
-    }
-    levels
+            .collect()
+    })
 }
 
 /// The fast path's parent voxel from its eight children (any order), two channels per add.
@@ -63,13 +157,10 @@ pub fn mip_voxel(children: [u64; 8]) -> u64 {
     (((red_blue + round) >> 3) & LANES) | ((((green_alpha + round) >> 3) & LANES) << 16)
 }
 
-/// The fast path: all levels from level 0 (`N³`) down to `1³`. Each parent row is made from
-/// the four child rows below it, walked two voxels at a time.
-pub fn build_mips(level0: Vec<u64>, resolution: u32) -> Vec<Vec<u64>> {
-    let mut levels = vec![level0];
-    let mut side = resolution as usize;
-    while side > 1 {
-        let child = levels.last().unwrap();
+/// The fast path: all levels from level 0 (`N³`) down to `1³`. Each isotropic parent row is
+/// made from the four child rows below it, walked two voxels at a time.
+pub fn build_mips(level0: Vec<u64>, resolution: u32, anisotropic: bool) -> Vec<Vec<u64>> {
+    build_levels(level0, resolution, anisotropic, |child, side| {
         let half = side / 2;
         let mut parent = vec![0u64; half * half * half];
         parent
@@ -85,10 +176,8 @@ pub fn build_mips(level0: Vec<u64>, resolution: u32) -> Vec<Vec<u64>> {
                     }
                 }
             });
-        levels.push(parent);
-        side = half;
-    }
-    levels
+        parent
+    })
 }
 
 #[cfg(test)]
@@ -102,20 +191,51 @@ mod tests {
         for side in [2u32, 4, 16] {
             let level0: Vec<u64> = (0..side.pow(3))
                 .map(|i| {
+                    // Valid voxels: any colour, alpha at most 1.0.
                     let lo = crate::grid::noise(&mut x) as u64;
-                    let hi = crate::grid::noise(&mut x) as u64;
+                    let hi = (crate::grid::noise(&mut x) % 0xffff) as u64;
+                    let alpha = (crate::grid::noise(&mut x) % 4097) as u64;
                     match i % 5 {
                         0 => 0,
-                        1 => u64::MAX,
-                        _ => lo | (hi << 32),
+                        1 => 0xffff | (0xffff << 16) | (0xffff << 32) | (4096 << 48),
+                        _ => lo | (hi << 32) | (alpha << 48),
                     }
                 })
                 .collect();
-            assert_eq!(
-                build_mips(level0.clone(), side),
-                build_mips_twin(level0, side),
-                "{side}³"
-            );
+            for anisotropic in [false, true] {
+                assert_eq!(
+                    build_mips(level0.clone(), side, anisotropic),
+                    build_mips_twin(level0.clone(), side, anisotropic),
+                    "{side}³"
+                );
+            }
+        }
+    }
+
+    /// A wall of opaque voxels one voxel thick, facing x, stays opaque along ±x at every
+    /// anisotropic level, where the isotropic mips fade it to `2^-l`; along y it is seen
+    /// edge-on and covers half of its level-1 parent.
+    #[test]
+    fn an_anisotropic_wall_stays_opaque_face_on() {
+        let side = 16u32;
+        let wall = pack_rgba16([1000, 2000, 3000, ONE as u32]);
+        let level0: Vec<u64> = (0..side.pow(3))
+            .map(|i| if i % side == 5 { wall } else { 0 })
+            .collect();
+        let aniso = build_mips(level0.clone(), side, true);
+        let iso = build_mips(level0, side, false);
+        for l in 1..aniso.len() {
+            let alpha = |v: u64| channel16(v, 3);
+            // Level l's voxel holding the wall (x = 5 >> l), first row.
+            let x = 5 >> l;
+            let faces = &aniso[l][x * FACES..(x + 1) * FACES];
+            assert_eq!(alpha(faces[0]), ONE as u32, "level {l} +x");
+            assert_eq!(alpha(faces[1]), ONE as u32, "level {l} -x");
+            assert_eq!(channel16(faces[0], 2), 3000, "level {l} colour");
+            if l == 1 {
+                assert_eq!(alpha(faces[2]), ONE as u32 / 2, "level 1 +y");
+            }
+            assert_eq!(alpha(iso[l][x]), (ONE as u32) >> l, "level {l} isotropic");
         }
     }
 }

@@ -1,15 +1,23 @@
 //! The products of a frame that both backends produce and the tests compare byte for byte.
 
-/// The voxel grid: level 0 at `N³` and its box-filtered mip levels down to `1³`, each voxel an
-/// `RGBA16` value (premultiplied `Q12` colour with headroom to 16.0, alpha = opacity; see
-/// `fixed::pack_rgba16`), stored x-fastest: index `x + N·(y + N·z)`.
+/// The voxel grid: level 0 at `N³` and its filtered mip levels down to `1³`, each value an
+/// `RGBA16` (premultiplied `Q12` colour with headroom to 16.0, alpha = opacity; see
+/// `fixed::pack_rgba16`), voxels stored x-fastest: voxel `x + N·(y + N·z)`.
+///
+/// Level 0 holds one value per voxel. An isotropic grid's mips hold one value per voxel too;
+/// an anisotropic grid's hold [`FACES`] per voxel (what a cone travelling along +x, −x, +y,
+/// −y, +z, −z sees: see `reference/src/mips.rs`), value `k` of voxel `i` at `FACES·i + k`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct VoxelGrid {
     /// Voxels per side of level 0.
     pub resolution: u32,
-    /// `levels[l]` holds `(N >> l)³` voxels.
+    pub anisotropic: bool,
+    /// `levels[l]` holds `(N >> l)³` voxels of [`VoxelGrid::faces`] values each.
     pub levels: Vec<Vec<u64>>,
 }
+
+/// Directional values per voxel of an anisotropic mip level.
+pub const FACES: usize = 6;
 
 impl VoxelGrid {
     /// Voxels per side of level `l`.
@@ -17,9 +25,27 @@ impl VoxelGrid {
         self.resolution >> level
     }
 
-    /// Number of voxels with non-zero alpha at `level`.
+    /// Values per voxel of level `l`: 1, or [`FACES`] for an anisotropic mip level.
+    pub fn faces(&self, level: usize) -> usize {
+        faces(self.anisotropic, level)
+    }
+
+    /// Number of voxels with a non-zero alpha (in any direction) at `level`.
     pub fn occupied(&self, level: usize) -> usize {
-        self.levels[level].iter().filter(|&&v| v >> 48 != 0).count()
+        let faces = self.faces(level);
+        self.levels[level]
+            .chunks_exact(faces)
+            .filter(|v| v.iter().any(|&v| v >> 48 != 0))
+            .count()
+    }
+}
+
+/// Values per voxel of level `l` of an (an)isotropic grid.
+pub fn faces(anisotropic: bool, level: usize) -> usize {
+    if anisotropic && level > 0 {
+        FACES
+    } else {
+        1
     }
 }
 

@@ -141,7 +141,8 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             | flag(
                 settings.light_falloff == LightFalloff::InverseSquare,
                 flags::INVERSE_SQUARE,
-            ),
+            )
+            | flag(settings.anisotropic, flags::ANISOTROPIC),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),
         cone_max_distance: to_q12((settings.cone_max_distance * volume.resolution as f32) as f64),

@@ -1,6 +1,8 @@
 //! Every tunable of the pipeline in one struct. Defaults follow the report where it states a
-//! value (attenuation factor 1.1, 9 diffuse cones, 45° tilt, gamma 2.2) and were chosen by eye
-//! on the built-in Cornell room elsewhere.
+//! value (attenuation factor 1.1, 9 diffuse cones, 45° tilt, gamma 2.2), the path tracer's
+//! physics where one exists (inverse-square light, indirect diffuse at strength 1.0 — a
+//! Lambertian surface reflects `kd` times the cosine-weighted mean of the incoming radiance —
+//! and no ambient term), and were chosen by eye on the built-in Cornell room elsewhere.
 
 use serde::Deserialize;
 
@@ -164,6 +166,10 @@ pub struct Settings {
     /// Scale the ambient term by the diffuse cones' unoccluded fraction.
     pub ambient_occlusion: bool,
 
+    /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
+    /// a wall stays opaque to a wide cone that meets it face on, at every level.
+    pub anisotropic: bool,
+
     /// Constant ambient radiance (times the diffuse albedo and the ambient occlusion).
     pub ambient: f32,
     pub indirect_diffuse_strength: f32,
@@ -209,8 +215,9 @@ impl Default for Settings {
             shadows: true,
             refraction: true,
             ambient_occlusion: true,
-            ambient: 0.02,
-            indirect_diffuse_strength: 2.0,
+            anisotropic: true,
+            ambient: 0.0,
+            indirect_diffuse_strength: 1.0,
             indirect_specular_strength: 1.0,
             diffuse_cone_half_angle_deg: 30.0,
             diffuse_cone_tilt_deg: 45.0,

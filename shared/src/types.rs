@@ -43,6 +43,8 @@ pub mod flags {
     pub const CONSERVATIVE: u32 = 1 << Toggle::ALL.len();
     /// `light_falloff = "inverse-square"` (else the report's).
     pub const INVERSE_SQUARE: u32 = CONSERVATIVE << 1;
+    /// `anisotropic = true`: six directional values per voxel of every mip level.
+    pub const ANISOTROPIC: u32 = INVERSE_SQUARE << 1;
 }
 
 /// Per-frame constants of every kernel.
