@@ -35,7 +35,13 @@ pub type Rgba = [i32; 4];
 /// The 16-bit channels of four `RGBA16` voxels, in order.
 #[inline(always)]
 fn unpack(v: [u64; 4]) -> [i32; 16] {
-    std::array::from_fn(|k| ((v[k / 4] >> (16 * (k % 4))) & 0xffff) as i32)
+    let mut out = [0; 16];
+    for k in 0..4 {
+        for c in 0..4 {
+            out[4 * k + c] = ((v[k] >> (16 * c)) & 0xffff) as i32;
+        }
+    }
+    out
 }
 
 /// How a cone tracer reads the grid: the twin's way or the fast path's.
@@ -78,6 +84,23 @@ pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
         }
     }
     sum.map(|v| v >> 12)
+}
+
+/// [`blend_faces`] packed back into an `RGBA16` value, two channels per multiply: red and blue
+/// in the 32-bit halves of one `u64`, green and alpha in another (a channel times a weight is
+/// below 2^28, and so is the sum, so no carry crosses a half; the shift's stray fraction bits
+/// fall in the masked-off gap).
+#[inline(always)]
+fn blend_packed(faces: &[u64], facing: &Facing) -> u64 {
+    const LANES: u64 = 0x0000_ffff_0000_ffff;
+    let (mut red_blue, mut green_alpha) = (0u64, 0u64);
+    for a in 0..3 {
+        let w = facing.weight[a] as u64;
+        let v = faces[facing.face[a] as usize];
+        red_blue += (v & LANES) * w;
+        green_alpha += ((v >> 16) & LANES) * w;
+    }
+    ((red_blue >> 12) & LANES) | (((green_alpha >> 12) & LANES) << 16)
 }
 
 impl TwinGrid<'_> {
@@ -229,7 +252,11 @@ fn footprint_flags(level: &[u64], side: usize) -> Vec<bool> {
 /// integer, with one multiply (below 2^24 for 16-bit lanes).
 #[inline(always)]
 fn lerp8<const N: usize>(a: [i32; N], b: [i32; N], f: i32) -> [i32; N] {
-    std::array::from_fn(|k| ((a[k] << 8) + (b[k] - a[k]) * f) >> 8)
+    let mut out = [0; N];
+    for k in 0..N {
+        out[k] = ((a[k] << 8) + (b[k] - a[k]) * f) >> 8;
+    }
+    out
 }
 
 /// Rows `a` and `b` (four lanes each) of `lanes`, side by side.
@@ -287,21 +314,18 @@ fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) 
     }
     let n = padded.faces;
     let footprint = &padded.texels[base * n..(base + s * s + s + 2) * n];
-    let rows = [0, s, s * s, s * s + s];
-    let (left, right) = if n == 1 {
-        (
-            unpack(rows.map(|row| footprint[row])),
-            unpack(rows.map(|row| footprint[row + 1])),
-        )
-    } else {
-        let texel = |at: usize| blend_faces(&footprint[at * n..(at + 1) * n], facing);
-        let lanes = |t: [[i32; 4]; 4]| -> [i32; 16] { std::array::from_fn(|k| t[k / 4][k % 4]) };
-        (
-            lanes(rows.map(texel)),
-            lanes(rows.map(|row| texel(row + 1))),
-        )
-    };
-    let rows: [i32; 16] = lerp8(left, right, f[0]);
+    let mut left = [0u64; 4];
+    let mut right = [0u64; 4];
+    for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
+        if n == 1 {
+            left[k] = footprint[row];
+            right[k] = footprint[row + 1];
+        } else {
+            left[k] = blend_packed(&footprint[row * n..(row + 1) * n], facing);
+            right[k] = blend_packed(&footprint[(row + 1) * n..(row + 2) * n], facing);
+        }
+    }
+    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0]);
     let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1]);
     let [a0, a1, a2, a3, b0, b1, b2, b3] = planes;
     lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2])
