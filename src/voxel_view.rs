@@ -60,7 +60,7 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
     }
     let free = ONE - acc[3];
     let color = [0, 1, 2].map(|c| acc[c] + mul12(free, p.background[c]));
-    encode_pixel(prep, color)
+    encode_pixel(prep, color, (x + y * p.width) as usize)
 }
 
 /// The whole view of one level, row-major RGBA8.

@@ -138,9 +138,25 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     return color;
 }
 
-fn encode_pixel(color: vec3<i32>) -> u32 {
+fn bayer4(x: u32, y: u32) -> u32 {
+    let v = x ^ y;
+    return ((v & 1u) << 3u) | ((y & 1u) << 2u) | (v & 2u) | ((y & 2u) >> 1u);
+}
+
+fn quantize(value: u32, x: u32, y: u32) -> u32 {
+    var threshold = 8u;
+    if (has_flag(FLAG_DITHER)) {
+        threshold = bayer4(x, y);
+    }
+    return min((value + threshold) >> GAMMA_FRACTION_BITS, 255u);
+}
+
+fn encode_pixel(color: vec3<i32>, px: u32) -> u32 {
     let c = clamp(color, vec3<i32>(0), vec3<i32>(ONE));
-    return pack_rgba8(gamma_lut[c.x], gamma_lut[c.y], gamma_lut[c.z], 255u);
+    let x = px % params.width;
+    let y = px / params.width;
+    return pack_rgba8(quantize(gamma_lut[c.x], x, y), quantize(gamma_lut[c.y], x, y),
+                      quantize(gamma_lut[c.z], x, y), 255u);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -150,5 +166,5 @@ fn shade_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) gro
     if (px >= params.width * params.height) {
         return;
     }
-    image[px] = encode_pixel(shade_pixel(px));
+    image[px] = encode_pixel(shade_pixel(px), px);
 }

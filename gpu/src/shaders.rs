@@ -6,6 +6,7 @@
 
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::{FACES, NO_TRIANGLE};
+use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
 use conetrace_shared::settings::Toggle;
 use conetrace_shared::snap::SNAP_DILATION;
 use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, MAX_INCOMING, SUBPIXEL_BITS};
@@ -63,6 +64,7 @@ pub fn constants() -> String {
     u32c("FLAG_INVERSE_SQUARE", flags::INVERSE_SQUARE);
     u32c("FLAG_ANISOTROPIC", flags::ANISOTROPIC);
     u32c("FACES", FACES as u32);
+    u32c("GAMMA_FRACTION_BITS", GAMMA_FRACTION_BITS);
     for (name, v) in [
         ("ONE", ONE),
         ("ONE_Q15", ONE_Q15),

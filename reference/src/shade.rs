@@ -14,6 +14,7 @@ use conetrace_shared::fixed::{
     add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
+use conetrace_shared::gamma::quantize;
 use conetrace_shared::Prepared;
 
 use crate::cone::{trace_cone, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};
@@ -232,12 +233,18 @@ fn shade_with<G: ConeTracing>(prep: &Prepared, grid: &G, g: &GBuffer) -> Vec<u32
     let cones = Cones::new(prep, grid);
     (0..g.depth.len())
         .into_par_iter()
-        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, grid, g, px)))
+        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, grid, g, px), px))
         .collect()
 }
 
-/// Display RGBA8 of a linear `Q12` colour: clamped to `0..=1.0`, then the gamma table.
-pub fn encode_pixel(prep: &Prepared, color: [i32; 3]) -> u32 {
-    let [r, g, b] = color.map(|c| prep.gamma_lut[c.clamp(0, ONE) as usize]);
+/// Display RGBA8 of pixel `px`'s linear `Q12` colour: clamped to `0..=1.0`, the gamma table,
+/// then rounded or dithered to 8 bits.
+pub fn encode_pixel(prep: &Prepared, color: [i32; 3], px: usize) -> u32 {
+    let p = &prep.params;
+    let (x, y) = (px as u32 % p.width, px as u32 / p.width);
+    let [r, g, b] = color.map(|c| {
+        let value = prep.gamma_lut[c.clamp(0, ONE) as usize];
+        quantize(value, x, y, p.has(flags::DITHER))
+    });
     pack_rgba8(r, g, b, 255)
 }

@@ -233,7 +233,7 @@ mod tests {
         }
         assert!(!p.raster_triangles.is_empty());
         assert_eq!(p.gamma_lut[0], 0);
-        assert_eq!(p.gamma_lut[GAMMA_LUT_SIZE - 1], 255);
+        assert_eq!(p.gamma_lut[GAMMA_LUT_SIZE - 1], 255 << 4);
     }
 
     /// A light too bright for the fixed-point range at this voxel size is an error naming it,

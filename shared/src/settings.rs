@@ -79,10 +79,11 @@ pub enum Toggle {
     Refraction,
     AmbientOcclusion,
     ShadowedInjection,
+    Dither,
 }
 
 impl Toggle {
-    pub const ALL: [Toggle; 7] = [
+    pub const ALL: [Toggle; 8] = [
         Toggle::Direct,
         Toggle::IndirectDiffuse,
         Toggle::IndirectSpecular,
@@ -90,6 +91,7 @@ impl Toggle {
         Toggle::Refraction,
         Toggle::AmbientOcclusion,
         Toggle::ShadowedInjection,
+        Toggle::Dither,
     ];
 
     /// The `--disable` value (the settings field with dashes).
@@ -102,6 +104,7 @@ impl Toggle {
             Toggle::Refraction => "refraction",
             Toggle::AmbientOcclusion => "ambient-occlusion",
             Toggle::ShadowedInjection => "shadowed-injection",
+            Toggle::Dither => "dither",
         }
     }
 
@@ -124,6 +127,7 @@ impl Toggle {
             Toggle::Refraction => &mut s.refraction,
             Toggle::AmbientOcclusion => &mut s.ambient_occlusion,
             Toggle::ShadowedInjection => &mut s.shadowed_injection,
+            Toggle::Dither => &mut s.dither,
         }
     }
 
@@ -195,6 +199,9 @@ pub struct Settings {
 
     /// Display gamma of the final image.
     pub gamma: f32,
+    /// An ordered (4×4 Bayer) dither at the final 8-bit quantization, so that smooth gradients
+    /// do not show as contour bands.
+    pub dither: bool,
     /// Colour of pixels that hit nothing, linear RGB.
     #[serde(deserialize_with = "crate::scene::array3")]
     pub background: [f32; 3],
@@ -228,6 +235,7 @@ impl Default for Settings {
             cone_step: 0.5,
             cone_max_distance: 1.0,
             gamma: 2.2,
+            dither: true,
             background: [0.0, 0.0, 0.0],
         }
     }

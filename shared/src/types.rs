@@ -39,6 +39,7 @@ pub mod flags {
     pub const REFRACTION: u32 = Toggle::Refraction.flag();
     pub const AMBIENT_OCCLUSION: u32 = Toggle::AmbientOcclusion.flag();
     pub const SHADOWED_INJECTION: u32 = Toggle::ShadowedInjection.flag();
+    pub const DITHER: u32 = Toggle::Dither.flag();
     /// `voxelize = "conservative"`.
     pub const CONSERVATIVE: u32 = 1 << Toggle::ALL.len();
     /// `light_falloff = "inverse-square"` (else the report's).
