@@ -156,3 +156,44 @@ fn every_toggle_changes_the_image() {
         );
     }
 }
+
+/// Mean linear brightness of the `leak` scene's lit room (left of the partition) and dark room
+/// (right of it), two voxels clear of it, from the G-buffer's positions.
+fn leak_rooms(settings: &Settings) -> (f64, f64) {
+    let frame = render(&small("leak", 160, 90, settings));
+    let middle = (settings.resolution as i32) << 11;
+    let clear = 2 << 12;
+    let (mut lit, mut dark) = ((0.0, 0), (0.0, 0));
+    for px in 0..frame.image.len() {
+        if frame.gbuffer.triangle[px] == NO_TRIANGLE {
+            continue;
+        }
+        let x = frame.gbuffer.position[px][0];
+        let c = rgb(&frame, px).map(|v| (v / 255.0).powf(2.2));
+        let brightness = (c[0] + c[1] + c[2]) / 3.0;
+        if x < middle - clear {
+            lit = (lit.0 + brightness, lit.1 + 1);
+        } else if x > middle + clear {
+            dark = (dark.0 + brightness, dark.1 + 1);
+        }
+    }
+    assert!(lit.1 > 1000 && dark.1 > 1000, "{lit:?} {dark:?}");
+    (lit.0 / lit.1 as f64, dark.0 / dark.1 as f64)
+}
+
+/// At 64³ the dark room of `leak` gets at most 2% of the lit room's brightness (the truth's is
+/// 0) through a wall one voxel thick, with the default anisotropic voxels; isotropic ones leak
+/// several times more.
+#[test]
+fn a_one_voxel_wall_holds_the_light() {
+    let settings = Settings::default();
+    let (lit, dark) = leak_rooms(&settings);
+    let (iso_lit, iso_dark) = leak_rooms(&Settings {
+        anisotropic: false,
+        ..settings
+    });
+    let (ratio, iso_ratio) = (dark / lit, iso_dark / iso_lit);
+    eprintln!("leak at 64³: anisotropic {ratio:.4}, isotropic {iso_ratio:.4}");
+    assert!(ratio <= 0.02, "dark/lit = {ratio}");
+    assert!(iso_ratio > 2.0 * ratio, "isotropic {iso_ratio} vs {ratio}");
+}

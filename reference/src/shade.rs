@@ -13,8 +13,8 @@ use rayon::prelude::*;
 use conetrace_shared::fixed::{
     add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
-use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::gamma::quantize;
+use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
 use crate::cone::{trace_cone, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};

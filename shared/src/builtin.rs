@@ -10,7 +10,7 @@ use crate::scene::{Camera, Material, Mesh, PointLight, Scene};
 use crate::shapes::{cuboid, quad, sphere};
 
 /// Names and one-line descriptions of the built-in scenes, the default first.
-pub const BUILTIN_SCENES: [(&str, &str); 4] = [
+pub const BUILTIN_SCENES: [(&str, &str); 5] = [
     (
         "cornell",
         "the Cornell room with two white boxes, an emissive sphere and a point light near the roof",
@@ -27,7 +27,15 @@ pub const BUILTIN_SCENES: [(&str, &str); 4] = [
         "emissive",
         "the room lit only by coloured emissive objects, no point light",
     ),
+    (
+        "leak",
+        "a lit room beside a dark one, split by a wall one voxel thick at 64³: light in the dark room is a leak",
+    ),
 ];
+
+/// The `leak` scene's partition: one voxel of the fitted 64³ volume (the room `[-1, 1]³` with
+/// the default 3% margin on each side), centred on `x = 0`.
+pub const LEAK_WALL_THICKNESS: f32 = 2.0 * 1.06 / 64.0;
 
 /// The built-in scene called `name`, or `None`.
 pub fn builtin_scene(name: &str) -> Option<Scene> {
@@ -95,6 +103,20 @@ pub fn builtin_scene(name: &str) -> Option<Scene> {
                 magenta,
             ));
             b.sphere("yellow ball", [0.3, 0.55, -0.4], 0.15, 12, yellow);
+        }
+        "leak" => {
+            let white = b.material(Material::diffuse([0.75, 0.75, 0.75]));
+            b.meshes.push(cuboid(
+                "partition",
+                Vec3::new(LEAK_WALL_THICKNESS, 2.0, 2.0),
+                Mat4::IDENTITY,
+                white,
+            ));
+            b.lights.push(PointLight {
+                position: [-0.5, 0.6, 0.0],
+                color: [1.0, 0.95, 0.9],
+                intensity: 1.6,
+            });
         }
         _ => return None,
     }

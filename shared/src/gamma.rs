@@ -58,7 +58,10 @@ mod tests {
                 .map(|k| quantize(lut[i], k % 4, k / 4, true) as f64)
                 .sum::<f64>()
                 / 16.0;
-            assert!((mean - exact).abs() <= 1.0 / 32.0 + 1e-9, "{i}: {mean} vs {exact}");
+            assert!(
+                (mean - exact).abs() <= 1.0 / 32.0 + 1e-9,
+                "{i}: {mean} vs {exact}"
+            );
         }
         assert_eq!(quantize(lut[4096], 3, 3, true), 255);
         assert_eq!(quantize(lut[0], 3, 3, true), 0);

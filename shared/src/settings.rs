@@ -15,9 +15,12 @@ use crate::scene::validate_resolution;
 pub enum VoxelizeMode {
     /// The report's scheme: every cell of the dominant-axis projection whose centre the
     /// triangle covers gets the one voxel that holds the triangle's point above that centre.
-    #[default]
+    /// A tilted wall becomes a staircase with diagonal gaps, which a grazing shadow cone
+    /// slips through in a saw-tooth along the wall's foot.
     Surface,
-    /// Every voxel whose closed box the triangle touches (exact integer overlap test).
+    /// Every voxel whose closed box the triangle touches (exact integer overlap test): walls
+    /// without gaps, the default.
+    #[default]
     Conservative,
 }
 
@@ -211,7 +214,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             resolution: 64,
-            voxelize: VoxelizeMode::Surface,
+            voxelize: VoxelizeMode::Conservative,
             volume_margin: 0.03,
             light_falloff: LightFalloff::InverseSquare,
             attenuation_k: 1.1,

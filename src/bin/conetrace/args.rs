@@ -202,7 +202,7 @@ pub struct FrameArgs {
     /// Voxels per side: a power of two in 16..=512 (default 64).
     #[arg(long)]
     pub voxels: Option<u32>,
-    /// Voxelization mode: `surface` (default) or `conservative`.
+    /// Voxelization mode: `conservative` (default) or `surface`.
     #[arg(long)]
     pub voxelize: Option<VoxelizeMode>,
     /// A TOML file of `Settings` fields that override the scene's (see the README).
