@@ -1,5 +1,5 @@
-//! `conetrace sweep`: the VCT error against one truth over voxel resolutions, with its table,
-//! `sweep.json`, the per-resolution images and the plot.
+//! `conetrace sweep`: the VCT error against one truth over voxel resolutions, with its table
+//! (printed and as `sweep.md`), `sweep.json`, the per-resolution images and the plot.
 
 use std::path::Path;
 
@@ -24,9 +24,29 @@ pub fn table_row(voxels: u32, m: &Metrics) -> String {
     )
 }
 
+/// The Markdown table of a sweep, under a line naming the scene and the truth it was measured
+/// against.
+pub fn markdown_table(
+    scene: &Scene,
+    truth: &TruthImage,
+    provenance: Option<&Provenance>,
+    rows: &[(u32, Metrics)],
+) -> String {
+    let bounces = provenance.map_or("unknown".into(), |p| p.bounces.to_string());
+    let mut out = format!(
+        "`{}` at {}×{} against the path-traced truth ({} spp, {bounces} bounces):\n\n{TABLE_HEADER}\n",
+        scene.name, truth.width, truth.height, truth.spp
+    );
+    for (r, m) in rows {
+        out.push_str(&table_row(*r, m));
+        out.push('\n');
+    }
+    out
+}
+
 /// Renders `scene` at every resolution with `render`, measures each against `truth`, and
-/// writes `truth.exr` (with its `provenance`, when known), `vct<N>.png`, `sweep.json` and `plot.svg` into `out_dir`; `row` is
-/// told each result as it comes.
+/// writes `truth.exr` (with its `provenance`, when known), `vct<N>.png`, `sweep.md`,
+/// `sweep.json` and `plot.svg` into `out_dir`; `row` is told each result as it comes.
 pub fn sweep(
     scene: &Scene,
     settings: &Settings,
@@ -56,6 +76,8 @@ pub fn sweep(
         rows.push((r, m));
     }
     write_sweep_plot(&out_dir.join("plot.svg"), &rows)?;
+    let table = markdown_table(scene, truth, provenance, &rows);
+    write_atomic(&out_dir.join("sweep.md"), table.as_bytes())?;
     let json: Vec<serde_json::Value> = rows
         .iter()
         .map(|(r, m)| serde_json::json!({ "voxels": r, "metrics": m }))

@@ -252,6 +252,19 @@ fn cli_truth_compare_sweep_export() {
         "{out}"
     );
     assert!(dir.join("sw/sweep.json").is_file());
+    // The same table as Markdown, under a line naming the scene and the truth's samples.
+    let md = std::fs::read_to_string(dir.join("sw/sweep.md")).unwrap();
+    let printed: Vec<&str> = out.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(
+        md.starts_with("`cornell` at ") && md.contains("(2 spp, 1 bounces)"),
+        "{md}"
+    );
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with('|'))
+            .collect::<Vec<_>>(),
+        printed
+    );
     let svg = std::fs::read_to_string(dir.join("sw/plot.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     for label in ["voxel resolution", "32³", "RMSE", "brightness VCT/truth"] {

@@ -9,6 +9,11 @@ use serde::Deserialize;
 use crate::error::SceneError;
 use crate::scene::validate_resolution;
 
+/// The indirect bounces VCT traces: direct light (with emission) plus one bounce of the
+/// diffuse, specular and refraction cones through the directly lit voxels. `compare` and
+/// `sweep` default the truth's bounces to it.
+pub const VCT_BOUNCES: u32 = 1;
+
 /// How triangles become voxels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]

@@ -169,9 +169,10 @@ pub struct TruthArgs {
     /// Samples per pixel, at least 1.
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
-    /// Indirect bounces (1: direct light plus one bounce, what VCT approximates).
-    #[arg(long, default_value_t = 8)]
-    pub bounces: u32,
+    /// Indirect bounces (1: direct light plus one bounce). Default: 8 for `truth`; for
+    /// `compare` and `sweep`, the bounces VCT traces (1), so that both render one transport.
+    #[arg(long)]
+    pub bounces: Option<u32>,
     /// Random seed; the image is the same for any thread count.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -305,11 +306,15 @@ impl FrameArgs {
     }
 }
 
+/// `truth`'s default bounces: enough for the full light transport of the built-in rooms.
+pub const TRUTH_BOUNCES: u32 = 8;
+
 impl TruthArgs {
-    pub fn settings(&self, settings: &Settings) -> TruthSettings {
+    /// The path tracer's settings, with `default_bounces` unless `--bounces` was given.
+    pub fn settings(&self, settings: &Settings, default_bounces: u32) -> TruthSettings {
         TruthSettings {
             spp: self.spp,
-            bounces: self.bounces,
+            bounces: self.bounces.unwrap_or(default_bounces),
             seed: self.seed,
             background: glam::Vec3::from(settings.background),
         }

@@ -10,9 +10,13 @@ use conetrace::export::export_scene;
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::metrics::{check_metric_size, metrics, noise_test, Metrics};
 use conetrace::output::{check_dir, check_file, write_atomic};
-use conetrace::reference::{self, truth::TruthImage};
+use conetrace::reference::{
+    self,
+    truth::{TruthImage, TruthSettings},
+};
 use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::scene::validate_resolution;
+use conetrace::shared::settings::VCT_BOUNCES;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
@@ -20,7 +24,9 @@ use conetrace::truth_run::path_trace;
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
 
-use crate::args::{choose_backend, thread_pool, AgainstTruth, Backend, FrameArgs, TruthArgs};
+use crate::args::{
+    choose_backend, thread_pool, AgainstTruth, Backend, FrameArgs, TruthArgs, TRUTH_BOUNCES,
+};
 
 /// A scene by name or file with its warnings printed.
 fn load_scene_warn(name: &str) -> Result<(Scene, Option<Settings>)> {
@@ -91,12 +97,12 @@ fn read_truth_for(
 }
 
 /// The provenance of a truth rendered now.
-fn rendered(scene: &Scene, truth: &TruthImage, args: &TruthArgs) -> Provenance {
+fn rendered(scene: &Scene, truth: &TruthImage, settings: &TruthSettings) -> Provenance {
     Provenance {
         scene: scene_hash(scene),
         spp: truth.spp,
-        bounces: args.bounces,
-        seed: args.seed,
+        bounces: settings.bounces,
+        seed: settings.seed,
         sampler: "independent".into(),
     }
 }
@@ -110,11 +116,16 @@ fn truth_for(
     if let Some(path) = &against.truth_file {
         return read_truth_for(path, scene, against.frame.quiet);
     }
+    let truth_settings = against.truth.settings(settings, VCT_BOUNCES);
     let truth = against.frame.pool()?.install(|| {
-        let truth = against.truth.settings(settings);
-        path_trace(scene, &truth, against.truth.time_limit, against.frame.quiet)
+        path_trace(
+            scene,
+            &truth_settings,
+            against.truth.time_limit,
+            against.frame.quiet,
+        )
     })?;
-    let provenance = rendered(scene, &truth, &against.truth);
+    let provenance = rendered(scene, &truth, &truth_settings);
     Ok((truth, Some(provenance)))
 }
 
@@ -241,15 +252,11 @@ pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
     let (scene, settings) = frame.scene(None)?;
     // The deep checks (volume, degenerate-only scenes) before the long render.
     prepare(&scene, &settings)?;
-    let image = frame.pool()?.install(|| {
-        path_trace(
-            &scene,
-            &args.settings(&settings),
-            args.time_limit,
-            frame.quiet,
-        )
-    })?;
-    let provenance = rendered(&scene, &image, &args);
+    let truth_settings = args.settings(&settings, TRUTH_BOUNCES);
+    let image = frame
+        .pool()?
+        .install(|| path_trace(&scene, &truth_settings, args.time_limit, frame.quiet))?;
+    let provenance = rendered(&scene, &image, &truth_settings);
     let png = write_truth(&out, &image, settings.gamma, Some(&provenance))?;
     if !frame.quiet {
         eprintln!(
@@ -341,7 +348,8 @@ pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> 
         &mut |r, m| println!("{}", table_row(r, m)),
     )?;
     println!(
-        "wrote {} and {}",
+        "wrote {}, {} and {}",
+        out_dir.join("sweep.md").display(),
         out_dir.join("sweep.json").display(),
         out_dir.join("plot.svg").display()
     );
