@@ -128,7 +128,13 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i3
             step = step_at(aperture, params.cone_step, rest);
             step.y = t + (step.y - rest);
         }
-        let s = sample_grid(step.x, cone_facing, q);
+        let sample = sample_grid(step.x, cone_facing, q);
+        // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
+        let scale = i32(opacity_scale[clamp(sample.w, 0, ONE)]);
+        var s = vec4<i32>(0);
+        for (var c = 0u; c < 4u; c++) {
+            s[c] = mul12(sample[c], scale);
+        }
         let free = ONE - acc.w;
         if (!shadow) {
             for (var c = 0u; c < 3u; c++) {

@@ -7,7 +7,8 @@
 @group(0) @binding(4) var<storage, read> grid_ba: array<u32>;
 @group(0) @binding(5) var<storage, read> pixels: array<GPixel>;
 @group(0) @binding(6) var<storage, read> gamma_lut: array<u32>;
-@group(0) @binding(7) var<storage, read_write> image: array<u32>;
+@group(0) @binding(7) var<storage, read> opacity_scale: array<u32>;
+@group(0) @binding(8) var<storage, read_write> image: array<u32>;
 
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);

@@ -97,7 +97,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
 
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
 pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
-    let inputs: [(&str, &[u8]); 8] = [
+    let inputs: [(&str, &[u8]); 9] = [
         ("params", bytemuck::bytes_of(&plan.params)),
         (
             "voxel_triangles",
@@ -110,6 +110,7 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
         ("materials", bytemuck::cast_slice(&plan.materials)),
         ("lights", bytemuck::cast_slice(&plan.lights)),
         ("gamma_lut", bytemuck::cast_slice(&prep.gamma_lut)),
+        ("opacity_scale", bytemuck::cast_slice(&prep.opacity_scale)),
         (
             "voxel_job_starts",
             bytemuck::cast_slice(&plan.voxel_table.starts),

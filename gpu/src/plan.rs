@@ -25,6 +25,7 @@ pub struct Plan {
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
     pub gamma_lut_len: usize,
+    pub opacity_scale_len: usize,
     pub voxel_table: JobTable,
     pub raster_table: JobTable,
     /// Every buffer's size, by the name it is bound as.
@@ -68,6 +69,7 @@ impl Plan {
                 ),
                 ("lights", bytes(self.lights.len(), size_of::<GpuLight>())),
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
+                ("opacity_scale", bytes(self.opacity_scale_len, 4)),
                 ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
                 ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
                 ("counts", voxels),
@@ -160,6 +162,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
         materials,
         lights,
         gamma_lut_len: prep.gamma_lut.len(),
+        opacity_scale_len: prep.opacity_scale.len(),
         voxel_table,
         raster_table,
     };

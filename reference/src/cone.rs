@@ -6,6 +6,8 @@
 //! texel of that level spans the cone. Samples are `Q12` premultiplied RGBA (the voxels'
 //! `RGBA16` channels are `Q12` already; each lerp keeps `Q12`, flooring), accumulated front
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
+//! Each sample's opacity is corrected for the step length (`cones::opacity_scale`), so that
+//! the opacity a cone accumulates through a region does not depend on `cone_step`.
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
 //!
 //! In an anisotropic grid, each texel above level 0 is read as the blend of the three
@@ -54,7 +56,12 @@ pub trait ConeTracing: Sync {
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
     /// The steps of a cone of `aperture`.
-    fn schedule(&self, p: &FrameParams, aperture: i32) -> ConeSchedule;
+    fn schedule<'a>(
+        &self,
+        p: &FrameParams,
+        aperture: i32,
+        opacity_scale: &'a [u32],
+    ) -> ConeSchedule<'a>;
 }
 
 /// The grid as `cone.wgsl` reads it: every texel through a bounds check (zero outside).
@@ -147,11 +154,17 @@ impl ConeTracing for TwinGrid<'_> {
     }
 
     /// No table: each step is computed as it comes, as in WGSL.
-    fn schedule(&self, p: &FrameParams, aperture: i32) -> ConeSchedule {
+    fn schedule<'a>(
+        &self,
+        p: &FrameParams,
+        aperture: i32,
+        opacity_scale: &'a [u32],
+    ) -> ConeSchedule<'a> {
         ConeSchedule {
             aperture,
             cone_step: p.cone_step,
             steps: Vec::new(),
+            opacity_scale,
         }
     }
 }
@@ -281,8 +294,13 @@ impl ConeTracing for TracedGrid {
         add3(origin, scale_wide(dir, t))
     }
 
-    fn schedule(&self, p: &FrameParams, aperture: i32) -> ConeSchedule {
-        ConeSchedule::new(p, aperture)
+    fn schedule<'a>(
+        &self,
+        p: &FrameParams,
+        aperture: i32,
+        opacity_scale: &'a [u32],
+    ) -> ConeSchedule<'a> {
+        ConeSchedule::new(p, aperture, opacity_scale)
     }
 }
 
@@ -394,15 +412,17 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
 /// The steps of one aperture, `(level, next t)` from `t = 0`: in the fast path, a table as
 /// far as any cone can go (a cone starts inside the volume and leaves it before `t = 2N`
 /// voxels, its direction being a unit vector within 2^-11); beyond the table (a zero
-/// direction), and always in the twin, each step is computed as it comes.
-pub struct ConeSchedule {
+/// direction), and always in the twin, each step is computed as it comes. Beside them, the
+/// frame's opacity correction for the step length (`Prepared::opacity_scale`).
+pub struct ConeSchedule<'a> {
     aperture: i32,
     cone_step: i32,
     steps: Vec<(i32, i32)>,
+    opacity_scale: &'a [u32],
 }
 
-impl ConeSchedule {
-    pub fn new(p: &FrameParams, aperture: i32) -> Self {
+impl<'a> ConeSchedule<'a> {
+    pub fn new(p: &FrameParams, aperture: i32, opacity_scale: &'a [u32]) -> Self {
         let limit = (2 * p.resolution as i32) << 12;
         let mut steps = Vec::new();
         let mut t = 0;
@@ -415,6 +435,7 @@ impl ConeSchedule {
             aperture,
             cone_step: p.cone_step,
             steps,
+            opacity_scale,
         }
     }
 
@@ -437,7 +458,7 @@ pub fn trace_cone<G: ConeTracing>(
     p: &FrameParams,
     origin: [i32; 3],
     dir: [i32; 3],
-    cone: &ConeSchedule,
+    cone: &ConeSchedule<'_>,
     max_distance: i32,
     shadow: bool,
 ) -> Rgba {
@@ -458,7 +479,10 @@ pub fn trace_cone<G: ConeTracing>(
         } else {
             cone.step(k, t)
         };
-        let s = sample_grid(grid, level, &facing, q);
+        let sample = sample_grid(grid, level, &facing, q);
+        // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a texel.
+        let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
+        let s = sample.map(|v| mul12(v, scale));
         let free = ONE - acc[3];
         if !shadow {
             for c in 0..3 {
@@ -605,5 +629,39 @@ mod tests {
             "{empty} empty and {full} occupied footprints"
         );
         assert!(footprint_flags(&[7], 1) == vec![false]);
+    }
+
+    /// Through a uniform fog the opacity a cone accumulates over a distance is the same for
+    /// every `cone_step` (within rounding), and the one `OPACITY_LENGTH` defines.
+    #[test]
+    fn accumulated_opacity_does_not_depend_on_the_step() {
+        use conetrace_shared::cones::{opacity_scale, OPACITY_LENGTH};
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 32u32;
+        let fog = pack_rgba16([0, 0, 0, 410]);
+        let grid = VoxelGrid {
+            resolution: side,
+            anisotropic: false,
+            levels: crate::mips::build_mips(vec![fog; side.pow(3) as usize], side, false),
+        };
+        let alpha = 410.0 / ONE as f64;
+        let distance = 8.0;
+        let expected = 1.0 - (1.0 - alpha).powf(distance / OPACITY_LENGTH);
+        for cone_step in [0.5f32, 1.0, 2.0] {
+            let p = FrameParams {
+                cone_step: (cone_step * ONE as f32) as i32,
+                ..crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface)
+            };
+            let scale = opacity_scale(cone_step);
+            let fast = TracedGrid::new(&grid);
+            let cone = fast.schedule(&p, 0, &scale);
+            let origin = [4 << 12, 16 << 12, 16 << 12];
+            let acc = trace_cone(&fast, &p, origin, [ONE, 0, 0], &cone, 8 << 12, true);
+            let got = acc[3] as f64 / ONE as f64;
+            assert!(
+                (got - expected).abs() < 0.01,
+                "cone_step {cone_step}: {got} vs {expected}"
+            );
+        }
     }
 }

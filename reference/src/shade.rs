@@ -60,22 +60,23 @@ pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
 
 /// The step schedules of the frame's cone apertures: diffuse, shadow, and each material's
 /// specular (and refraction) cone.
-pub struct Cones {
-    diffuse: ConeSchedule,
-    shadow: ConeSchedule,
-    specular: Vec<ConeSchedule>,
+pub struct Cones<'a> {
+    diffuse: ConeSchedule<'a>,
+    shadow: ConeSchedule<'a>,
+    specular: Vec<ConeSchedule<'a>>,
 }
 
-impl Cones {
-    pub fn new(prep: &Prepared, grid: &impl ConeTracing) -> Self {
+impl<'a> Cones<'a> {
+    pub fn new(prep: &'a Prepared, grid: &impl ConeTracing) -> Self {
         let p = &prep.params;
+        let scale = &prep.opacity_scale;
         Cones {
-            diffuse: grid.schedule(p, p.diffuse_aperture),
-            shadow: grid.schedule(p, p.shadow_aperture),
+            diffuse: grid.schedule(p, p.diffuse_aperture, scale),
+            shadow: grid.schedule(p, p.shadow_aperture, scale),
             specular: prep
                 .materials
                 .iter()
-                .map(|m| grid.schedule(p, m.specular_aperture))
+                .map(|m| grid.schedule(p, m.specular_aperture, scale))
                 .collect(),
         }
     }
@@ -86,7 +87,7 @@ impl Cones {
 fn diffuse_cones<G: ConeTracing>(
     grid: &G,
     p: &FrameParams,
-    cone: &ConeSchedule,
+    cone: &ConeSchedule<'_>,
     origin: [i32; 3],
     n: [i32; 3],
 ) -> ([i32; 3], i32) {
@@ -115,7 +116,7 @@ fn any_positive(c: [i32; 3]) -> bool {
 /// Linear `Q12` radiance of one pixel.
 pub fn shade_pixel<G: ConeTracing>(
     prep: &Prepared,
-    cones: &Cones,
+    cones: &Cones<'_>,
     grid: &G,
     g: &GBuffer,
     px: usize,

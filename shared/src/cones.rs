@@ -1,4 +1,5 @@
-//! The diffuse cone table: directions in the local frame of a surface and their weights.
+//! Cone tables: the diffuse cones' directions in the local frame of a surface and their
+//! weights, and the opacity correction for the step length.
 
 use crate::fixed::{to_q12, ONE};
 use crate::types::DIFFUSE_CONES;
@@ -22,6 +23,37 @@ pub fn diffuse_cones(tilt_deg: f32) -> ([[i32; 3]; DIFFUSE_CONES], [i32; DIFFUSE
     // The central cone takes the rounding remainder, so the weights sum to exactly 1.0.
     weights[0] = ONE - weights[1..].iter().sum::<i32>();
     (dirs, weights)
+}
+
+/// Entries of the opacity correction table: one per `Q12` alpha in `0..=1.0`.
+pub const OPACITY_SCALE_SIZE: usize = ONE as usize + 1;
+
+/// The length of path, in texels (cone diameters), that a texel's alpha is the opacity of.
+/// Half a texel: trilinear reconstruction spreads a wall one texel thick over two, and at this
+/// length such a wall still stops about 98% of the light that crosses it (the `leak` scene's
+/// test); at a whole texel, about 87%.
+pub const OPACITY_LENGTH: f64 = 0.5;
+
+/// The opacity correction of a cone sample for the step length, `Q12`, indexed by the sample's
+/// `Q12` alpha `a`. A step of `cone_step` diameters covers `k = cone_step / OPACITY_LENGTH`
+/// lengths, so it sees `a' = 1 - (1 - a)^k`, and the premultiplied colour scales alike: the
+/// table holds `a'/a` (`k` at `a = 0`, its limit). Then a region's accumulated opacity is
+/// `1 - (1 - a)^(length / OPACITY_LENGTH)` for any `cone_step` (at the default 0.5 the
+/// correction is 1). Where a step is held to half a voxel (`cone_step` below 0.5, near the
+/// surface) it is longer than `cone_step` diameters and the correction falls short.
+pub fn opacity_scale(cone_step: f32) -> Vec<u32> {
+    let k = cone_step as f64 / OPACITY_LENGTH;
+    (0..OPACITY_SCALE_SIZE)
+        .map(|i| {
+            let a = i as f64 / ONE as f64;
+            let scale = if i == 0 {
+                k
+            } else {
+                (1.0 - (1.0 - a).powf(k)) / a
+            };
+            to_q12(scale) as u32
+        })
+        .collect()
 }
 
 #[cfg(test)]

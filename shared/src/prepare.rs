@@ -5,7 +5,7 @@
 use glam::Vec3;
 
 use crate::camera::CameraFrame;
-use crate::cones::diffuse_cones;
+use crate::cones::{diffuse_cones, opacity_scale};
 use crate::error::SceneError;
 use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
@@ -38,6 +38,8 @@ pub struct Prepared {
     pub lights: Vec<KernelLight>,
     /// Linear `Q12` in `0..=1.0` to display 8-bit, by the settings' gamma.
     pub gamma_lut: Vec<u32>,
+    /// [`crate::cones::opacity_scale`] of the frame's `cone_step`.
+    pub opacity_scale: Vec<u32>,
     pub stats: PrepareStats,
 }
 
@@ -169,6 +171,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             .collect(),
         lights,
         gamma_lut: gamma_lut(settings.gamma),
+        opacity_scale: opacity_scale(settings.cone_step),
         stats,
     })
 }
