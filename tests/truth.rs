@@ -47,6 +47,7 @@ fn white_furnace() {
     let settings = TruthSettings {
         spp: 64,
         bounces: 100,
+        max_depth: 101,
         ..TruthSettings::default()
     };
     let m = mean(&render_truth(&scene, &settings).unwrap());
@@ -529,4 +530,47 @@ fn compare_tests_the_differences_against_the_truths_noise() {
     std::fs::remove_file(dir.join("t.stderr.exr")).unwrap();
     let out = compare("rep2");
     assert!(out.contains("no standard-error image"), "{out}");
+}
+
+/// Mirror reflection is not a bounce: with `bounces = 0` (direct light only) the `glossy`
+/// scene's mirror sphere shows the directly lit room, as it does with more bounces, and it is
+/// black only when the path length (`max_depth = 1`) forbids the reflection itself.
+#[test]
+fn specular_events_are_not_bounces() {
+    use conetrace::shared::{prepare, Settings};
+    let mut scene = conetrace::shared::builtin_scene("glossy").unwrap();
+    scene.camera.width = 64;
+    scene.camera.height = 36;
+    let prep = prepare(&scene, &Settings::default()).unwrap();
+    let g = conetrace::reference::render(&prep).gbuffer;
+    const MIRROR: u32 = 3;
+    let mirror: Vec<usize> = (0..g.material.len())
+        .filter(|&i| g.material[i] == MIRROR && g.triangle[i] != u32::MAX)
+        .collect();
+    assert!(mirror.len() > 50, "{} mirror pixels", mirror.len());
+    let mean = |bounces, max_depth| {
+        let truth = render_truth(
+            &scene,
+            &TruthSettings {
+                spp: 16,
+                bounces,
+                max_depth,
+                ..TruthSettings::default()
+            },
+        )
+        .unwrap();
+        mirror
+            .iter()
+            .map(|&i| truth.pixels[i].iter().sum::<f32>() as f64)
+            .sum::<f64>()
+            / mirror.len() as f64
+    };
+    let direct = mean(0, 16);
+    let more = mean(3, 16);
+    assert!(direct > 0.3 * more && direct > 0.01, "{direct} vs {more}");
+    let first_surface = mean(0, 1);
+    assert!(
+        first_surface < 0.25 * direct,
+        "max_depth 1: {first_surface} vs {direct}"
+    );
 }

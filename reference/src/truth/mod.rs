@@ -3,7 +3,9 @@
 //! through an `obvhs` CWBVH. Next-event estimation samples every point light (radiant
 //! intensity `color × intensity`, inverse-square falloff) and one emissive triangle (by area ×
 //! luminance), combined with BSDF sampling by multiple importance sampling (power heuristic).
-//! Paths end by Russian roulette after three bounces, or at the bounce limit. Materials are
+//! Paths end by Russian roulette after three path vertices, at the bounce limit (which
+//! counts only non-specular scattering: mirror reflection and smooth refraction ride free,
+//! as in VCT, where they are cones and not bounces) or at the path-length limit. Materials are
 //! read physically as documented in [`bsdf`].
 //!
 //! Rendering is progressive, one sample per pixel per pass; every sample draws from its own
@@ -27,13 +29,20 @@ use conetrace_shared::{Scene, SceneError};
 use bsdf::Bsdf;
 use sampling::{power_heuristic, sample_triangle, Rng};
 
+/// The default path-length limit: room for a glass sphere's entry and exit and a mirror or two
+/// on top of the bounces.
+pub const DEFAULT_MAX_DEPTH: u32 = 16;
+
 /// Options of a ground-truth render.
 #[derive(Clone, Debug)]
 pub struct TruthSettings {
     pub spp: u32,
-    /// Indirect bounces after the first surface: 1 is direct light plus one indirect bounce,
+    /// Indirect non-specular bounces after the first surface (mirror and smooth-dielectric
+    /// events do not count): 1 is direct light plus one indirect bounce,
     /// the light transport voxel cone tracing approximates.
     pub bounces: u32,
+    /// The most surfaces a path visits, specular ones included.
+    pub max_depth: u32,
     pub seed: u64,
     /// Radiance of rays that leave the scene.
     pub background: Vec3,
@@ -44,6 +53,7 @@ impl Default for TruthSettings {
         TruthSettings {
             spp: 64,
             bounces: 8,
+            max_depth: DEFAULT_MAX_DEPTH,
             seed: 1,
             background: Vec3::ZERO,
         }
@@ -339,7 +349,10 @@ impl PathTracer {
         let (mut origin, mut dir) = (origin, dir);
         let mut last_pdf = 0.0;
         let mut last_delta = true;
-        for depth in 0..=settings.bounces + 1 {
+        // Non-specular scattering events so far: light that has scattered `scattered + 1`
+        // times non-specularly counts as `scattered` bounces.
+        let mut scattered = 0;
+        for depth in 0..settings.max_depth {
             let Some(hit) = self.intersect(origin, dir, f32::INFINITY) else {
                 radiance += throughput * settings.background;
                 break;
@@ -356,17 +369,24 @@ impl PathTracer {
                 };
                 radiance += throughput * le * weight;
             }
-            if depth == settings.bounces + 1 {
-                break;
-            }
             let bsdf = &self.bsdfs[m];
             let wo = -dir;
-            if bsdf.has_smooth_lobes() {
+            // Direct light scattered here is one more non-specular event.
+            let may_scatter = scattered <= settings.bounces;
+            if bsdf.has_smooth_lobes() && may_scatter {
                 radiance += throughput * self.direct(p, ns, wo, bsdf, rng);
             }
             let Some(s) = bsdf.sample(ns, wo, front, rng) else {
                 break;
             };
+            if !s.delta {
+                // Past the limit a non-specular direction adds nothing (and its emission hit
+                // would have no next-event estimate to be weighed against).
+                if !may_scatter {
+                    break;
+                }
+                scattered += 1;
+            }
             throughput *= s.weight;
             if depth >= 3 {
                 let q = throughput.max_element().clamp(0.05, 0.95);

@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::overrides::{frame_scene, Overrides};
 use conetrace::reference;
-use conetrace::reference::truth::TruthSettings;
+use conetrace::reference::truth::{TruthSettings, DEFAULT_MAX_DEPTH};
 use conetrace::shared::{prepare, Prepared, Scene, Settings, Toggle, VoxelizeMode};
 
 #[derive(Parser)]
@@ -173,6 +173,9 @@ pub struct TruthArgs {
     /// `compare` and `sweep`, the bounces VCT traces (1), so that both render one transport.
     #[arg(long)]
     pub bounces: Option<u32>,
+    /// The most surfaces a path visits, mirror and glass included (they are not bounces).
+    #[arg(long, default_value_t = DEFAULT_MAX_DEPTH, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub max_depth: u32,
     /// Random seed; the image is the same for any thread count.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -315,6 +318,7 @@ impl TruthArgs {
         TruthSettings {
             spp: self.spp,
             bounces: self.bounces.unwrap_or(default_bounces),
+            max_depth: self.max_depth,
             seed: self.seed,
             background: glam::Vec3::from(settings.background),
         }
