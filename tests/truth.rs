@@ -538,7 +538,7 @@ fn compare_tests_the_differences_against_the_truths_noise() {
 #[test]
 fn specular_events_are_not_bounces() {
     use conetrace::shared::{prepare, Settings};
-    let mut scene = conetrace::shared::builtin_scene("glossy").unwrap();
+    let mut scene = builtin_scene("glossy").unwrap();
     scene.camera.width = 64;
     scene.camera.height = 36;
     let prep = prepare(&scene, &Settings::default()).unwrap();
