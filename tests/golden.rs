@@ -65,29 +65,29 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xfe0fc79f549de52f, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
+            [0x3a5ab7641dccf5c4, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x81ddbc02b508ca6c, 0x2ffba95240342093, 0x32c559b59a4c6c85],
+            [0xc93857393c30abaf, 0x2ffba95240342093, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0xe910888bb6e1c497, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
+            [0xd302d4e51299c14d, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x796cb62267b4cf63, 0x1073e82d6be948a, 0x642d0472f18c5817],
+            [0xad8f11be544fcde, 0x1073e82d6be948a, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0xb7befdab4a09ca7, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
+            [0x1c927cd7ac60ddcb, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

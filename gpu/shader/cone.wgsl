@@ -113,12 +113,24 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     return vec2<i32>(log2_q8(diameter), next);
 }
 
-fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, shadow: bool) -> vec4<i32> {
+// The kinds of cone (ConeKind in cone.rs); `n` is only read by a diffuse cone.
+const CONE_RADIANCE: u32 = 0u;
+const CONE_DIFFUSE: u32 = 1u;
+const CONE_SHADOW: u32 = 2u;
+
+fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, kind: u32, n: vec3<i32>) -> vec4<i32> {
+    let shadow = kind == CONE_SHADOW;
     var acc = vec4<i32>(0);
     var t = 0;
     let cone_facing = facing(dir);
     while (t < max_distance && acc.w < OPAQUE) {
-        let q = origin + scale_unit(dir, t);
+        var q = origin + scale_unit(dir, t);
+        if (kind == CONE_DIFFUSE) {
+            let diameter = max(mul_shr(aperture, t, 12u), ONE);
+            let height = params.cone_start + mul12(t, dot12(n, dir));
+            let lift = max(diameter - height, 0);
+            q += vec3<i32>(mul12(n.x, lift), mul12(n.y, lift), mul12(n.z, lift));
+        }
         if (!in_volume(q)) {
             break;
         }

@@ -54,7 +54,7 @@ fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>) -> vec4<i32> {
             dir[c] = mul12(f.t[c], d.x) + mul12(f.b[c], d.y) + mul12(n[c], d.z);
         }
         dir = normalize3(dir);
-        let r = trace_cone(origin, dir, params.diffuse_aperture, params.cone_max_distance, false);
+        let r = trace_cone(origin, dir, params.diffuse_aperture, params.cone_max_distance, CONE_DIFFUSE, n);
         let w = params.diffuse_weights[k];
         for (var c = 0u; c < 3u; c++) {
             radiance[c] += mul12(w, r[c]);
@@ -105,7 +105,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
         }
     }
     if (has_flag(FLAG_INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0) {
-        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, params.cone_max_distance, false);
+        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, params.cone_max_distance, CONE_RADIANCE, n);
         for (var c = 0u; c < 3u; c++) {
             color[c] += mul12(mul12(m.specular[c], r[c]), params.indirect_specular_strength);
         }
@@ -113,7 +113,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     color += m.emission;
     if (has_flag(FLAG_REFRACTION) && m.transparency > 0) {
         let inside_p = pos - offset;
-        let r = trace_cone(inside_p, refract_dir(view, n, m.eta), m.specular_aperture, params.cone_max_distance, false);
+        let r = trace_cone(inside_p, refract_dir(view, n, m.eta), m.specular_aperture, params.cone_max_distance, CONE_RADIANCE, n);
         for (var c = 0u; c < 3u; c++) {
             color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
         }
@@ -129,7 +129,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
             var visibility = ONE;
             if (has_flag(FLAG_SHADOWS)) {
                 let reach = ray.distance - params.cone_start - ONE;
-                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, reach, true).w;
+                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, reach, CONE_SHADOW, n).w;
             }
             for (var c = 0u; c < 3u; c++) {
                 color[c] += mul_shr(lit[c], visibility, 12u);

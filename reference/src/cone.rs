@@ -21,7 +21,7 @@
 //! frame ([`ConeSchedule`]). The tests hold the two byte-equal.
 
 use conetrace_shared::fixed::{
-    add3, channel16, log2_q8, mul12, mul_shr, scale_unit, scale_wide, ONE,
+    add3, channel16, dot12, log2_q8, mul12, mul_shr, scale_unit, scale_wide, ONE,
 };
 use conetrace_shared::types::FrameParams;
 
@@ -449,10 +449,25 @@ impl<'a> ConeSchedule<'a> {
     }
 }
 
-/// Traces one cone from `origin` along the unit vector `dir` (both `Q12`) for at most
-/// `max_distance` voxels (`Q12`). A `shadow` cone accumulates only alpha, and is a double
-/// cone: past half way it narrows again, so that it ends in the point light as a point, and
-/// the surfaces around the light (a ceiling just above it) do not shadow it.
+/// What a cone gathers and how it runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConeKind {
+    /// Radiance and opacity along a straight cone (specular and refraction cones).
+    Radiance,
+    /// Radiance and opacity, each sample lifted off the surface with unit normal `n` (`Q12`)
+    /// that the cone leaves: by as much as the cone's diameter there exceeds the sample's
+    /// height above that surface, so that the trilinear footprint (one texel, about one
+    /// diameter, either side) does not reach back into the surface's own voxels. Without it a
+    /// wide cone occludes itself a little at every step, and more so the more steps a finer
+    /// grid takes to cover the same distance.
+    Diffuse { n: [i32; 3] },
+    /// Opacity only, as a double cone: past half way it narrows again, so that it ends in the
+    /// point light as a point and the surfaces around the light do not shadow it.
+    Shadow,
+}
+
+/// Traces one cone of `kind` from `origin` along the unit vector `dir` (both `Q12`) for at
+/// most `max_distance` voxels (`Q12`).
 pub fn trace_cone<G: ConeTracing>(
     grid: &G,
     p: &FrameParams,
@@ -460,14 +475,22 @@ pub fn trace_cone<G: ConeTracing>(
     dir: [i32; 3],
     cone: &ConeSchedule<'_>,
     max_distance: i32,
-    shadow: bool,
+    kind: ConeKind,
 ) -> Rgba {
+    let shadow = kind == ConeKind::Shadow;
     let mut acc = [0; 4];
     let mut t = 0;
     let mut k = 0;
     let facing = facing(dir);
     while t < max_distance && acc[3] < OPAQUE {
-        let q = grid.position(origin, dir, t);
+        let mut q = grid.position(origin, dir, t);
+        if let ConeKind::Diffuse { n } = kind {
+            // How far the diameter here exceeds the sample's height above the surface.
+            let diameter = mul_shr(cone.aperture, t, 12).max(ONE);
+            let height = p.cone_start + mul12(t, dot12(n, dir));
+            let lift = (diameter - height).max(0);
+            q = add3(q, n.map(|c| mul12(c, lift)));
+        }
         if !in_volume(p, q) {
             break;
         }
@@ -656,7 +679,15 @@ mod tests {
             let fast = TracedGrid::new(&grid);
             let cone = fast.schedule(&p, 0, &scale);
             let origin = [4 << 12, 16 << 12, 16 << 12];
-            let acc = trace_cone(&fast, &p, origin, [ONE, 0, 0], &cone, 8 << 12, true);
+            let acc = trace_cone(
+                &fast,
+                &p,
+                origin,
+                [ONE, 0, 0],
+                &cone,
+                8 << 12,
+                ConeKind::Shadow,
+            );
             let got = acc[3] as f64 / ONE as f64;
             assert!(
                 (got - expected).abs() < 0.01,

@@ -17,7 +17,7 @@ use conetrace_shared::gamma::quantize;
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
-use crate::cone::{trace_cone, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};
+use crate::cone::{trace_cone, ConeKind, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
 use crate::visibility::{GBuffer, NO_TRIANGLE};
@@ -99,7 +99,8 @@ fn diffuse_cones<G: ConeTracing>(
         let dir = normalize3(
             [0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])),
         );
-        let r = trace_cone(grid, p, origin, dir, cone, p.cone_max_distance, false);
+        let diffuse = ConeKind::Diffuse { n };
+        let r = trace_cone(grid, p, origin, dir, cone, p.cone_max_distance, diffuse);
         let w = p.diffuse_weights[k];
         for c in 0..3 {
             radiance[c] += mul12(w, r[c]);
@@ -174,7 +175,7 @@ pub fn shade_pixel<G: ConeTracing>(
             reflect_dir(view, n),
             specular_cone,
             p.cone_max_distance,
-            false,
+            ConeKind::Radiance,
         );
         for c in 0..3 {
             color[c] += mul12(mul12(m.specular[c], r[c]), p.indirect_specular_strength);
@@ -192,7 +193,7 @@ pub fn shade_pixel<G: ConeTracing>(
             refract_dir(view, n, m.eta),
             specular_cone,
             p.cone_max_distance,
-            false,
+            ConeKind::Radiance,
         );
         for c in 0..3 {
             color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
@@ -208,7 +209,15 @@ pub fn shade_pixel<G: ConeTracing>(
             }
             let visibility = if p.has(flags::SHADOWS) {
                 let reach = ray.distance - p.cone_start - ONE;
-                ONE - trace_cone(grid, p, origin, ray.dir, &cones.shadow, reach, true)[3]
+                ONE - trace_cone(
+                    grid,
+                    p,
+                    origin,
+                    ray.dir,
+                    &cones.shadow,
+                    reach,
+                    ConeKind::Shadow,
+                )[3]
             } else {
                 ONE
             };

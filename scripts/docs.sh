@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Renders every picture and table of the README from the code, into docs/. Needs a release
+# build (it builds one) and ImageMagick's `convert` for the crops and side-by-side sheets
+# (`apt-get install imagemagick`). The truths take a while: 4096 samples per pixel at 320×180
+# for each built-in scene (about 3 minutes each on 2 cores); set SPP to trade noise for time.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+spp="${SPP:-4096}"
+cargo build --release --quiet
+ct="$PWD/target/release/conetrace"
+command -v convert >/dev/null || { echo "docs.sh needs ImageMagick's convert" >&2; exit 1; }
+work=target/docs-work   # truths and per-resolution images: reproducible, not committed
+mkdir -p docs/crops docs/accuracy "$work/truth"
+
+# The built-in scenes at 1280×720 and the voxel levels of the default scene.
+for scene in cornell glossy glass emissive leak; do
+  "$ct" render --scene "$scene" --out "docs/$scene.png" --quiet
+done
+"$ct" voxels --levels 0,1,2,3 --out-dir docs/voxels --quiet
+
+# Before and after of the two artefacts #9 names, cropped and enlarged 3×:
+# the saw-tooth at the foot of the short box (surface voxels) and contour bands (no dither,
+# shown with the contrast stretched).
+"$ct" render --voxelize surface --out /tmp/docs-surface.png --quiet
+convert /tmp/docs-surface.png -crop 260x110+620+560 -scale 300% docs/crops/sawtooth-before.png
+convert docs/cornell.png -crop 260x110+620+560 -scale 300% docs/crops/sawtooth-after.png
+"$ct" render --disable dither --out /tmp/docs-nodither.png --quiet
+for f in nodither:dither-before cornell:dither-after; do
+  src="${f%%:*}"; dst="${f##*:}"
+  img=/tmp/docs-nodither.png; [ "$src" = cornell ] && img=docs/cornell.png
+  convert "$img" -crop 200x100+460+180 -level 55%,80% -scale 300% "docs/crops/$dst.png"
+done
+
+# The leak scene with isotropic voxels, beside the default anisotropic ones.
+printf 'anisotropic = false\n' > /tmp/docs-iso.toml
+"$ct" render --scene leak --settings /tmp/docs-iso.toml --out /tmp/docs-leak-iso.png --quiet
+convert docs/leak.png /tmp/docs-leak-iso.png -resize 50% +append docs/crops/leak-aniso-iso.png
+
+# One-bounce truths, and the accuracy table: every scene at 32³..256³ against its truth.
+table=docs/accuracy/table.md
+: > "$table"
+for scene in cornell glossy glass emissive leak; do
+  truth="$work/truth/$scene.exr"
+  [ -f "$truth" ] || "$ct" truth --scene "$scene" --width 320 --height 180 --bounces 1 \
+    --spp "$spp" --out "$truth" --quiet
+  "$ct" sweep --scene "$scene" --truth "$truth" --resolutions 32,64,128,256 \
+    --out-dir "$work/$scene" --quiet
+  cp "$work/$scene/sweep.json" "docs/accuracy/$scene.json"
+  cat "$work/$scene/sweep.md" >> "$table"
+  echo >> "$table"
+done
+convert "$work/glass/vct64.png" "$work/truth/glass.png" -scale 200% +append docs/crops/glass-vct-truth.png
+echo "wrote docs/*.png, docs/crops/, docs/accuracy/table.md"
