@@ -199,6 +199,9 @@ pub struct Settings {
     pub specular_cone_max_half_angle_deg: f32,
 
     /// Cones start this many voxels off the surface along the normal (against self-occlusion).
+    /// The default 2.0 clears a conservative wall's own voxels (their centres sit up to √3/2
+    /// voxel in front of the surface, and a level-0 sample reaches one voxel): at 1.5, shadow
+    /// cones shaded tilted walls in stripes along their voxel staircase.
     pub cone_start_offset: f32,
     /// Distance between samples as a fraction of the cone's diameter there (at least 1/2 voxel).
     pub cone_step: f32,
@@ -239,7 +242,7 @@ impl Default for Settings {
             shadow_cone_half_angle_deg: 6.0,
             specular_cone_min_half_angle_deg: 0.6,
             specular_cone_max_half_angle_deg: 25.0,
-            cone_start_offset: 1.5,
+            cone_start_offset: 2.0,
             cone_step: 0.5,
             cone_max_distance: 1.0,
             gamma: 2.2,
