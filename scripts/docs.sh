@@ -51,4 +51,11 @@ for scene in cornell glossy glass emissive leak; do
   echo >> "$table"
 done
 convert "$work/glass/vct64.png" "$work/truth/glass.png" -scale 200% +append docs/crops/glass-vct-truth.png
-echo "wrote docs/*.png, docs/crops/, docs/accuracy/table.md"
+
+
+# The compare report of the default scene against its truth, and the sweep plot.
+"$ct" compare --truth "$work/truth/cornell.exr" --width 320 --height 180 --out-dir docs/report --quiet
+convert docs/report/vct.png docs/report/truth.png docs/report/error.png -scale 150% +append docs/report/sheet.png
+cp "$work/cornell/plot.svg" docs/sweep/plot.svg
+cp "$work/cornell/sweep.json" docs/sweep/sweep.json
+echo "wrote docs/*.png, docs/crops/, docs/accuracy/, docs/report/, docs/sweep/"

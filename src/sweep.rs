@@ -32,10 +32,15 @@ pub fn markdown_table(
     provenance: Option<&Provenance>,
     rows: &[(u32, Metrics)],
 ) -> String {
-    let bounces = provenance.map_or("unknown".into(), |p| p.bounces.to_string());
+    // A file's samples and bounces are known from its provenance only.
+    let (spp, bounces) = match provenance {
+        Some(p) => (p.spp.to_string(), p.bounces.to_string()),
+        None if truth.spp > 0 => (truth.spp.to_string(), "unknown".into()),
+        None => ("unknown".into(), "unknown".into()),
+    };
     let mut out = format!(
-        "`{}` at {}×{} against the path-traced truth ({} spp, {bounces} bounces):\n\n{TABLE_HEADER}\n",
-        scene.name, truth.width, truth.height, truth.spp
+        "`{}` at {}×{} against the path-traced truth ({spp} spp, {bounces} bounces):\n\n{TABLE_HEADER}\n",
+        scene.name, truth.width, truth.height
     );
     for (r, m) in rows {
         out.push_str(&table_row(*r, m));
