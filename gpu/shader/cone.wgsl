@@ -21,13 +21,9 @@ fn channels(i: u32) -> vec4<i32> {
 
 // The faces the cone travels along, weighted: the texel's six values start at `first`.
 fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
-    var sum = vec4<i32>(0);
-    for (var a = 0u; a < 3u; a++) {
-        let w = facing.weight[a];
-        if (w != 0) {
-            sum += w * channels(first + facing.face[a]);
-        }
-    }
+    let sum = facing.weight.x * channels(first + facing.face.x)
+        + facing.weight.y * channels(first + facing.face.y)
+        + facing.weight.z * channels(first + facing.face.z);
     return sum >> vec4<u32>(12u);
 }
 
