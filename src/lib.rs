@@ -15,6 +15,7 @@ pub mod voxel_view;
 pub mod verify;
 pub mod truth_run;
 pub mod truth_file;
+pub mod truth_part;
 pub mod metrics;
 pub mod report;
 pub mod sweep;

@@ -1,8 +1,9 @@
 //! The truth image on disk: linear OpenEXR (plus a display PNG, and beside it
 //! `<name>.stderr.exr`, each pixel's standard error), read back with every check a file from
-//! elsewhere needs. Both EXR files carry the truth's provenance as text attributes
-//! (`conetrace.scene`, `.spp`, `.bounces`, `.seed`, `.sampler`), so that `compare` can refuse
-//! a truth of another scene and label its report from the file.
+//! elsewhere needs. Both EXR files carry the truth's provenance in one text attribute,
+//! `conetrace.provenance` (`scene=…;spp=…;bounces=…;seed=…;sampler=…`), so that `compare` can
+//! refuse a truth of another scene and label its report from the file; the same run writes the
+//! same bytes.
 
 use std::path::Path;
 
@@ -30,6 +31,11 @@ pub struct Provenance {
     pub sampler: String,
 }
 
+/// The EXR attribute that carries a truth's provenance (and a part's slice): one text of
+/// `key=value` fields joined by `;`, in a fixed order. One attribute, because the EXR writer
+/// keeps attributes in a hash map and writes several in a different order every run.
+pub const PROVENANCE_ATTRIBUTE: &str = "conetrace.provenance";
+
 impl Provenance {
     const KEYS: [&'static str; 5] = ["scene", "spp", "bounces", "seed", "sampler"];
 
@@ -43,49 +49,77 @@ impl Provenance {
         ]
     }
 
+    /// The attribute's text: these fields, then `extra` ones (a part's `slice`).
+    pub(crate) fn attribute(&self, extra: &[(&str, String)]) -> String {
+        let fields = Self::KEYS.iter().copied().zip(self.values());
+        let extra = extra.iter().map(|(k, v)| (*k, v.clone()));
+        fields
+            .chain(extra)
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(";")
+    }
+
+    /// The fields of an EXR's provenance: from [`PROVENANCE_ATTRIBUTE`], or from the five
+    /// separate `conetrace.<key>` attributes that files written before it carry; `None` when
+    /// it has neither (another renderer's image).
+    pub(crate) fn fields(
+        other: &std::collections::HashMap<
+            exr::meta::attribute::Text,
+            exr::meta::attribute::AttributeValue,
+        >,
+    ) -> Option<std::collections::BTreeMap<String, String>> {
+        let text = |key: &str| match other.get(&exr::meta::attribute::Text::from(key)) {
+            Some(exr::meta::attribute::AttributeValue::Text(t)) => Some(t.to_string()),
+            _ => None,
+        };
+        if let Some(all) = text(PROVENANCE_ATTRIBUTE) {
+            return Some(
+                all.split(';')
+                    .filter_map(|f| f.split_once('='))
+                    .map(|(k, v)| (k.to_string(), v.to_string()))
+                    .collect(),
+            );
+        }
+        let legacy: std::collections::BTreeMap<String, String> = Self::KEYS
+            .iter()
+            .filter_map(|k| Some((k.to_string(), text(&format!("conetrace.{k}"))?)))
+            .collect();
+        (!legacy.is_empty()).then_some(legacy)
+    }
+
     /// From an EXR's attributes: `None` when it has none of ours (another renderer's image),
     /// an error when they are there but malformed.
-    fn from_attributes(
+    pub(crate) fn from_attributes(
         path: &Path,
         other: &std::collections::HashMap<
             exr::meta::attribute::Text,
             exr::meta::attribute::AttributeValue,
         >,
     ) -> Result<Option<Provenance>> {
-        let get = |key: &str| match other.get(&exr::meta::attribute::Text::from(
-            format!("conetrace.{key}").as_str(),
-        )) {
-            Some(exr::meta::attribute::AttributeValue::Text(t)) => Some(t.to_string()),
-            _ => None,
-        };
-        let values: Vec<Option<String>> = Self::KEYS.iter().map(|k| get(k)).collect();
-        if values.iter().all(Option::is_none) {
+        let Some(fields) = Self::fields(other) else {
             return Ok(None);
-        }
-        let field = |i: usize| -> Result<String> {
-            values[i].clone().with_context(|| {
-                format!(
-                    "{}: attribute conetrace.{} is missing",
-                    path.display(),
-                    Self::KEYS[i]
-                )
-            })
         };
-        let number = |i: usize| -> Result<u64> {
-            field(i)?.parse().with_context(|| {
+        let field = |key: &str| -> Result<String> {
+            fields
+                .get(key)
+                .cloned()
+                .with_context(|| format!("{}: provenance field `{key}` is missing", path.display()))
+        };
+        let number = |key: &str| -> Result<u64> {
+            field(key)?.parse().with_context(|| {
                 format!(
-                    "{}: attribute conetrace.{} is not a number",
-                    path.display(),
-                    Self::KEYS[i]
+                    "{}: provenance field `{key}` is not a number",
+                    path.display()
                 )
             })
         };
         Ok(Some(Provenance {
-            scene: field(0)?,
-            spp: number(1)?.try_into().context("spp")?,
-            bounces: number(2)?.try_into().context("bounces")?,
-            seed: number(3)?,
-            sampler: field(4)?,
+            scene: field("scene")?,
+            spp: number("spp")?.try_into().context("spp")?,
+            bounces: number("bounces")?.try_into().context("bounces")?,
+            seed: number("seed")?,
+            sampler: field("sampler")?,
         }))
     }
 }
@@ -112,13 +146,10 @@ fn write_exr(
     use exr::prelude::*;
     let w = width as usize;
     let mut attributes = LayerAttributes::named("truth");
-    for (key, value) in Provenance::KEYS
-        .iter()
-        .zip(provenance.iter().flat_map(|p| p.values()))
-    {
+    if let Some(p) = provenance {
         attributes.other.insert(
-            Text::from(format!("conetrace.{key}").as_str()),
-            AttributeValue::Text(Text::from(value.as_str())),
+            Text::from(PROVENANCE_ATTRIBUTE),
+            AttributeValue::Text(Text::from(p.attribute(&[]).as_str())),
         );
     }
     let layer = Layer::new(
@@ -254,4 +285,53 @@ fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>, Option<Provenance>)
         None => None,
     };
     Ok((width, height, pixels, provenance))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exr::meta::attribute::{AttributeValue, Text};
+
+    fn attributes(pairs: &[(&str, &str)]) -> std::collections::HashMap<Text, AttributeValue> {
+        pairs
+            .iter()
+            .map(|(k, v)| (Text::from(*k), AttributeValue::Text(Text::from(*v))))
+            .collect()
+    }
+
+    /// The one attribute round-trips, files with the five separate attributes of before read
+    /// the same, and a file with neither has no provenance.
+    #[test]
+    fn provenance_reads_from_either_form() {
+        let p = Provenance {
+            scene: "00ff".into(),
+            spp: 64,
+            bounces: 1,
+            seed: 7,
+            sampler: "independent".into(),
+        };
+        let path = Path::new("t.exr");
+        let one = attributes(&[(PROVENANCE_ATTRIBUTE, &p.attribute(&[]))]);
+        assert_eq!(
+            Provenance::from_attributes(path, &one).unwrap(),
+            Some(p.clone())
+        );
+        let legacy = attributes(&[
+            ("conetrace.scene", "00ff"),
+            ("conetrace.spp", "64"),
+            ("conetrace.bounces", "1"),
+            ("conetrace.seed", "7"),
+            ("conetrace.sampler", "independent"),
+        ]);
+        assert_eq!(Provenance::from_attributes(path, &legacy).unwrap(), Some(p));
+        assert_eq!(
+            Provenance::from_attributes(path, &attributes(&[])).unwrap(),
+            None
+        );
+        let broken = attributes(&[(PROVENANCE_ATTRIBUTE, "scene=1;spp=many")]);
+        let err = Provenance::from_attributes(path, &broken)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("spp"), "{err}");
+    }
 }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 
-use conetrace_reference::truth::{PathTracer, TruthImage, TruthSettings};
+use conetrace_reference::truth::{PathTracer, PixelSums, TruthImage, TruthSettings};
 use conetrace_shared::Scene;
 
 /// Path-traces `scene` in the current rayon pool; `quiet` hides the progress and the notes.
@@ -18,15 +18,30 @@ pub fn path_trace(
     time_limit: Option<Duration>,
     quiet: bool,
 ) -> Result<TruthImage> {
+    let (sums, done) = path_trace_sums(scene, settings, time_limit, quiet)?;
+    let c = &scene.camera;
+    Ok(TruthImage::from_sums(c.width, c.height, &sums, done))
+}
+
+/// [`path_trace`]'s sums and samples per pixel, for the settings' slice of the samples.
+pub fn path_trace_sums(
+    scene: &Scene,
+    settings: &TruthSettings,
+    time_limit: Option<Duration>,
+    quiet: bool,
+) -> Result<(Vec<PixelSums>, u32)> {
     let tracer = PathTracer::new(scene)?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     // Only the first handler can be installed; a second truth render in one process reuses it.
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    // The samples of this slice: indices slice, slice + slices, … below spp.
+    let slices = settings.slices.max(1);
+    let planned = (settings.spp.saturating_sub(settings.slice)).div_ceil(slices);
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
     } else {
-        indicatif::ProgressBar::new(settings.spp as u64)
+        indicatif::ProgressBar::new(planned as u64)
     };
     let pixels = (scene.camera.width * scene.camera.height) as f64;
     bar.set_style(
@@ -43,7 +58,7 @@ pub fn path_trace(
     }
     let start = Instant::now();
     let out_of_time = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
-    let image = tracer.render(
+    let (sums, done) = tracer.render_sums(
         settings,
         &|| stop.load(Ordering::SeqCst) || out_of_time(),
         &|done| {
@@ -53,13 +68,13 @@ pub fn path_trace(
         },
     );
     bar.finish_and_clear();
-    if image.spp < settings.spp && !quiet {
+    if done < planned && !quiet {
         let why = if out_of_time() {
             " (the time limit)"
         } else {
             ""
         };
-        eprintln!("stopped after {} of {} spp{why}", image.spp, settings.spp);
+        eprintln!("stopped after {done} of {planned} spp{why}");
     }
-    Ok(image)
+    Ok((sums, done))
 }

@@ -9,7 +9,9 @@
 //! read physically as documented in [`bsdf`].
 //!
 //! Rendering is progressive, one sample per pixel per pass; every sample draws from its own
-//! random stream (seed, pixel, sample), so an image is identical for any thread count.
+//! random stream (seed, pixel, sample), and each pixel's samples are summed as integers
+//! ([`PixelSums`]), so an image is identical for any thread count, and any split of the
+//! samples into slices ([`TruthSettings::slices`]) merges back into the very same image.
 
 pub mod bsdf;
 pub mod sampling;
@@ -43,6 +45,10 @@ pub struct TruthSettings {
     pub bounces: u32,
     /// The most surfaces a path visits, specular ones included.
     pub max_depth: u32,
+    /// Render only slice `slice` of `slices` of the samples: sample indices `i` with
+    /// `i % slices == slice` (so `slices` runs, anywhere, cover each sample once).
+    pub slices: u32,
+    pub slice: u32,
     pub seed: u64,
     /// Radiance of rays that leave the scene.
     pub background: Vec3,
@@ -54,6 +60,8 @@ impl Default for TruthSettings {
             spp: 64,
             bounces: 8,
             max_depth: DEFAULT_MAX_DEPTH,
+            slices: 1,
+            slice: 0,
             seed: 1,
             background: Vec3::ZERO,
         }
@@ -74,33 +82,69 @@ pub struct TruthImage {
     pub std_error: Option<Vec<[f32; 3]>>,
 }
 
-/// Running sums of one pixel's samples: the `f32` sum whose mean is the image (the bytes of
-/// every truth image depend on it), and `f64` sums of the samples and of their squares, for
-/// the standard error.
-#[derive(Clone, Copy, Debug, Default)]
+/// Fraction bits of a sample's radiance in [`PixelSums`].
+pub const SAMPLE_FRACTION_BITS: u32 = 24;
+/// The largest radiance one sample may carry (a brighter one is clamped): `2^20`.
+pub const MAX_SAMPLE: f32 = (1u32 << 20) as f32;
+
+/// Running sums of one pixel's samples per channel, in integers so that they add up to the
+/// same value in any order: each sample's radiance as fixed point with
+/// [`SAMPLE_FRACTION_BITS`] (rounded; at most [`MAX_SAMPLE`]), and the squares of those, for
+/// the standard error. (`u128`: 2^44 per sample, 2^88 per square, room for 2^40 samples.)
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PixelSums {
-    pub sum: [f32; 3],
-    pub moments: [[f64; 3]; 2],
+    pub sum: [u128; 3],
+    pub squares: [u128; 3],
 }
 
 impl PixelSums {
     fn add(&mut self, l: Vec3) {
         for c in 0..3 {
-            self.sum[c] += l[c];
-            self.moments[0][c] += l[c] as f64;
-            self.moments[1][c] += (l[c] as f64).powi(2);
+            let scaled = l[c].clamp(0.0, MAX_SAMPLE) as f64 * (1u64 << SAMPLE_FRACTION_BITS) as f64;
+            let q = scaled.round() as u128;
+            self.sum[c] += q;
+            self.squares[c] += q * q;
         }
+    }
+
+    /// Both pixels' samples together.
+    pub fn merge(&mut self, other: &PixelSums) {
+        for c in 0..3 {
+            self.sum[c] += other.sum[c];
+            self.squares[c] += other.squares[c];
+        }
+    }
+
+    /// The mean of `n >= 1` samples.
+    pub fn mean(&self, n: u32) -> [f32; 3] {
+        let scale = (1u64 << SAMPLE_FRACTION_BITS) as f64 * n as f64;
+        self.sum.map(|s| (s as f64 / scale) as f32)
     }
 
     /// The standard error of the mean of `n >= 2` samples: `sqrt(s² / n)`, `s²` the unbiased
     /// sample variance.
-    fn std_error(&self, n: u32) -> [f32; 3] {
+    pub fn std_error(&self, n: u32) -> [f32; 3] {
         let n = n as f64;
+        let unit = (1u64 << SAMPLE_FRACTION_BITS) as f64;
         std::array::from_fn(|c| {
-            let [s1, s2] = [self.moments[0][c], self.moments[1][c]];
+            let s1 = self.sum[c] as f64 / unit;
+            let s2 = self.squares[c] as f64 / (unit * unit);
             let variance = ((s2 - s1 * s1 / n) / (n - 1.0)).max(0.0);
             (variance / n).sqrt() as f32
         })
+    }
+}
+
+impl TruthImage {
+    /// The image of `n` samples per pixel summed in `sums` (row-major, `width × height`).
+    pub fn from_sums(width: u32, height: u32, sums: &[PixelSums], n: u32) -> TruthImage {
+        TruthImage {
+            width,
+            height,
+            pixels: sums.iter().map(|s| s.mean(n)).collect(),
+            spp: n,
+            std_error: (n >= 2).then(|| sums.iter().map(|s| s.std_error(n)).collect()),
+        }
     }
 }
 
@@ -431,31 +475,40 @@ impl PathTracer {
         });
     }
 
-    /// Renders `settings.spp` passes, or stops early when `stop()` says so between passes
-    /// (never before the first, so every image has samples); `progress(passes done)` is
-    /// called after each.
+    /// Renders the passes of the settings' slice of `settings.spp` samples, or stops early
+    /// when `stop()` says so between passes (never before the first, so every image has
+    /// samples); `progress(passes done)` is called after each. Returns the sums and the passes
+    /// done.
+    pub fn render_sums(
+        &self,
+        settings: &TruthSettings,
+        stop: &dyn Fn() -> bool,
+        progress: &dyn Fn(u32),
+    ) -> (Vec<PixelSums>, u32) {
+        let (w, h) = (self.camera.width, self.camera.height);
+        let mut sums = vec![PixelSums::default(); (w * h) as usize];
+        let mut done = 0;
+        let indices = (settings.slice..settings.spp).step_by(settings.slices.max(1) as usize);
+        for index in indices {
+            if done > 0 && stop() {
+                break;
+            }
+            self.render_pass(settings, index, &mut sums);
+            done += 1;
+            progress(done);
+        }
+        (sums, done)
+    }
+
+    /// [`Self::render_sums`] as an image.
     pub fn render(
         &self,
         settings: &TruthSettings,
         stop: &dyn Fn() -> bool,
         progress: &dyn Fn(u32),
     ) -> TruthImage {
-        let (w, h) = (self.camera.width, self.camera.height);
-        let mut sums = vec![PixelSums::default(); (w * h) as usize];
-        let mut done = 0;
-        while done < settings.spp && (done == 0 || !stop()) {
-            self.render_pass(settings, done, &mut sums);
-            done += 1;
-            progress(done);
-        }
-        let scale = 1.0 / done as f32;
-        TruthImage {
-            width: w,
-            height: h,
-            pixels: sums.iter().map(|s| s.sum.map(|c| c * scale)).collect(),
-            spp: done,
-            std_error: (done >= 2).then(|| sums.iter().map(|s| s.std_error(done)).collect()),
-        }
+        let (sums, done) = self.render_sums(settings, stop, progress);
+        TruthImage::from_sums(self.camera.width, self.camera.height, &sums, done)
     }
 }
 

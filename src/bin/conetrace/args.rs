@@ -78,9 +78,30 @@ pub enum Command {
         frame: FrameArgs,
         #[command(flatten)]
         truth: TruthArgs,
-        /// Output EXR (a PNG is written beside it).
+        /// Output EXR (a PNG is written beside it; with `--slices`, a part for `merge`).
         #[arg(long, default_value = "truth.exr")]
         out: PathBuf,
+        /// Split the samples into this many slices, to render on as many machines; each run
+        /// renders one (`--slice`) and writes a part, and `conetrace merge` adds the parts up.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=65536))]
+        slices: u32,
+        /// Which slice this run renders, `0..slices`: sample indices `i` with
+        /// `i % slices == slice`.
+        #[arg(long, default_value_t = 0)]
+        slice: u32,
+    },
+    /// Add up truth parts (from `truth --slices K --slice I`) into one truth: with all K parts,
+    /// the very truth one run of the same samples writes.
+    Merge {
+        /// The part EXRs, any order.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Output EXR (a PNG and the standard error are written beside it).
+        #[arg(long, default_value = "truth.exr")]
+        out: PathBuf,
+        /// Display gamma of the PNG.
+        #[arg(long, default_value_t = 2.2)]
+        gamma: f32,
     },
     /// Render with VCT and compare with the truth: metrics and a report folder with index.html.
     #[command(allow_negative_numbers = true, args_override_self = true)]
@@ -319,6 +340,8 @@ impl TruthArgs {
             spp: self.spp,
             bounces: self.bounces.unwrap_or(default_bounces),
             max_depth: self.max_depth,
+            slices: 1,
+            slice: 0,
             seed: self.seed,
             background: glam::Vec3::from(settings.background),
         }

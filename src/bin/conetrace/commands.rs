@@ -20,7 +20,8 @@ use conetrace::shared::settings::VCT_BOUNCES;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
-use conetrace::truth_run::path_trace;
+use conetrace::truth_part::{merge_parts, read_part, write_part, Part};
+use conetrace::truth_run::{path_trace, path_trace_sums};
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
 
@@ -99,12 +100,42 @@ fn read_truth_for(
 /// The provenance of a truth rendered now.
 fn rendered(scene: &Scene, truth: &TruthImage, settings: &TruthSettings) -> Provenance {
     Provenance {
-        scene: scene_hash(scene),
         spp: truth.spp,
+        ..rendered_settings(scene, settings)
+    }
+}
+
+/// The provenance of a truth of `scene` with `settings`, but for its samples.
+fn rendered_settings(scene: &Scene, settings: &TruthSettings) -> Provenance {
+    Provenance {
+        scene: scene_hash(scene),
+        spp: 0,
         bounces: settings.bounces,
         seed: settings.seed,
         sampler: "independent".into(),
     }
+}
+
+pub fn merge(parts: Vec<PathBuf>, out: PathBuf, gamma: f32) -> Result<()> {
+    check_file(&out, &["exr"], "--out")?;
+    if !(0.5..=4.0).contains(&gamma) {
+        bail!("--gamma must be in 0.5..=4, got {gamma}");
+    }
+    let parts = parts
+        .into_iter()
+        .map(|p| Ok((p.clone(), read_part(&p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let (truth, provenance) = merge_parts(&parts)?;
+    let png = write_truth(&out, &truth, gamma, Some(&provenance))?;
+    let slices = parts[0].1.slices;
+    println!(
+        "wrote {} and {}: {} of {slices} slices, {} spp",
+        out.display(),
+        png.display(),
+        parts.len(),
+        truth.spp
+    );
+    Ok(())
 }
 
 /// The truth from `--truth` (read and checked before any rendering) or path-traced now.
@@ -247,12 +278,54 @@ pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
     Ok(())
 }
 
-pub fn truth(frame: FrameArgs, args: TruthArgs, out: PathBuf) -> Result<()> {
+pub fn truth(
+    frame: FrameArgs,
+    args: TruthArgs,
+    out: PathBuf,
+    (slices, slice): (u32, u32),
+) -> Result<()> {
     check_file(&out, &["exr"], "--out")?;
+    if slice >= slices {
+        bail!("--slice {slice} is not below --slices {slices}");
+    }
+    if args.spp < slices {
+        bail!(
+            "--spp {} is fewer than --slices {slices}: every slice needs a sample",
+            args.spp
+        );
+    }
     let (scene, settings) = frame.scene(None)?;
     // The deep checks (volume, degenerate-only scenes) before the long render.
     prepare(&scene, &settings)?;
-    let truth_settings = args.settings(&settings, TRUTH_BOUNCES);
+    let truth_settings = TruthSettings {
+        slices,
+        slice,
+        ..args.settings(&settings, TRUTH_BOUNCES)
+    };
+    if slices > 1 {
+        let (sums, done) = frame
+            .pool()?
+            .install(|| path_trace_sums(&scene, &truth_settings, args.time_limit, frame.quiet))?;
+        let part = Part {
+            width: scene.camera.width,
+            height: scene.camera.height,
+            sums,
+            provenance: Provenance {
+                spp: done,
+                ..rendered_settings(&scene, &truth_settings)
+            },
+            slices,
+            slice,
+        };
+        write_part(&out, &part)?;
+        if !frame.quiet {
+            eprintln!(
+                "wrote {}: slice {slice} of {slices} ({done} spp); `conetrace merge` adds the parts up",
+                out.display()
+            );
+        }
+        return Ok(());
+    }
     let image = frame
         .pool()?
         .install(|| path_trace(&scene, &truth_settings, args.time_limit, frame.quiet))?;

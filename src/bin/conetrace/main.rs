@@ -42,7 +42,10 @@ fn run(cli: Cli) -> Result<()> {
             frame,
             truth: t,
             out,
-        } => commands::truth(frame, t, out),
+            slices,
+            slice,
+        } => commands::truth(frame, t, out, (slices, slice)),
+        Command::Merge { parts, out, gamma } => commands::merge(parts, out, gamma),
         Command::Compare { against, out_dir } => commands::compare(against, out_dir),
         Command::Sweep {
             against,
