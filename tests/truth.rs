@@ -688,3 +688,46 @@ fn sliced_truths_merge_into_the_single_run() {
         "fewer than --slices",
     );
 }
+
+/// Owen-scrambled Sobol samples reach a lower error than independent ones at the same
+/// samples per pixel (against a 2048-spp reference), and stay deterministic.
+#[test]
+fn sobol_samples_have_less_error() {
+    use conetrace::reference::truth::sampling::Sampler;
+    let mut scene = builtin_scene("cornell").unwrap();
+    scene.camera.width = 48;
+    scene.camera.height = 27;
+    let at = |spp, sampler, seed| {
+        render_truth(
+            &scene,
+            &TruthSettings {
+                spp,
+                bounces: 1,
+                sampler,
+                seed,
+                ..TruthSettings::default()
+            },
+        )
+        .unwrap()
+    };
+    let reference = at(2048, Sampler::Independent, 99);
+    let rmse = |t: &TruthImage| {
+        let sum: f64 = t
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] as f64 - b[c] as f64).powi(2)))
+            .sum();
+        (sum / (3 * t.pixels.len()) as f64).sqrt()
+    };
+    for spp in [16, 64] {
+        let independent = rmse(&at(spp, Sampler::Independent, 1));
+        let sobol = rmse(&at(spp, Sampler::Sobol, 1));
+        eprintln!("{spp} spp: independent {independent:.5}, sobol {sobol:.5}");
+        assert!(
+            sobol < 0.9 * independent,
+            "{spp} spp: sobol {sobol} vs {independent}"
+        );
+    }
+    assert_eq!(at(4, Sampler::Sobol, 3), at(4, Sampler::Sobol, 3));
+}

@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use conetrace_shared::{Scene, SceneError};
 
 use bsdf::Bsdf;
-use sampling::{power_heuristic, sample_triangle, Rng};
+use sampling::{power_heuristic, sample_triangle, Rng, Sampler};
 
 /// The default path-length limit: room for a glass sphere's entry and exit and a mirror or two
 /// on top of the bounces.
@@ -49,6 +49,7 @@ pub struct TruthSettings {
     /// `i % slices == slice` (so `slices` runs, anywhere, cover each sample once).
     pub slices: u32,
     pub slice: u32,
+    pub sampler: Sampler,
     pub seed: u64,
     /// Radiance of rays that leave the scene.
     pub background: Vec3,
@@ -62,6 +63,7 @@ impl Default for TruthSettings {
             max_depth: DEFAULT_MAX_DEPTH,
             slices: 1,
             slice: 0,
+            sampler: Sampler::Independent,
             seed: 1,
             background: Vec3::ZERO,
         }
@@ -466,7 +468,7 @@ impl PathTracer {
         sums.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
             for (x, sum) in row.iter_mut().enumerate() {
                 let px = (y * width + x) as u64;
-                let mut rng = Rng::for_sample(settings.seed, px, index as u64);
+                let mut rng = Rng::with_sampler(settings.sampler, settings.seed, px, index as u64);
                 let (o, d) = self.camera_ray(x as f32 + rng.next_f32(), y as f32 + rng.next_f32());
                 let l = self.radiance(o, d, settings, &mut rng);
                 // A path that found NaN or infinity (a degenerate sample) contributes nothing.

@@ -3,10 +3,45 @@
 
 use glam::Vec3;
 
-/// PCG32 (O'Neill): small, fast and good enough for Monte Carlo.
+/// How a sample draws its numbers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Sampler {
+    /// Independent PCG32 streams, one per sample.
+    #[default]
+    Independent,
+    /// Owen-scrambled Sobol points (Burley 2020, `sobol_burley`), scrambled per pixel: the
+    /// `k`-th number a sample draws is dimension `k` of its sample index's point, so the
+    /// samples of a pixel stratify every dimension; past 256 dimensions, or sample 2^16, the
+    /// stream goes on with PCG32.
+    Sobol,
+}
+
+impl Sampler {
+    pub fn name(self) -> &'static str {
+        match self {
+            Sampler::Independent => "independent",
+            Sampler::Sobol => "sobol",
+        }
+    }
+}
+
+impl std::str::FromStr for Sampler {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Sampler::Independent, Sampler::Sobol]
+            .into_iter()
+            .find(|x| x.name() == s)
+            .ok_or_else(|| format!("unknown sampler `{s}` (independent, sobol)"))
+    }
+}
+
+/// A sample's stream of numbers: PCG32 (O'Neill), small, fast and good enough for Monte
+/// Carlo, or Sobol points while they last (see [`Sampler`]).
 #[derive(Clone, Debug)]
 pub struct Rng {
     state: u64,
+    /// The Sobol sample index, scramble seed and next dimension, for [`Sampler::Sobol`].
+    sobol: Option<(u32, u32, u32)>,
 }
 
 const MULTIPLIER: u64 = 6_364_136_223_846_793_005;
@@ -25,7 +60,18 @@ impl Rng {
     pub fn for_sample(seed: u64, pixel: u64, sample: u64) -> Rng {
         Rng {
             state: mix(mix(seed ^ mix(pixel)) ^ sample.wrapping_mul(0xd1b5_4a32_d192_ed03)),
+            sobol: None,
         }
+    }
+
+    /// The stream of that sample by `sampler`.
+    pub fn with_sampler(sampler: Sampler, seed: u64, pixel: u64, sample: u64) -> Rng {
+        let mut rng = Rng::for_sample(seed, pixel, sample);
+        if sampler == Sampler::Sobol && sample < 1 << 16 {
+            let scramble = mix(seed ^ mix(pixel)) as u32;
+            rng.sobol = Some((sample as u32, scramble, 0));
+        }
+        rng
     }
 
     pub fn next_u32(&mut self) -> u32 {
@@ -37,6 +83,13 @@ impl Rng {
 
     /// Uniform in `[0, 1)`.
     pub fn next_f32(&mut self) -> f32 {
+        if let Some((index, scramble, dimension)) = &mut self.sobol {
+            if *dimension < sobol_burley::NUM_DIMENSIONS {
+                let x = sobol_burley::sample(*index, *dimension, *scramble);
+                *dimension += 1;
+                return x;
+            }
+        }
         (self.next_u32() >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
     }
 }

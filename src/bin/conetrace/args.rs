@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::overrides::{frame_scene, Overrides};
 use conetrace::reference;
+use conetrace::reference::truth::sampling::Sampler;
 use conetrace::reference::truth::{TruthSettings, DEFAULT_MAX_DEPTH};
 use conetrace::shared::{prepare, Prepared, Scene, Settings, Toggle, VoxelizeMode};
 
@@ -200,6 +201,10 @@ pub struct TruthArgs {
     /// Random seed; the image is the same for any thread count.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// How samples draw their numbers: `independent` (PCG32 streams) or `sobol`
+    /// (Owen-scrambled Sobol points: less error for the same samples).
+    #[arg(long, default_value = "independent")]
+    pub sampler: Sampler,
     /// Stop at the first pass boundary after this many seconds and keep what has converged.
     #[arg(long, value_parser = parse_seconds)]
     pub time_limit: Option<std::time::Duration>,
@@ -342,6 +347,7 @@ impl TruthArgs {
             max_depth: self.max_depth,
             slices: 1,
             slice: 0,
+            sampler: self.sampler,
             seed: self.seed,
             background: glam::Vec3::from(settings.background),
         }

@@ -112,7 +112,7 @@ fn rendered_settings(scene: &Scene, settings: &TruthSettings) -> Provenance {
         spp: 0,
         bounces: settings.bounces,
         seed: settings.seed,
-        sampler: "independent".into(),
+        sampler: settings.sampler.name().into(),
     }
 }
 
