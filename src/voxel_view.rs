@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use conetrace_shared::fixed::{add3, channel16, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
 use conetrace_shared::Prepared;
 
-use conetrace_reference::cone::{blend_faces, facing, OPAQUE};
+use conetrace_reference::cone::{facing, voxel_value, OPAQUE};
 use conetrace_reference::grid::{voxel_index, VoxelGrid};
 use conetrace_reference::shade::encode_pixel;
 
@@ -45,12 +45,7 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
         let i = q.map(|c| (c >> 12) >> level);
         if q.iter().all(|&c| c >= 0 && c < n) && i.iter().all(|&c| c < side) {
             let voxel = voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32);
-            let values = &data[voxel * faces..(voxel + 1) * faces];
-            let s = if faces == 1 {
-                [0, 1, 2, 3].map(|c| channel16(values[0], c) as i32)
-            } else {
-                blend_faces(values, &facing)
-            };
+            let s = voxel_value(&data[voxel * faces..(voxel + 1) * faces], &facing);
             let free = ONE - acc[3];
             for c in 0..4 {
                 acc[c] += mul12(free, s[c]);

@@ -110,6 +110,16 @@ fn blend_packed(faces: &[u64], facing: &Facing) -> u64 {
     ((red_blue >> 12) & LANES) | (((green_alpha >> 12) & LANES) << 16)
 }
 
+/// A voxel's value as a cone of `facing` sees it, from its `values` (one, or six faces).
+#[inline(always)]
+pub fn voxel_value(values: &[u64], facing: &Facing) -> [i32; 4] {
+    if values.len() == 1 {
+        channels(values[0])
+    } else {
+        blend_faces(values, facing)
+    }
+}
+
 impl TwinGrid<'_> {
     /// Twin of `texel`.
     fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
@@ -119,12 +129,10 @@ impl TwinGrid<'_> {
         }
         let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
         let faces = self.grid.faces(level as usize);
-        let values = &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces];
-        if faces == 1 {
-            channels(values[0])
-        } else {
-            blend_faces(values, facing)
-        }
+        voxel_value(
+            &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces],
+            facing,
+        )
     }
 }
 
@@ -200,15 +208,15 @@ impl TracedGrid {
                 let faces = grid.faces(l);
                 let texels = padded(level, side, faces);
                 // A voxel counts as empty when every one of its values is.
-                let any: Vec<u64> = if faces == 1 {
-                    texels.clone()
+                let occupied = if faces == 1 {
+                    footprint_flags(&texels, side + 2)
                 } else {
-                    texels
+                    let any: Vec<u64> = texels
                         .par_chunks_exact(faces)
                         .map(|v| v.iter().fold(0, |a, b| a | b))
-                        .collect()
+                        .collect();
+                    footprint_flags(&any, side + 2)
                 };
-                let occupied = footprint_flags(&any, side + 2);
                 PaddedLevel {
                     stride: side + 2,
                     faces,
