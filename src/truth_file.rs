@@ -161,11 +161,18 @@ fn write_exr(
             (r, g, b)
         }),
     );
+    write_encoded(path, |bytes| {
+        Image::from_layer(layer).write().to_buffered(bytes)
+    })
+}
+
+/// The EXR that `encode` writes into a buffer, written to `path` through a temporary file.
+pub(crate) fn write_encoded(
+    path: &Path,
+    encode: impl FnOnce(&mut std::io::Cursor<Vec<u8>>) -> exr::error::UnitResult,
+) -> Result<()> {
     let mut bytes = std::io::Cursor::new(Vec::new());
-    Image::from_layer(layer)
-        .write()
-        .to_buffered(&mut bytes)
-        .with_context(|| format!("encoding {}", path.display()))?;
+    encode(&mut bytes).with_context(|| format!("encoding {}", path.display()))?;
     write_atomic(path, bytes.get_ref())
 }
 

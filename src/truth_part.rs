@@ -10,8 +10,7 @@ use anyhow::{bail, Context, Result};
 
 use conetrace_reference::truth::{PixelSums, TruthImage};
 
-use crate::output::write_atomic;
-use crate::truth_file::{Provenance, PROVENANCE_ATTRIBUTE};
+use crate::truth_file::{write_encoded, Provenance, PROVENANCE_ATTRIBUTE};
 
 /// A part of a truth: its sums, samples and where it sits among the slices.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,12 +73,9 @@ pub fn write_part(path: &Path, part: &Part) -> Result<()> {
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels),
     );
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    Image::from_layer(layer)
-        .write()
-        .to_buffered(&mut bytes)
-        .with_context(|| format!("encoding {}", path.display()))?;
-    write_atomic(path, bytes.get_ref())
+    write_encoded(path, |bytes| {
+        Image::from_layer(layer).write().to_buffered(bytes)
+    })
 }
 
 /// Reads a part written by [`write_part`]; any other file is an error that says what it is.

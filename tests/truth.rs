@@ -581,47 +581,30 @@ fn specular_events_are_not_bounces() {
 #[test]
 fn sliced_truths_merge_into_the_single_run() {
     let dir = common::scratch_dir("slices");
-    let base = [
-        "truth",
-        "--width",
-        "24",
-        "--height",
-        "16",
-        "--spp",
-        "7",
-        "--bounces",
-        "1",
-        "--quiet",
-    ];
-    let ok = |args: &[&str]| {
-        let out = common::conetrace_in(&dir, args);
+    // Command lines as text, split at spaces.
+    let truth =
+        |size: &str, extra: &str| format!("truth {size} --spp 7 --bounces 1 --quiet {extra}");
+    let base = |extra: &str| truth("--width 24 --height 16", extra);
+    let ok = |line: &str| {
+        let args: Vec<&str> = line.split_whitespace().collect();
+        let out = common::conetrace_in(&dir, &args);
         assert!(
             out.status.success(),
-            "{args:?}: {}",
+            "{line}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
     };
-    let fails = |args: &[&str], why: &str| {
-        let out = common::conetrace_in(&dir, args);
+    let fails = |line: &str, why: &str| {
+        let args: Vec<&str> = line.split_whitespace().collect();
+        let out = common::conetrace_in(&dir, &args);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            !out.status.success() && err.contains(why),
-            "{args:?}: {err}"
-        );
+        assert!(!out.status.success() && err.contains(why), "{line}: {err}");
     };
-    ok(&[&base[..], &["--out", "one.exr"]].concat());
-    for i in ["0", "1", "2"] {
-        let out = format!("part-{i}.exr");
-        ok(&[&base[..], &["--slices", "3", "--slice", i, "--out", &out]].concat());
+    ok(&base("--out one.exr"));
+    for i in 0..3 {
+        ok(&base(&format!("--slices 3 --slice {i} --out part-{i}.exr")));
     }
-    ok(&[
-        "merge",
-        "part-2.exr",
-        "part-0.exr",
-        "part-1.exr",
-        "--out",
-        "merged.exr",
-    ]);
+    ok("merge part-2.exr part-0.exr part-1.exr --out merged.exr");
     for (a, b) in [
         ("one.exr", "merged.exr"),
         ("one.stderr.exr", "merged.stderr.exr"),
@@ -631,62 +614,25 @@ fn sliced_truths_merge_into_the_single_run() {
         assert!(read(a) == read(b), "{a} and {b} differ");
     }
     // Two of the three slices: a truth of their 5 samples, with provenance to say so.
-    ok(&["merge", "part-0.exr", "part-1.exr", "--out", "two.exr"]);
+    ok("merge part-0.exr part-1.exr --out two.exr");
     let (two, provenance) =
         conetrace::truth_file::read_truth_with_provenance(&dir.join("two.exr")).unwrap();
     assert_eq!(provenance.unwrap().spp, 5);
     assert_eq!(two.width, 24);
     // Bad parts.
-    fails(&["merge", "part-0.exr", "part-0.exr"], "overlap");
-    fails(&["merge", "one.exr"], "not a truth part");
-    ok(&[
-        "truth",
-        "--width",
-        "24",
-        "--height",
-        "16",
-        "--spp",
-        "7",
-        "--bounces",
-        "1",
-        "--quiet",
-        "--scene",
-        "glass",
-        "--slices",
-        "3",
-        "--slice",
-        "1",
-        "--out",
-        "glass-1.exr",
-    ]);
-    fails(&["merge", "part-0.exr", "glass-1.exr"], "scene hash");
-    ok(&[
-        "truth",
-        "--width",
-        "20",
-        "--height",
-        "16",
-        "--spp",
-        "7",
-        "--bounces",
-        "1",
-        "--quiet",
-        "--slices",
-        "3",
-        "--slice",
-        "1",
-        "--out",
-        "small-1.exr",
-    ]);
-    fails(&["merge", "part-0.exr", "small-1.exr"], "size");
-    fails(
-        &[&base[..], &["--slices", "3", "--slice", "3"]].concat(),
-        "--slice 3",
-    );
-    fails(
-        &[&base[..], &["--slices", "9", "--slice", "0"]].concat(),
-        "fewer than --slices",
-    );
+    fails("merge part-0.exr part-0.exr", "overlap");
+    fails("merge one.exr", "not a truth part");
+    ok(&base(
+        "--scene glass --slices 3 --slice 1 --out glass-1.exr",
+    ));
+    fails("merge part-0.exr glass-1.exr", "scene hash");
+    ok(&truth(
+        "--width 20 --height 16",
+        "--slices 3 --slice 1 --out small-1.exr",
+    ));
+    fails("merge part-0.exr small-1.exr", "size");
+    fails(&base("--slices 3 --slice 3"), "--slice 3");
+    fails(&base("--slices 9 --slice 0"), "fewer than --slices");
 }
 
 /// Owen-scrambled Sobol samples reach a lower error than independent ones at the same

@@ -98,18 +98,10 @@ fn read_truth_for(
 }
 
 /// The provenance of a truth rendered now.
-fn rendered(scene: &Scene, truth: &TruthImage, settings: &TruthSettings) -> Provenance {
-    Provenance {
-        spp: truth.spp,
-        ..rendered_settings(scene, settings)
-    }
-}
-
-/// The provenance of a truth of `scene` with `settings`, but for its samples.
-fn rendered_settings(scene: &Scene, settings: &TruthSettings) -> Provenance {
+fn rendered(scene: &Scene, settings: &TruthSettings, spp: u32) -> Provenance {
     Provenance {
         scene: scene_hash(scene),
-        spp: 0,
+        spp,
         bounces: settings.bounces,
         seed: settings.seed,
         sampler: settings.sampler.name().into(),
@@ -156,7 +148,7 @@ fn truth_for(
             against.frame.quiet,
         )
     })?;
-    let provenance = rendered(scene, &truth, &truth_settings);
+    let provenance = rendered(scene, &truth_settings, truth.spp);
     Ok((truth, Some(provenance)))
 }
 
@@ -310,10 +302,7 @@ pub fn truth(
             width: scene.camera.width,
             height: scene.camera.height,
             sums,
-            provenance: Provenance {
-                spp: done,
-                ..rendered_settings(&scene, &truth_settings)
-            },
+            provenance: rendered(&scene, &truth_settings, done),
             slices,
             slice,
         };
@@ -329,7 +318,7 @@ pub fn truth(
     let image = frame
         .pool()?
         .install(|| path_trace(&scene, &truth_settings, args.time_limit, frame.quiet))?;
-    let provenance = rendered(&scene, &image, &truth_settings);
+    let provenance = rendered(&scene, &truth_settings, image.spp);
     let png = write_truth(&out, &image, settings.gamma, Some(&provenance))?;
     if !frame.quiet {
         eprintln!(
