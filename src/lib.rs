@@ -21,6 +21,7 @@ pub mod report;
 pub mod sweep;
 pub mod plot;
 pub mod export;
+pub mod animate;
 pub mod bench;
 
 pub use conetrace_gpu as gpu;
@@ -38,6 +39,7 @@ pub fn load_scene(name_or_path: &str) -> Result<LoadedScene, SceneError> {
         return Ok(LoadedScene {
             scene,
             settings: None,
+            animation: None,
             warnings: vec![],
         });
     }

@@ -1,12 +1,13 @@
 //! What the command line changes in a scene and its settings, in one place: the image size,
 //! the voxel resolution and mode, a settings file, and lighting terms switched off.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 
+use conetrace_shared::animation::Animation;
 use conetrace_shared::scene_file::load_settings_file;
-use conetrace_shared::{Scene, Settings, Toggle, VoxelizeMode};
+use conetrace_shared::{Scene, SceneError, Settings, Toggle, VoxelizeMode};
 
 use crate::load_scene;
 
@@ -20,6 +21,8 @@ pub struct Overrides {
     /// A TOML file of `Settings` fields, replacing the scene file's `[settings]`.
     pub settings_file: Option<PathBuf>,
     pub disable: Vec<Toggle>,
+    /// For an animated scene file: the time (seconds) of the still frame.
+    pub time: Option<f32>,
 }
 
 /// A scene (built-in name or file) with its settings and the overrides applied, and the
@@ -31,6 +34,47 @@ pub fn frame_scene(
     overrides: &Overrides,
     default_size: Option<(u32, u32)>,
 ) -> Result<(Scene, Settings, Vec<String>)> {
+    let (scene, settings, animation, warnings) =
+        scene_with_overrides(name, overrides, default_size)?;
+    // An animated file's still frame is its frame at `time` (0 s unless the command asks),
+    // in the volume all its frames share.
+    if let Some(t) = overrides.time {
+        if animation.is_none() {
+            bail!("--time {t}: scene `{name}` has no [animation] table");
+        }
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--time must be a number of seconds >= 0, got {t}");
+        }
+    }
+    let scene = match animation {
+        Some(a) => {
+            let in_file = |e: SceneError| e.in_file(Path::new(name));
+            let mut base = scene;
+            base.volume = Some(
+                a.volume(&base, settings.resolution, settings.volume_margin)
+                    .map_err(in_file)?,
+            );
+            a.scene_at(&base, overrides.time.unwrap_or(0.0))
+                .map_err(in_file)?
+        }
+        None => scene,
+    };
+    Ok((scene, settings, warnings))
+}
+
+/// A scene file with its animation (if it has one) and the overrides applied.
+pub fn animated_scene(
+    name: &str,
+    overrides: &Overrides,
+) -> Result<(Scene, Settings, Option<Animation>, Vec<String>)> {
+    scene_with_overrides(name, overrides, None)
+}
+
+fn scene_with_overrides(
+    name: &str,
+    overrides: &Overrides,
+    default_size: Option<(u32, u32)>,
+) -> Result<(Scene, Settings, Option<Animation>, Vec<String>)> {
     let loaded = load_scene(name)?;
     let mut scene = loaded.scene;
     let mut settings = loaded.settings.unwrap_or_default();
@@ -56,5 +100,5 @@ pub fn frame_scene(
     for toggle in &overrides.disable {
         *toggle.field(&mut settings) = false;
     }
-    Ok((scene, settings, loaded.warnings))
+    Ok((scene, settings, loaded.animation, loaded.warnings))
 }

@@ -415,3 +415,83 @@ fn voxels_npy_is_the_level_zero_grid() {
         .collect();
     assert_eq!(data, expected);
 }
+
+/// Unsorted, out-of-range or NaN keys, unknown targets and fields a target does not have:
+/// errors naming the file, the key's line and the field.
+#[test]
+fn bad_keyframes_name_file_line_and_field() {
+    let animated = |tracks: &str| {
+        format!(
+            "{}[[objects]]\nname = \"tri\"\nobj = \"mesh.obj\"\n\n[[lights]]\nposition = [0.0, 1.0, 1.0]\n\n\
+             [animation]\nduration = 2.0\n\n[[animation.tracks]]\n{tracks}",
+            CAMERA
+        )
+    };
+    // The first track's `target` is on line 17 of the file, its keys from line 18.
+    let cases: [(&str, &str, &[&str]); 8] = [
+        (
+            "unsorted",
+            "target = \"tri\"\nkeys = [\n  { t = 1.0, translate = [0.0, 0.0, 0.0] },\n  { t = 0.5, translate = [1.0, 0.0, 0.0] },\n]\n",
+            &["line 20", "animation.tracks[0].keys[1].t", "increasing time"],
+        ),
+        (
+            "nan",
+            "target = \"lights[0]\"\nkeys = [{ t = 0.0, intensity = nan }]\n",
+            &["line 18", "keys[0]", "`intensity` must be finite"],
+        ),
+        (
+            "unknown-target",
+            "target = \"teapot\"\nkeys = [{ t = 0.0, translate = [0.0, 0.0, 0.0] }]\n",
+            &["line 17", "animation.tracks[0].target", "unknown target `teapot`", "tri"],
+        ),
+        (
+            "light-out-of-range",
+            "target = \"lights[3]\"\nkeys = [{ t = 0.0, intensity = 1.0 }]\n",
+            &["line 17", "`lights[3]`: the file has 1 lights"],
+        ),
+        (
+            "wrong-field",
+            "target = \"camera\"\nkeys = [{ t = 0.0, translate = [0.0, 0.0, 0.0] }]\n",
+            &["line 18", "`translate` does not apply", "eye, target, fov_deg"],
+        ),
+        (
+            "after-the-end",
+            "target = \"tri\"\nkeys = [{ t = 3.0, translate = [0.0, 0.0, 0.0] }]\n",
+            &["line 18", "`t` must be in 0..=2"],
+        ),
+        (
+            "unknown-field",
+            "target = \"tri\"\nkeys = [{ t = 0.0, translat = [0.0, 0.0, 0.0] }]\n",
+            &["scene.toml", "line 18", "translat"],
+        ),
+        (
+            "zero-scale",
+            "target = \"tri\"\nkeys = [{ t = 0.0, scale = 0.0 }]\n",
+            &["scene.toml", "line 18", "keys[0]", "`scale` must be non-zero"],
+        ),
+    ];
+    for (name, tracks, needles) in cases {
+        let scene = animated(tracks);
+        let dir = scratch_dir(&format!("keys-{name}"));
+        std::fs::write(dir.join("mesh.obj"), TRIANGLE).unwrap();
+        std::fs::write(dir.join("scene.toml"), &scene).unwrap();
+        let scene = dir.join("scene.toml");
+        // Through `animate`, as a user meets it: before any frame is rendered.
+        let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
+            .args(["animate", "--scene", scene.to_str().unwrap(), "--out-dir"])
+            .arg(dir.join("frames"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{name}: accepted");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        assert!(stderr.contains("scene.toml"), "{name}: {stderr}");
+        for needle in needles {
+            assert!(
+                stderr.contains(needle),
+                "{name}: `{stderr}` does not mention `{needle}`"
+            );
+        }
+        assert!(!dir.join("frames").exists(), "{name}: wrote frames");
+    }
+}

@@ -413,6 +413,7 @@ mod soups {
                     height: 28,
                 },
                 volume: None,
+                moving_meshes: vec![],
             })
     }
 
@@ -445,5 +446,33 @@ mod soups {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(24)
+    }
+}
+
+/// The frames of an animation (an object and a light moving, the volume shared by all
+/// frames) are the same on both backends: the CPU voxelizing only the moving triangles on top
+/// of the still ones' sums, the GPU every triangle, through one kept set of GPU buffers.
+#[test]
+fn gpu_animated_frames_match() {
+    use conetrace::animate::{FrameRenderer, Frames};
+    use conetrace::overrides::Overrides;
+    let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/animation.toml");
+    let overrides = Overrides {
+        width: Some(64),
+        height: Some(36),
+        voxels: Some(32),
+        ..Overrides::default()
+    };
+    let frames = Frames::new(example.to_str().unwrap(), &overrides, Some(3), None).unwrap();
+    let mut cpu = FrameRenderer::Cpu {
+        pool: rayon::ThreadPoolBuilder::new().build().unwrap(),
+        still: None,
+    };
+    for &t in &frames.times {
+        let prep = frames.prepare(t).unwrap();
+        assert_identical(&format!("animation at {t} s"), &prep);
+        let from_cpu = cpu.render(&frames, t).unwrap().image;
+        let from_gpu = gpu().render(&prep, Readback::default()).unwrap().image;
+        assert!(from_cpu == from_gpu, "animation at {t} s: images differ");
     }
 }

@@ -60,6 +60,7 @@ fn small(command: &str) -> Vec<String> {
         "truth" | "compare" => format!("{image} --voxels 16 --spp 2 --bounces 1"),
         "sweep" => format!("{image} --spp 2 --bounces 1 --resolutions 16,32"),
         "bench" => "--voxels 16 --size 32x18 --runs 1 --backend cpu".into(),
+        "animate" => format!("{image} --voxels 16 --frames 2"),
         _ => String::new(),
     };
     extra.split_whitespace().map(String::from).collect()
@@ -68,6 +69,15 @@ fn small(command: &str) -> Vec<String> {
 #[test]
 fn every_readme_command_line_runs() {
     let dir = common::scratch_dir("readme-commands");
+    // The README's lines name `examples/…` from the repository's root.
+    let examples = dir.join("examples");
+    if !examples.exists() {
+        std::os::unix::fs::symlink(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("examples"),
+            examples,
+        )
+        .unwrap();
+    }
     let mut ran = 0;
     for block in blocks(&readme(), "sh") {
         for line in block.lines() {
@@ -97,8 +107,12 @@ fn the_readme_scene_and_settings_files_work() {
         .expect("a scene-file example");
     let settings = tomls
         .iter()
-        .find(|b| !b.contains("[camera]"))
+        .find(|b| !b.contains("[camera]") && !b.contains("[animation]"))
         .expect("a settings-file example");
+    let animation = tomls
+        .iter()
+        .find(|b| b.contains("[animation]"))
+        .expect("an animation example");
     std::fs::create_dir_all(dir.join("meshes")).unwrap();
     std::fs::copy(
         assets().join("friduric/bunny.obj"),
@@ -107,6 +121,7 @@ fn the_readme_scene_and_settings_files_work() {
     .unwrap();
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
     std::fs::write(dir.join("settings.toml"), settings).unwrap();
+    std::fs::write(dir.join("animated.toml"), format!("{scene}\n{animation}")).unwrap();
     let args = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let small = args(&["--width", "32", "--height", "18", "--quiet"]);
     for command in [
@@ -125,6 +140,24 @@ fn the_readme_scene_and_settings_files_work() {
             "scene.toml",
             "--settings",
             "settings.toml",
+        ]),
+        args(&[
+            "animate",
+            "--scene",
+            "animated.toml",
+            "--frames",
+            "3",
+            "--voxels",
+            "16",
+        ]),
+        args(&[
+            "render",
+            "--scene",
+            "animated.toml",
+            "--time",
+            "1.5",
+            "--voxels",
+            "16",
         ]),
     ] {
         conetrace(&dir, &[command, small.clone()].concat());

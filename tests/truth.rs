@@ -43,6 +43,7 @@ fn white_furnace() {
             ..camera([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 16, 16)
         },
         volume: None,
+        moving_meshes: vec![],
     };
     let settings = TruthSettings {
         spp: 64,
@@ -88,6 +89,7 @@ fn diffuse_plane_under_a_point_light() {
         }],
         camera: camera([0.0, 3.0, 0.0], [0.0, 0.0, 0.0], 8, 8),
         volume: None,
+        moving_meshes: vec![],
     };
     let tracer = PathTracer::new(&scene).unwrap();
     let settings = TruthSettings {

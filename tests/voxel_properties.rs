@@ -456,6 +456,7 @@ fn marked_voxels(mesh: Mesh, resolution: u32, voxelize: VoxelizeMode) -> Vec<u32
             size: 2.2,
             resolution,
         }),
+        moving_meshes: vec![],
     };
     let prep = prepare(
         &scene,
@@ -642,6 +643,7 @@ proptest! {
                 height: 8,
             },
             volume: Some(volume.clone()),
+            moving_meshes: vec![],
         };
         let settings = Settings { resolution, voxelize: VoxelizeMode::Conservative, ..Settings::default() };
         // A sliver that prepare skips as degenerate has no voxels to check.

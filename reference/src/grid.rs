@@ -15,6 +15,11 @@ pub fn atomic_zeros(len: usize) -> Vec<AtomicU32> {
         .collect()
 }
 
+/// Atomic counters starting from `values`.
+pub fn atomic_from(values: &[u32]) -> Vec<AtomicU32> {
+    values.par_iter().map(|&v| AtomicU32::new(v)).collect()
+}
+
 /// Plain values of atomic counters once every writer has finished (in place: same layout).
 pub fn atomic_values(a: Vec<AtomicU32>) -> Vec<u32> {
     a.into_iter().map(AtomicU32::into_inner).collect()

@@ -30,6 +30,7 @@ use conetrace_shared::{Prepared, Stage, StageTimes};
 
 pub use grid::VoxelGrid;
 pub use visibility::GBuffer;
+pub use voxelize::StaticCoverage;
 
 /// A rendered frame with its intermediate products.
 #[derive(Clone, Debug)]
@@ -45,15 +46,21 @@ pub struct Frame {
 
 /// Voxelization, injection and mips: the voxel grid of a prepared frame, by the fast path.
 pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
-    grid_by(prep, timings, mips::build_mips)
+    grid_by(prep, None, timings, mips::build_mips)
 }
 
+/// `still`: the sums of the triangles that do not move, when only the moving ones are
+/// voxelized again (an animation's frames).
 fn grid_by(
     prep: &Prepared,
+    still: Option<&StaticCoverage>,
     timings: &mut StageTimes,
     mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
 ) -> VoxelGrid {
-    let coverage = timings.time(Stage::Voxelize, || voxelize::coverage_pass(prep));
+    let coverage = timings.time(Stage::Voxelize, || match still {
+        Some(still) => voxelize::coverage_pass_from(prep, still),
+        None => voxelize::coverage_pass(prep),
+    });
     let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
     let p = &prep.params;
     let anisotropic = p.has(flags::ANISOTROPIC);
@@ -69,6 +76,7 @@ fn grid_by(
 pub fn render(prep: &Prepared) -> Frame {
     render_by(
         prep,
+        None,
         mips::build_mips,
         visibility::rasterize,
         shade::shade_image,
@@ -81,21 +89,35 @@ pub fn render(prep: &Prepared) -> Frame {
 pub fn render_twin(prep: &Prepared) -> Frame {
     render_by(
         prep,
+        None,
         mips::build_mips_twin,
         visibility::rasterize_twin,
         shade::shade_image_twin,
     )
 }
 
+/// Renders a frame of an animation as [`render`] does, voxelizing only the moving triangles
+/// on top of `still` (made once, from any frame: the still triangles are the same in all).
+pub fn render_moving(prep: &Prepared, still: &StaticCoverage) -> Frame {
+    render_by(
+        prep,
+        Some(still),
+        mips::build_mips,
+        visibility::rasterize,
+        shade::shade_image,
+    )
+}
+
 fn render_by(
     prep: &Prepared,
+    still: Option<&StaticCoverage>,
     mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
     rasterize: fn(&[RasterTriangle], &FrameParams) -> GBuffer,
     shade: fn(&Prepared, &VoxelGrid, &GBuffer) -> Vec<u32>,
 ) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
-    let grid = grid_by(prep, &mut timings, mips);
+    let grid = grid_by(prep, still, &mut timings, mips);
     let gbuffer = timings.time(Stage::Visibility, || {
         rasterize(&prep.raster_triangles, &prep.params)
     });

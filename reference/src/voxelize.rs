@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use conetrace_shared::Prepared;
 
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
-use crate::grid::{atomic_values, atomic_zeros};
+use crate::grid::{atomic_from, atomic_values, atomic_zeros};
 
 /// Per-voxel fragment counts and resolved opacity from the coverage pass.
 pub struct Coverage {
@@ -19,13 +19,47 @@ pub struct Coverage {
     pub opacity: Vec<u32>,
 }
 
+/// The unresolved sums of the triangles that do not move (`prep.static_voxel_triangles`),
+/// kept from one frame of an animation to the next: adding the moving triangles' fragments to
+/// them gives the same sums, so the same grid, as voxelizing every triangle (integer adds).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StaticCoverage {
+    pub count: Vec<u32>,
+    pub alpha: Vec<u32>,
+}
+
+impl StaticCoverage {
+    pub fn new(prep: &Prepared) -> StaticCoverage {
+        let (count, alpha) = sums(prep, 0..prep.static_voxel_triangles, None);
+        StaticCoverage { count, alpha }
+    }
+}
+
 /// Fragment counts and resolved opacity per voxel.
 pub fn coverage_pass(prep: &Prepared) -> Coverage {
+    resolve(sums(prep, 0..prep.voxel_triangles.len(), None))
+}
+
+/// The same as [`coverage_pass`], voxelizing only the moving triangles on top of the still
+/// ones' sums.
+pub fn coverage_pass_from(prep: &Prepared, still: &StaticCoverage) -> Coverage {
+    let moving = prep.static_voxel_triangles..prep.voxel_triangles.len();
+    resolve(sums(prep, moving, Some(still)))
+}
+
+/// The fragment counts and alpha sums of voxel triangles `which`, on top of `start`'s.
+fn sums(
+    prep: &Prepared,
+    which: std::ops::Range<usize>,
+    start: Option<&StaticCoverage>,
+) -> (Vec<u32>, Vec<u32>) {
     let p = &prep.params;
     let voxels = (p.resolution as usize).pow(3);
-    let count = atomic_zeros(voxels);
-    let alpha = atomic_zeros(voxels);
-    for_each_fragment(&prep.voxel_triangles, p, |tri, v| {
+    let (count, alpha) = match start {
+        Some(s) => (atomic_from(&s.count), atomic_from(&s.alpha)),
+        None => (atomic_zeros(voxels), atomic_zeros(voxels)),
+    };
+    for_each_fragment(&prep.voxel_triangles[which], p, |tri, v| {
         let i = voxel_of(p, v);
         count[i].fetch_add(1, Ordering::Relaxed);
         alpha[i].fetch_add(
@@ -33,8 +67,10 @@ pub fn coverage_pass(prep: &Prepared) -> Coverage {
             Ordering::Relaxed,
         );
     });
-    let count = atomic_values(count);
-    let mut opacity = atomic_values(alpha);
+    (atomic_values(count), atomic_values(alpha))
+}
+
+fn resolve((count, mut opacity): (Vec<u32>, Vec<u32>)) -> Coverage {
     opacity
         .par_iter_mut()
         .zip(&count)

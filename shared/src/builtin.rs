@@ -254,6 +254,7 @@ impl Builder {
                 height: 720,
             },
             volume: None,
+            moving_meshes: vec![],
         }
     }
 }

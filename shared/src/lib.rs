@@ -12,6 +12,8 @@ pub mod scene;
 pub mod shapes;
 pub mod builtin;
 pub mod obj;
+pub mod placement;
+pub mod animation;
 pub mod scene_file;
 pub mod settings;
 pub mod stage;

@@ -33,6 +33,9 @@ pub struct Prepared {
     pub params: FrameParams,
     pub volume: Volume,
     pub voxel_triangles: Vec<VoxelTriangle>,
+    /// The first this many voxel triangles are of meshes that do not move
+    /// ([`Scene::moving_meshes`]); the moving ones follow.
+    pub static_voxel_triangles: usize,
     pub raster_triangles: Vec<RasterTriangle>,
     pub materials: Vec<KernelMaterial>,
     pub lights: Vec<KernelLight>,
@@ -65,8 +68,14 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
     };
     let camera = CameraFrame::new(scene, &volume);
     let mut voxel_triangles = Vec::with_capacity(stats.input_triangles);
+    let mut moving_voxel_triangles = Vec::new();
     let mut raster_triangles = Vec::with_capacity(stats.input_triangles);
-    for mesh in &scene.meshes {
+    for (m, mesh) in scene.meshes.iter().enumerate() {
+        let voxel_list = if scene.moving_meshes.contains(&m) {
+            &mut moving_voxel_triangles
+        } else {
+            &mut voxel_triangles
+        };
         for t in mesh.indices.chunks_exact(3) {
             let idx = [t[0], t[1], t[2]].map(|i| i as usize);
             let p = idx.map(|i| mesh.positions[i]);
@@ -99,12 +108,16 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             }
             .normalize();
             let material = mesh.material as u32;
-            let clipped = push_voxel_triangles(&mut voxel_triangles, &volume, p, face_n, material);
+            let clipped = push_voxel_triangles(voxel_list, &volume, p, face_n, material);
             stats.clipped_for_voxels += clipped as usize;
             camera.push_raster_triangles(&mut raster_triangles, &volume, p, n, material);
         }
     }
 
+    // The voxel grid does not depend on the order of triangles; the image does (ties in
+    // depth go to the first), so raster triangles keep the scene's order.
+    let static_voxel_triangles = voxel_triangles.len();
+    voxel_triangles.append(&mut moving_voxel_triangles);
     if voxel_triangles.is_empty() {
         return Err(SceneError::Invalid(format!(
             "scene `{}` has no triangles left after skipping {} degenerate ones",
@@ -163,6 +176,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         params,
         volume,
         voxel_triangles,
+        static_voxel_triangles,
         raster_triangles,
         materials: scene
             .materials

@@ -364,6 +364,9 @@ pub struct Scene {
     pub camera: Camera,
     /// `None`: fitted to the scene bounds when prepared.
     pub volume: Option<Volume>,
+    /// Meshes an animation moves (indices into `meshes`); `prepare` puts their voxel
+    /// triangles after everyone else's, so that what stays still is voxelized once.
+    pub moving_meshes: Vec<usize>,
 }
 
 impl Scene {

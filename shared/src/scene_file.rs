@@ -3,12 +3,14 @@
 
 use std::path::Path;
 
-use glam::{EulerRot, Mat4, Quat, Vec3};
+use glam::{Mat4, Vec3};
 use serde::Deserialize;
 
+use crate::animation::{AnimatedObject, Animation, AnimationFile};
 use crate::error::SceneError;
 use crate::input::{limits, read_text};
 use crate::obj::load_obj;
+use crate::placement::{Placement, Scale};
 use crate::scene::{array3, Camera, Material, Mesh, PointLight, Scene, Volume};
 use crate::settings::Settings;
 use crate::shapes::{cuboid, quad, sphere};
@@ -25,6 +27,7 @@ struct SceneFile {
     lights: Vec<PointLight>,
     #[serde(default)]
     objects: Vec<ObjectFile>,
+    animation: Option<AnimationFile>,
 }
 
 #[derive(Deserialize)]
@@ -38,6 +41,8 @@ struct VolumeFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ObjectFile {
+    /// What animation tracks call the object (they may also say `objects[i]`).
+    name: Option<String>,
     /// An OBJ file, relative to the scene file.
     obj: Option<String>,
     /// Or a built-in shape: `sphere` (radius 1), `cube` (edge 1), `quad` (`[-1,1]²` in XZ, facing +Y).
@@ -53,25 +58,20 @@ struct ObjectFile {
     material: Option<Material>,
 }
 
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum Scale {
-    Uniform(f32),
-    /// Checked to hold three numbers when the object is loaded.
-    PerAxis(Vec<f32>),
-}
-
-fn unit_scale() -> Scale {
-    Scale::Uniform(1.0)
-}
-
 /// A scene file's scene, its settings if it has a `[settings]` table, and what was accepted
 /// with a change the user should hear about.
 #[derive(Debug)]
 pub struct LoadedScene {
+    /// The scene as at no time: objects where their own fields put them.
     pub scene: Scene,
     pub settings: Option<Settings>,
+    /// The file's `[animation]`, with what it needs to move the objects.
+    pub animation: Option<Animation>,
     pub warnings: Vec<String>,
+}
+
+fn unit_scale() -> Scale {
+    Scale::Uniform(1.0)
 }
 
 /// Loads and validates a TOML scene file; every error names the file and the line or field.
@@ -83,9 +83,24 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
     })?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let in_file = |e: SceneError| e.in_file(path);
+    let parse_error = |message: String| SceneError::Parse {
+        path: path.into(),
+        message,
+    };
     if let Some(settings) = &file.settings {
         settings.validate().map_err(in_file)?;
     }
+    // The animation first: its targets say which objects keep their object-space geometry.
+    let names: Vec<Option<String>> = file.objects.iter().map(|o| o.name.clone()).collect();
+    let (mut animation, moved) = match file.animation {
+        Some(a) => {
+            let (animation, moved) = a
+                .check(&text, &names, file.lights.len())
+                .map_err(parse_error)?;
+            (Some(animation), moved)
+        }
+        None => (None, vec![]),
+    };
     let mut scene = Scene {
         name: file.name.unwrap_or_else(|| {
             path.file_stem()
@@ -101,48 +116,21 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
             size: v.size,
             resolution: 0,
         }),
+        moving_meshes: vec![],
     };
     let mut warnings = Vec::new();
     for (i, object) in file.objects.iter().enumerate() {
-        let at = |message: String| SceneError::Parse {
-            path: path.into(),
-            message: format!("objects[{i}]: {message}"),
+        let at = |message: String| parse_error(format!("objects[{i}]: {message}"));
+        let placement = Placement {
+            translate: Vec3::from(object.translate),
+            rotate_deg: Vec3::from(object.rotate_deg),
+            scale: object.scale.to_vec3().map_err(at)?,
         };
-        let scale = match &object.scale {
-            Scale::Uniform(s) => Vec3::splat(*s),
-            Scale::PerAxis(s) => match <[f32; 3]>::try_from(s.as_slice()) {
-                Ok(s) => Vec3::from(s),
-                Err(_) => {
-                    return Err(at(format!(
-                        "`scale` takes one number or 3, got {}: {s:?}",
-                        s.len()
-                    )))
-                }
-            },
-        };
-        if !scale.is_finite() || scale.abs().min_element() == 0.0 {
-            return Err(at(format!(
-                "`scale` must be finite and non-zero, got {scale:?}"
-            )));
-        }
-        for (field, v) in [
-            ("translate", object.translate),
-            ("rotate_deg", object.rotate_deg),
-        ] {
-            if !v.iter().all(|c| c.is_finite()) {
-                return Err(at(format!("`{field}` must be finite, got {v:?}")));
-            }
-        }
+        placement.check().map_err(at)?;
         if let Some(m) = &object.material {
             m.validate(&format!("objects[{i}].material"))
                 .map_err(in_file)?;
         }
-        let r = object.rotate_deg.map(f32::to_radians);
-        let transform = Mat4::from_scale_rotation_translation(
-            scale,
-            Quat::from_euler(EulerRot::XYZ, r[0], r[1], r[2]),
-            Vec3::from(object.translate),
-        );
         let (meshes, materials) = match (&object.obj, &object.shape) {
             (Some(obj), None) => {
                 let c = load_obj(&dir.join(obj), object.material.is_none())?;
@@ -174,27 +162,10 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
             Some(m) => scene.materials.push(m.clone()),
             None => scene.materials.extend(materials),
         }
-        let normal_matrix = transform.inverse().transpose();
+        let first_mesh = scene.meshes.len();
+        let mut local = Vec::new();
         for mesh in meshes {
-            let positions: Vec<Vec3> = mesh
-                .positions
-                .iter()
-                .map(|&p| transform.transform_point3(p))
-                .collect();
-            if let Some(k) = positions.iter().position(|p| !p.is_finite()) {
-                return Err(at(format!(
-                    "the transform takes vertex {k} of `{}` from {:?} to {:?}: `scale` or \
-                     `translate` is too large for f32",
-                    mesh.name, mesh.positions[k], positions[k]
-                )));
-            }
-            scene.meshes.push(Mesh {
-                positions,
-                normals: mesh
-                    .normals
-                    .iter()
-                    .map(|&n| normal_matrix.transform_vector3(n).normalize_or(Vec3::Y))
-                    .collect(),
+            let mesh = Mesh {
                 material: base
                     + if object.material.is_some() {
                         0
@@ -202,6 +173,18 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
                         mesh.material
                     },
                 ..mesh
+            };
+            scene.meshes.push(placement.place(&mesh).map_err(at)?);
+            if moved.contains(&i) {
+                local.push(mesh);
+            }
+        }
+        if let Some(animation) = animation.as_mut().filter(|_| moved.contains(&i)) {
+            animation.objects.push(AnimatedObject {
+                object: i,
+                meshes: first_mesh..scene.meshes.len(),
+                local,
+                placement,
             });
         }
     }
@@ -209,6 +192,7 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
     Ok(LoadedScene {
         scene,
         settings: file.settings,
+        animation,
         warnings,
     })
 }

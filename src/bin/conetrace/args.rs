@@ -41,6 +41,22 @@ pub enum Command {
         #[arg(long, default_value = "out.png")]
         out: PathBuf,
     },
+    /// Render every frame of a scene file's `[animation]`: numbered PNGs, an animated PNG,
+    /// the frame times and how much each frame differs from the one before.
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    Animate {
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Frames spread over the animation's duration (default: its duration × fps).
+        #[arg(long, conflicts_with = "fps", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        frames: Option<u32>,
+        /// Frames per second (default: the file's `fps`, else 24).
+        #[arg(long)]
+        fps: Option<f32>,
+        /// Folder for `frame_0000.png`…, `animation.png` and `frames.csv`.
+        #[arg(long, default_value = "animation")]
+        out_dir: PathBuf,
+    },
     /// Pictures of the voxel grid, one per mip level, seen from the camera.
     #[command(allow_negative_numbers = true, args_override_self = true)]
     Voxels {
@@ -246,6 +262,9 @@ pub struct FrameArgs {
     /// Worker threads, 1..=512 (default: one per core).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
+    /// For a scene file with an `[animation]`: the time of the frame, in seconds (default 0).
+    #[arg(long)]
+    pub time: Option<f32>,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
@@ -275,6 +294,7 @@ impl FrameArgs {
             voxelize: self.voxelize,
             settings_file: self.settings.clone(),
             disable: self.disable.clone(),
+            time: self.time,
         }
     }
 

@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 
+use conetrace::animate::{change, summarize, Apng, FrameRenderer, Frames, RenderedFrame};
 use conetrace::bench::{format_case, run_matrix, BenchMatrix};
 use conetrace::export::export_scene;
 use conetrace::gpu::{GpuRenderer, Readback};
@@ -15,9 +16,10 @@ use conetrace::reference::{
     truth::{TruthImage, TruthSettings},
 };
 use conetrace::report::{escape_html, write_report, Report};
+use conetrace::shared::animation::MAX_FPS;
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::settings::VCT_BOUNCES;
-use conetrace::shared::{prepare, Scene, Settings, StageTimes};
+use conetrace::shared::{prepare, Scene, Settings, Stage, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
 use conetrace::truth_part::{merge_parts, read_part, write_part, Part};
@@ -171,6 +173,130 @@ pub fn render(frame: FrameArgs, out: PathBuf) -> Result<()> {
     if !frame.quiet {
         print_timings(&timings, &host);
         eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+pub fn animate(
+    frame: FrameArgs,
+    frames: Option<u32>,
+    fps: Option<f32>,
+    out_dir: PathBuf,
+) -> Result<()> {
+    if frame.time.is_some() {
+        bail!("--time picks one frame of `render`; `animate` renders them all");
+    }
+    if let Some(f) = fps {
+        if !(f.is_finite() && f > 0.0 && f <= MAX_FPS) {
+            bail!("--fps must be in (0, {MAX_FPS}], got {f}");
+        }
+    }
+    check_dir(&out_dir, "--out-dir")?;
+    let animation = Frames::new(&frame.scene, &frame.overrides(), frames, fps)?;
+    if !frame.quiet {
+        for w in &animation.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    // Every frame prepared before any is rendered would cost memory; the first one here
+    // checks the scene and the settings before the expensive work, the others as they come.
+    let first = animation.prepare(animation.times[0])?;
+    let (width, height) = (first.params.width, first.params.height);
+    let mut renderer = match choose_backend(frame.backend, frame.quiet)? {
+        Some(gpu) => FrameRenderer::Gpu(Box::new(gpu)),
+        None => FrameRenderer::Cpu {
+            pool: frame.pool()?,
+            still: None,
+        },
+    };
+    let n = animation.times.len();
+    if !frame.quiet {
+        eprintln!(
+            "animation `{}`: {n} frames at {:.2} fps, {width}x{height} pixels, {}³ voxels, {} of {} triangles moving",
+            animation.base.name,
+            animation.fps,
+            animation.settings.resolution,
+            first.voxel_triangles.len() - first.static_voxel_triangles,
+            first.voxel_triangles.len(),
+        );
+    }
+    drop(first);
+    let mut apng = Apng::create(
+        &out_dir.join("animation.png"),
+        width,
+        height,
+        n as u32,
+        animation.fps,
+    )?;
+    let bar = if frame.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(n as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} frames, {elapsed} (eta {eta})",
+        )
+        .expect("a valid template"),
+    );
+    let mut rendered = Vec::with_capacity(n);
+    let mut changes = Vec::with_capacity(n);
+    let mut previous: Option<Vec<u32>> = None;
+    let mut csv = String::from(
+        "frame,t_s,wall_ms,prepare_ms,voxelize_ms,inject_ms,mips_ms,visibility_ms,shade_ms,mean_change,max_change\n",
+    );
+    for (i, &t) in animation.times.iter().enumerate() {
+        let f = renderer.render(&animation, t)?;
+        write_png(
+            &out_dir.join(format!("frame_{i:04}.png")),
+            width,
+            height,
+            &f.image,
+        )?;
+        apng.push(&f.image)?;
+        let c = previous.as_ref().map(|p| change(p, &f.image));
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        csv += &format!("{i},{t},{:.3},{:.3}", ms(f.wall), ms(f.prepare));
+        for stage in Stage::ALL {
+            csv += &format!(",{:.3}", ms(f.stages.get(stage)));
+        }
+        csv += &match c {
+            Some(c) => format!(",{:.4},{}\n", c.mean, c.max),
+            None => ",,\n".into(),
+        };
+        changes.extend(c);
+        previous = Some(f.image.clone());
+        rendered.push(RenderedFrame { image: vec![], ..f });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    apng.finish()?;
+    write_atomic(&out_dir.join("frames.csv"), csv.as_bytes())?;
+    let times = summarize(&rendered);
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    println!(
+        "{n} frames: mean {:.1} ms, p95 {:.1} ms per frame (prepare {:.1} ms)",
+        ms(times.mean),
+        ms(times.p95),
+        ms(times.prepare)
+    );
+    let stages: Vec<String> = times
+        .stages
+        .iter()
+        .map(|(s, d)| format!("{} {:.1}", s.name(), ms(*d)))
+        .collect();
+    println!("mean per stage (ms): {}", stages.join(", "));
+    if let Some(worst) = changes.iter().map(|c| c.max).max() {
+        let mean = changes.iter().map(|c| c.mean).sum::<f64>() / changes.len() as f64;
+        println!(
+            "frame to frame: mean |change| {mean:.3} of 255, largest {worst} (every pair in frames.csv)"
+        );
+    }
+    if !frame.quiet {
+        eprintln!(
+            "wrote {n} frames, animation.png and frames.csv in {}",
+            out_dir.display()
+        );
     }
     Ok(())
 }

@@ -15,6 +15,12 @@ use args::{Cli, Command};
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render { frame, out } => commands::render(frame, out),
+        Command::Animate {
+            frame,
+            frames,
+            fps,
+            out_dir,
+        } => commands::animate(frame, frames, fps, out_dir),
         Command::Voxels {
             frame,
             out_dir,

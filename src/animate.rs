@@ -1,0 +1,233 @@
+//! `conetrace animate`: every frame of a scene file's animation, each re-voxelized and
+//! rendered like a still frame (on the CPU only the moving triangles are voxelized again, on
+//! top of the still ones' sums: the same grid, byte for byte), with the frame times and the
+//! temporal stability (how much each frame differs from the one before) measured.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+
+use conetrace_gpu::{GpuRenderer, Readback};
+use conetrace_reference::{self as reference, StaticCoverage};
+use conetrace_shared::animation::Animation;
+use conetrace_shared::{prepare, Prepared, Scene, SceneError, Settings, Stage, StageTimes};
+
+use crate::output::temporary_beside;
+use crate::overrides::{animated_scene, Overrides};
+
+/// An animated scene with its settings and the frames to render.
+pub struct Frames {
+    /// The scene as at no time, in the volume every frame shares.
+    pub base: Scene,
+    pub settings: Settings,
+    pub animation: Animation,
+    pub times: Vec<f32>,
+    /// The frame rate the frames play at.
+    pub fps: f32,
+    pub warnings: Vec<String>,
+}
+
+impl Frames {
+    /// The animation of scene file `name` with the command line's overrides; `frames` or
+    /// `fps` replace the file's frame count or rate.
+    pub fn new(
+        name: &str,
+        overrides: &Overrides,
+        frames: Option<u32>,
+        fps: Option<f32>,
+    ) -> Result<Frames> {
+        let (mut base, settings, animation, warnings) = animated_scene(name, overrides)?;
+        let Some(animation) = animation else {
+            bail!("scene `{name}` has no [animation] table to animate (see the README's \"Animation\")");
+        };
+        let in_file = |e: SceneError| e.in_file(Path::new(name));
+        base.volume = Some(
+            animation
+                .volume(&base, settings.resolution, settings.volume_margin)
+                .map_err(in_file)?,
+        );
+        let (times, fps) = animation.frame_times(frames, fps);
+        Ok(Frames {
+            base,
+            settings,
+            animation,
+            times,
+            fps,
+            warnings,
+        })
+    }
+
+    /// The scene at time `t`.
+    pub fn scene(&self, t: f32) -> Result<Scene> {
+        Ok(self.animation.scene_at(&self.base, t)?)
+    }
+
+    /// Frame `t` prepared for the kernels.
+    pub fn prepare(&self, t: f32) -> Result<Prepared> {
+        Ok(prepare(&self.scene(t)?, &self.settings)?)
+    }
+}
+
+/// A renderer of an animation's frames: the GPU, or the CPU with the still triangles' sums.
+pub enum FrameRenderer {
+    Cpu {
+        pool: rayon::ThreadPool,
+        still: Option<StaticCoverage>,
+    },
+    Gpu(Box<GpuRenderer>),
+}
+
+/// One rendered frame.
+pub struct RenderedFrame {
+    pub image: Vec<u32>,
+    pub stages: StageTimes,
+    /// Host preparation (the scene at the frame's time into kernel inputs).
+    pub prepare: Duration,
+    /// Prepare, render and read back: the frame's wall time.
+    pub wall: Duration,
+}
+
+impl FrameRenderer {
+    pub fn render(&mut self, frames: &Frames, t: f32) -> Result<RenderedFrame> {
+        let start = Instant::now();
+        let prep = frames.prepare(t)?;
+        let prepare = start.elapsed();
+        let (image, stages) = match self {
+            FrameRenderer::Cpu { pool, still } => {
+                let still =
+                    still.get_or_insert_with(|| pool.install(|| StaticCoverage::new(&prep)));
+                let frame = pool.install(|| reference::render_moving(&prep, still));
+                (frame.image, frame.timings)
+            }
+            FrameRenderer::Gpu(gpu) => {
+                let frame = gpu.render(&prep, Readback::default())?;
+                (frame.image, frame.timings)
+            }
+        };
+        Ok(RenderedFrame {
+            image,
+            stages,
+            prepare,
+            wall: start.elapsed(),
+        })
+    }
+}
+
+/// How much a frame differs from the one before, over every pixel's R, G and B (8-bit).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Change {
+    pub mean: f64,
+    pub max: u8,
+}
+
+pub fn change(before: &[u32], after: &[u32]) -> Change {
+    let mut sum = 0u64;
+    let mut max = 0u8;
+    for (a, b) in before.iter().zip(after) {
+        for byte in 0..3 {
+            let d = ((a >> (8 * byte)) as u8).abs_diff((b >> (8 * byte)) as u8);
+            sum += d as u64;
+            max = max.max(d);
+        }
+    }
+    Change {
+        mean: sum as f64 / (3 * before.len().max(1)) as f64,
+        max,
+    }
+}
+
+/// The frame times of a run: mean and 95th percentile of the frames' wall times, and the
+/// mean of each stage.
+pub struct TimeSummary {
+    pub mean: Duration,
+    pub p95: Duration,
+    pub prepare: Duration,
+    pub stages: Vec<(Stage, Duration)>,
+}
+
+pub fn summarize(frames: &[RenderedFrame]) -> TimeSummary {
+    let n = frames.len().max(1) as u32;
+    let mut walls: Vec<Duration> = frames.iter().map(|f| f.wall).collect();
+    walls.sort();
+    // Nearest rank: the smallest time at or above 95% of the frames.
+    let rank = ((walls.len() as f64 * 0.95).ceil() as usize).clamp(1, walls.len().max(1));
+    TimeSummary {
+        mean: walls.iter().sum::<Duration>() / n,
+        p95: walls.get(rank - 1).copied().unwrap_or_default(),
+        prepare: frames.iter().map(|f| f.prepare).sum::<Duration>() / n,
+        stages: Stage::ALL
+            .into_iter()
+            .map(|s| {
+                (
+                    s,
+                    frames.iter().map(|f| f.stages.get(s)).sum::<Duration>() / n,
+                )
+            })
+            .collect(),
+    }
+}
+
+/// An animated PNG of RGBA8 frames (red in each pixel's low byte) that loops forever,
+/// written frame by frame to a temporary file beside `path` and renamed onto it by
+/// [`Apng::finish`] (dropped unfinished, the temporary file goes).
+pub struct Apng {
+    writer: Option<png::Writer<BufWriter<File>>>,
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl Apng {
+    pub fn create(path: &Path, width: u32, height: u32, frames: u32, fps: f32) -> Result<Apng> {
+        let tmp = temporary_beside(path)?;
+        let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut apng = Apng {
+            writer: None,
+            tmp,
+            path: path.into(),
+        };
+        let mut encoder = png::Encoder::new(BufWriter::new(file), width, height);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_animated(frames, 0)?;
+        // The delay is a fraction of a second: 100 / (100·fps) keeps two decimals of the rate.
+        encoder.set_frame_delay(
+            100,
+            (fps * 100.0).round().clamp(1.0, u16::MAX as f32) as u16,
+        )?;
+        apng.writer = Some(encoder.write_header()?);
+        Ok(apng)
+    }
+
+    pub fn push(&mut self, pixels: &[u32]) -> Result<()> {
+        let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.to_le_bytes()).collect();
+        let writer = self
+            .writer
+            .as_mut()
+            .context("the animated PNG is finished")?;
+        writer
+            .write_image_data(&bytes)
+            .with_context(|| format!("writing {}", self.tmp.display()))
+    }
+
+    /// Ends the file once every frame is in, and puts it in place.
+    pub fn finish(mut self) -> Result<()> {
+        if let Some(writer) = self.writer.take() {
+            writer
+                .finish()
+                .with_context(|| format!("writing {}", self.tmp.display()))?;
+        }
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("renaming onto {}", self.path.display()))
+    }
+}
+
+impl Drop for Apng {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
