@@ -21,6 +21,15 @@ if [ "$skip_gpu" = 0 ] && { ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/nul
   fi
 fi
 
+# The window test (tests/view.rs) opens `conetrace view` under a virtual X server.
+if [ "$skip_gpu" = 0 ] && ! command -v xvfb-run >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  echo "installing a virtual X server for the window test (xvfb, xauth)"
+  $sudo env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth >/dev/null
+fi
+
 export CONETRACE_ASSETS="${CONETRACE_ASSETS:-$PWD/../shared/assets}"
 if [ "$skip_gpu" = 1 ]; then
   skipped=$(cargo test --workspace "$@" -- --list 2>/dev/null | grep -cE '(^|::)gpu_[a-z0-9_]*: test$' || true)

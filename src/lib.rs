@@ -22,6 +22,7 @@ pub mod sweep;
 pub mod plot;
 pub mod export;
 pub mod animate;
+pub mod view;
 pub mod bench;
 
 pub use conetrace_gpu as gpu;

@@ -102,3 +102,12 @@ fn scene_with_overrides(
     }
     Ok((scene, settings, loaded.animation, loaded.warnings))
 }
+
+/// The worker threads of a command: `threads`, or one per core.
+pub fn pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n as usize);
+    }
+    Ok(b.build()?)
+}

@@ -55,21 +55,29 @@ impl std::fmt::Display for AdapterSummary {
     }
 }
 
-fn instance() -> wgpu::Instance {
+/// A Vulkan instance; with the display of a window when frames are to be presented in it.
+fn instance(display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>) -> wgpu::Instance {
+    let descriptor = match display {
+        Some(d) => wgpu::InstanceDescriptor::new_with_display_handle_from_env(d),
+        None => wgpu::InstanceDescriptor::new_without_display_handle_from_env(),
+    };
     wgpu::Instance::new(wgpu::InstanceDescriptor {
         backends: wgpu::Backends::VULKAN,
-        ..wgpu::InstanceDescriptor::new_without_display_handle_from_env()
+        ..descriptor
     })
 }
 
 /// Every Vulkan adapter on this machine.
 pub fn list_adapters() -> Vec<AdapterSummary> {
-    let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::VULKAN));
+    let adapters = pollster::block_on(instance(None).enumerate_adapters(wgpu::Backends::VULKAN));
     adapters.iter().map(AdapterSummary::of).collect()
 }
 
 /// The device every GPU frame runs on.
 pub struct GpuContext {
+    /// The instance and adapter, for a window's surface (`conetrace view`).
+    pub instance: wgpu::Instance,
+    pub wgpu_adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub adapter: AdapterSummary,
@@ -79,9 +87,13 @@ pub struct GpuContext {
 
 impl GpuContext {
     /// The high-performance Vulkan adapter, with its own limits requested; it must allow
-    /// `storage_buffers` storage buffers per shader stage.
-    pub fn new(storage_buffers: u32) -> Result<GpuContext, GpuError> {
-        let instance = instance();
+    /// `storage_buffers` storage buffers per shader stage; `display`: the display of the
+    /// window it will present to, if any.
+    pub fn new(
+        storage_buffers: u32,
+        display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
+    ) -> Result<GpuContext, GpuError> {
+        let instance = instance(display);
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
@@ -113,6 +125,8 @@ impl GpuContext {
             message: e.to_string(),
         })?;
         Ok(GpuContext {
+            instance,
+            wgpu_adapter: adapter,
             device,
             queue,
             adapter: summary,

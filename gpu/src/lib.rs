@@ -35,7 +35,11 @@ pub mod passes;
 pub mod plan;
 pub mod buffers;
 pub mod render;
+pub mod present;
 
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use error::GpuError;
+pub use present::Presenter;
 pub use render::{FrameCounters, GpuFrame, GpuRenderer, Readback, TimingSource};
+/// The wgpu the port is built on, for callers that make surfaces of their own windows.
+pub use wgpu;

@@ -130,13 +130,21 @@ fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
 impl GpuRenderer {
     /// Opens the adapter and compiles every pipeline.
     pub fn new() -> Result<GpuRenderer, GpuError> {
+        GpuRenderer::with_display(None)
+    }
+
+    /// As [`GpuRenderer::new`], on an instance that knows the display of the window the
+    /// frames will be presented in.
+    pub fn with_display(
+        display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
+    ) -> Result<GpuRenderer, GpuError> {
         let wgsl_error = |message: String| GpuError::Wgpu {
             during: "reading the WGSL bindings".into(),
             message,
         };
         // Each stage's WGSL is read once: its bindings give the adapter check and the layouts.
         let all_bindings = shaders::all_bindings().map_err(wgsl_error)?;
-        let context = GpuContext::new(shaders::storage_buffers_in(&all_bindings))?;
+        let context = GpuContext::new(shaders::storage_buffers_in(&all_bindings), display)?;
         let device = &context.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut kits = Vec::new();

@@ -57,6 +57,18 @@ pub enum Command {
         #[arg(long, default_value = "animation")]
         out_dir: PathBuf,
     },
+    /// Open a window and render the scene live (see the README for the keys).
+    #[command(allow_negative_numbers = true, args_override_self = true)]
+    View {
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Save the last frame, as presented in the window, to this PNG.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Close the window after this many frames.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        exit_after_frames: Option<u32>,
+    },
     /// Pictures of the voxel grid, one per mip level, seen from the camera.
     #[command(allow_negative_numbers = true, args_override_self = true)]
     Voxels {
@@ -257,8 +269,9 @@ pub struct FrameArgs {
     /// Switch off lighting terms (repeatable or comma-separated).
     #[arg(long, value_delimiter = ',', value_parser = toggle_parser())]
     pub disable: Vec<Toggle>,
-    #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: Backend,
+    /// Which backend renders (default: `cpu`; `gpu` for `view`).
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
     /// Worker threads, 1..=512 (default: one per core).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
@@ -342,13 +355,18 @@ impl FrameArgs {
         Ok(prepared)
     }
 
+    /// `--backend`, the CPU unless given.
+    pub fn backend(&self) -> Backend {
+        self.backend.unwrap_or(Backend::Cpu)
+    }
+
     pub fn pool(&self) -> Result<rayon::ThreadPool> {
         thread_pool(self.threads)
     }
 
     /// The VCT image of a prepared frame on the chosen backend.
     pub fn render_vct(&self, prepared: &Prepared) -> Result<Vec<u32>> {
-        Ok(match choose_backend(self.backend, self.quiet)? {
+        Ok(match choose_backend(self.backend(), self.quiet)? {
             Some(gpu) => gpu.render(prepared, Readback::default())?.image,
             None => self.pool()?.install(|| reference::render(prepared)).image,
         })
@@ -396,9 +414,5 @@ pub fn choose_backend(backend: Backend, quiet: bool) -> Result<Option<GpuRendere
 }
 
 pub fn thread_pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
-    let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        b = b.num_threads(n as usize);
-    }
-    b.build().context("starting the worker threads")
+    conetrace::overrides::pool(threads).context("starting the worker threads")
 }

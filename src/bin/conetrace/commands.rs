@@ -24,6 +24,7 @@ use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
 use conetrace::truth_part::{merge_parts, read_part, write_part, Part};
 use conetrace::truth_run::{path_trace, path_trace_sums};
+use conetrace::view::ViewOptions;
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
 
@@ -158,7 +159,7 @@ pub fn render(frame: FrameArgs, out: PathBuf) -> Result<()> {
     check_file(&out, &["png"], "--out")?;
     let pool = frame.pool()?;
     let prepared = frame.prepare(None)?;
-    let (image, timings, host) = match choose_backend(frame.backend, frame.quiet)? {
+    let (image, timings, host) = match choose_backend(frame.backend(), frame.quiet)? {
         Some(gpu) => {
             let result = gpu.render(&prepared, Readback::default())?;
             let host = vec![("upload", result.upload), ("readback", result.readback)];
@@ -202,7 +203,7 @@ pub fn animate(
     // checks the scene and the settings before the expensive work, the others as they come.
     let first = animation.prepare(animation.times[0])?;
     let (width, height) = (first.params.width, first.params.height);
-    let mut renderer = match choose_backend(frame.backend, frame.quiet)? {
+    let mut renderer = match choose_backend(frame.backend(), frame.quiet)? {
         Some(gpu) => FrameRenderer::Gpu(Box::new(gpu)),
         None => FrameRenderer::Cpu {
             pool: frame.pool()?,
@@ -299,6 +300,21 @@ pub fn animate(
         );
     }
     Ok(())
+}
+
+pub fn view(
+    frame: FrameArgs,
+    screenshot: Option<PathBuf>,
+    exit_after_frames: Option<u32>,
+) -> Result<()> {
+    conetrace::view::view(ViewOptions {
+        scene: frame.scene.clone(),
+        overrides: frame.overrides(),
+        cpu: frame.backend == Some(Backend::Cpu),
+        threads: frame.threads,
+        screenshot,
+        exit_after_frames,
+    })
 }
 
 pub fn voxels(

@@ -21,6 +21,11 @@ fn run(cli: Cli) -> Result<()> {
             fps,
             out_dir,
         } => commands::animate(frame, frames, fps, out_dir),
+        Command::View {
+            frame,
+            screenshot,
+            exit_after_frames,
+        } => commands::view(frame, screenshot, exit_after_frames),
         Command::Voxels {
             frame,
             out_dir,

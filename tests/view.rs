@@ -1,0 +1,80 @@
+//! `conetrace view` in a real window: under Xvfb (Debian's `xvfb`, which `scripts/test.sh`
+//! installs) with llvmpipe, the screenshot read back from the window's surface equals
+//! `conetrace render --backend gpu` at the same size and camera, byte for byte; without a
+//! display it says what to set and how to run it anyway.
+
+mod common;
+
+use std::process::Command;
+
+fn pixels(path: &std::path::Path) -> Vec<u8> {
+    image::open(path).unwrap().to_rgba8().into_raw()
+}
+
+#[test]
+fn gpu_view_screenshot_is_the_gpu_render() {
+    let dir = common::scratch_dir("view");
+    if Command::new("xvfb-run").arg("--help").output().is_err() {
+        panic!("xvfb-run is missing: `apt-get install xvfb xauth` (scripts/test.sh does)");
+    }
+    let size = ["--width", "96", "--height", "54", "--voxels", "32"];
+    for scene in ["cornell", "glossy"] {
+        let shot = dir.join(format!("{scene}-view.png"));
+        let out = Command::new("xvfb-run")
+            .args(["-a", "-s", "-screen 0 640x480x24"])
+            .arg(env!("CARGO_BIN_EXE_conetrace"))
+            .args(["view", "--scene", scene])
+            .args(size)
+            .args(["--exit-after-frames", "3", "--screenshot"])
+            .arg(&shot)
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{scene}: view failed:\n{stderr}");
+        assert!(!stderr.contains("cannot be read back"), "{stderr}");
+        assert!(stderr.contains("fps"), "the title line: {stderr}");
+        let rendered = dir.join(format!("{scene}-render.png"));
+        let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
+            .args(["render", "--scene", scene, "--backend", "gpu", "--quiet"])
+            .args(size)
+            .arg("--out")
+            .arg(&rendered)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            pixels(&shot) == pixels(&rendered),
+            "{scene}: the window shows other pixels"
+        );
+    }
+}
+
+#[test]
+fn view_without_a_display_names_the_variables_and_the_way_round() {
+    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args(["view", "--exit-after-frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    for needle in [
+        "DISPLAY",
+        "WAYLAND_DISPLAY",
+        "xvfb-run",
+        "--screenshot",
+        "conetrace render",
+    ] {
+        assert!(
+            stderr.contains(needle),
+            "`{stderr}` does not mention `{needle}`"
+        );
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
