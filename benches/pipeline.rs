@@ -105,6 +105,30 @@ fn cpu_stages(c: &mut Criterion) {
     group.finish();
 }
 
+/// An animation's voxelization: a still scene of about 100k triangles with one small moving
+/// object (the room's glowing ball, 264 triangles), voxelized whole against only the moving
+/// triangles on top of the still ones' kept sums (`animate`'s CPU path; the same grid).
+fn animation_voxelize(c: &mut Criterion) {
+    let mut group = short_group(c, "animation");
+    let mut scene = with_triangles(builtin_scene("cornell").unwrap(), 100_000);
+    scene.moving_meshes = vec![scene
+        .meshes
+        .iter()
+        .position(|m| m.name == "light ball")
+        .expect("cornell has its light ball")];
+    let prep = prepare(&scene, &Settings::default()).unwrap();
+    let moving = prep.voxel_triangles.len() - prep.static_voxel_triangles;
+    let id = format!("64^3/{}of{}tris", moving, prep.voxel_triangles.len());
+    let still = voxelize::StaticCoverage::new(&prep);
+    group.bench_function(BenchmarkId::new("voxelize-all", &id), |b| {
+        b.iter(|| voxelize::coverage_pass(&prep))
+    });
+    group.bench_function(BenchmarkId::new("voxelize-moving", &id), |b| {
+        b.iter(|| voxelize::coverage_pass_from(&prep, &still))
+    });
+    group.finish();
+}
+
 fn gpu_stages(c: &mut Criterion) {
     let gpu = match GpuRenderer::new() {
         Ok(gpu) => gpu,
@@ -159,5 +183,11 @@ fn truth_samples(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cpu_stages, gpu_stages, truth_samples);
+criterion_group!(
+    benches,
+    cpu_stages,
+    animation_voxelize,
+    gpu_stages,
+    truth_samples
+);
 criterion_main!(benches);

@@ -37,6 +37,10 @@ printf 'anisotropic = false\n' > /tmp/docs-iso.toml
 "$ct" render --scene leak --settings /tmp/docs-iso.toml --out /tmp/docs-leak-iso.png --quiet
 convert docs/leak.png /tmp/docs-leak-iso.png -resize 50% +append docs/crops/leak-aniso-iso.png
 
+# The animation example: every other frame of 12 in a strip (the APNG is not committed).
+"$ct" animate --scene examples/animation.toml --frames 12 --out-dir "$work/animation" --quiet >/dev/null
+convert "$work"/animation/frame_00{00,02,04,06,08,10}.png -crop 360x360+140+0 +repage -resize 50% +append docs/animation-strip.png
+
 # One-bounce truths, and the accuracy table: every scene at 32³..256³ against its truth.
 table=docs/accuracy/table.md
 : > "$table"
