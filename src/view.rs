@@ -378,10 +378,17 @@ impl ApplicationHandler for Viewer {
                 if let (Some(a), true) = (&self.animation, self.playing) {
                     self.time = (self.time + dt.as_secs_f32()) % a.duration;
                 }
+                let start = Instant::now();
                 match self.frame() {
                     Ok(timings) => {
                         self.frames += 1;
-                        self.fps = 0.8 * self.fps + 0.2 / dt.as_secs_f32().max(1e-6);
+                        // The rate of the last frames: render and present, smoothed.
+                        let rate = 1.0 / start.elapsed().as_secs_f32().max(1e-6);
+                        self.fps = if self.frames == 1 {
+                            rate
+                        } else {
+                            0.8 * self.fps + 0.2 * rate
+                        };
                         let title = self.title(&timings);
                         if let Some((window, _)) = &self.window {
                             window.set_title(&title);

@@ -18,8 +18,8 @@ use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, SUMS};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::layout::GpuPixel;
-use crate::passes::PASSES;
-use crate::plan::plan;
+use crate::passes::{Work, PASSES};
+use crate::plan::{plan, Coverage, Plan};
 use crate::shaders::{self, Access, Binding};
 
 /// What to read back besides the image.
@@ -88,6 +88,21 @@ struct Resources {
     staging: Vec<(&'static str, wgpu::Buffer)>,
     /// The timestamp queries (two per dispatch), their resolve buffer and its mappable copy.
     stamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
+    /// What the kept still sums (`still_counts`, `still_alpha_sums`) were made from.
+    still_key: Option<u64>,
+}
+
+/// What the still triangles' coverage sums depend on: the triangles themselves, their
+/// materials' opacity and the grid.
+fn still_key(plan: &Plan, prep: &Prepared) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    let still = &plan.voxel_triangles[..prep.static_voxel_triangles];
+    bytemuck::cast_slice::<_, u8>(still).hash(&mut h);
+    bytemuck::cast_slice::<_, u8>(&plan.materials).hash(&mut h);
+    let p = &prep.params;
+    (p.resolution, p.coord_bits, p.flags).hash(&mut h);
+    h.finish()
 }
 
 /// The compiled pipelines on one device.
@@ -201,17 +216,78 @@ impl GpuRenderer {
     /// Whether this adapter can render the frame (buffer sizes and workgroup counts), without
     /// rendering it: `verify` asks before spending the CPU reference's time.
     pub fn check(&self, prep: &Prepared) -> Result<(), GpuError> {
-        plan(&self.context.limits, prep).map(|_| ())
+        plan(&self.context.limits, prep, Coverage::All).map(|_| ())
     }
 
     /// Renders a prepared frame, reusing the last frame's device objects when its shape is
     /// the same.
     pub fn render(&self, prep: &Prepared, readback: Readback) -> Result<GpuFrame, GpuError> {
+        self.render_with(prep, readback, Coverage::All)
+    }
+
+    /// Renders a frame of an animation as [`GpuRenderer::render`] does, voxelizing only the
+    /// moving triangles on top of the still ones' sums, which stay on the GPU from frame to
+    /// frame (made by one more submission whenever the still triangles change).
+    pub fn render_moving(&self, prep: &Prepared, readback: Readback) -> Result<GpuFrame, GpuError> {
+        self.render_with(prep, readback, Coverage::Moving)
+    }
+
+    /// Voxelizes the still triangles alone, in a submission of its own, into the kept
+    /// `still_counts` and `still_alpha_sums`.
+    fn keep_still_sums(
+        &self,
+        res: &Resources,
+        prep: &Prepared,
+        counters: &mut FrameCounters,
+    ) -> Result<(), GpuError> {
+        let ctx = &self.context;
+        let still = plan(&ctx.limits, prep, Coverage::Still)?;
+        counters.bytes_uploaded += upload(&ctx.queue, &res.buffers, &still, prep);
+        let buffer = |name| res.buffers.get(name).expect("allocated");
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("still coverage"),
+            });
+        encoder.clear_buffer(buffer("counts"), 0, None);
+        encoder.clear_buffer(buffer("alpha_sums"), 0, None);
+        let coverage = PASSES
+            .iter()
+            .position(|spec| spec.work == Work::CoverageRows)
+            .expect("the coverage pass");
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("still coverage"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipelines[coverage]);
+            pass.set_bind_group(0, &res.bind_groups[PASSES[coverage].stage.index()][0], &[]);
+            let (x, y) = still.coverage_rows;
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        for (from, to) in [
+            ("counts", "still_counts"),
+            ("alpha_sums", "still_alpha_sums"),
+        ] {
+            encoder.copy_buffer_to_buffer(buffer(from), 0, buffer(to), 0, buffer(from).size());
+        }
+        ctx.queue.submit([encoder.finish()]);
+        counters.submissions += 1;
+        counters.dispatches += 1;
+        Ok(())
+    }
+
+    fn render_with(
+        &self,
+        prep: &Prepared,
+        readback: Readback,
+        coverage: Coverage,
+    ) -> Result<GpuFrame, GpuError> {
         let ctx = &self.context;
         let (device, queue) = (&ctx.device, &ctx.queue);
         let p = &prep.params;
         let start = Instant::now();
-        let plan = plan(&ctx.limits, prep)?;
+        let plan = plan(&ctx.limits, prep, coverage)?;
         let shape = &plan.shape;
         let mut counters = FrameCounters::default();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -228,9 +304,17 @@ impl GpuRenderer {
                 bind_groups,
                 staging: Vec::new(),
                 stamps: None,
+                still_key: None,
             });
         }
         let res = kept.as_mut().expect("made above");
+        if coverage == Coverage::Moving {
+            let key = still_key(&plan, prep);
+            if res.still_key != Some(key) {
+                self.keep_still_sums(res, prep, &mut counters)?;
+                res.still_key = Some(key);
+            }
+        }
         counters.bytes_uploaded += upload(queue, &res.buffers, &plan, prep);
 
         // Every dispatch in order: (stage, pipeline, label, bind group, workgroups).
@@ -247,7 +331,7 @@ impl GpuRenderer {
                 ));
             }
         }
-        counters.dispatches = dispatches.len() as u32;
+        counters.dispatches += dispatches.len() as u32;
         let stamp_count = 2 * dispatches.len() as u32;
         if ctx.timestamps
             && res
@@ -309,7 +393,16 @@ impl GpuRenderer {
             label: Some("frame"),
         });
         for name in SUMS {
-            encoder.clear_buffer(res.buffers.get(name).expect("allocated"), 0, None);
+            let sums = res.buffers.get(name).expect("allocated");
+            let still = match (coverage, name) {
+                (Coverage::Moving, "counts") => res.buffers.get("still_counts"),
+                (Coverage::Moving, "alpha_sums") => res.buffers.get("still_alpha_sums"),
+                _ => None,
+            };
+            match still {
+                Some(still) => encoder.copy_buffer_to_buffer(still, 0, sums, 0, still.size()),
+                None => encoder.clear_buffer(sums, 0, None),
+            }
         }
         for (i, (_, pipeline, label, bind_group, (x, y))) in dispatches.iter().enumerate() {
             let timestamp_writes =
@@ -347,7 +440,7 @@ impl GpuRenderer {
             mapped.push(copy);
         }
         queue.submit([encoder.finish()]);
-        counters.submissions = 1;
+        counters.submissions += 1;
         for buffer in &mapped {
             buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
         }
@@ -382,12 +475,16 @@ impl GpuRenderer {
             let stamps = words.pop().expect("the timestamps were read back");
             let period = queue.get_timestamp_period() as f64;
             let ticks = |i: usize| stamps[2 * i] as u64 | ((stamps[2 * i + 1] as u64) << 32);
+            // A pass starts where the one before ended (they run in order, one queue): the
+            // beginning-of-pass stamp alone is not enough, since llvmpipe writes it after
+            // the pass's work on a device that also presents to a window.
+            let start_of = |i: usize| if i == 0 { ticks(0) } else { ticks(2 * i - 1) };
             for stage in Stage::ALL {
                 let ns: f64 = dispatches
                     .iter()
                     .enumerate()
                     .filter(|(_, d)| d.0 == stage)
-                    .map(|(i, _)| ticks(2 * i + 1).saturating_sub(ticks(2 * i)) as f64 * period)
+                    .map(|(i, _)| ticks(2 * i + 1).saturating_sub(start_of(i)) as f64 * period)
                     .sum();
                 timings
                     .stages
