@@ -126,6 +126,29 @@ fn animation_voxelize(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("voxelize-moving", &id), |b| {
         b.iter(|| voxelize::coverage_pass_from(&prep, &still))
     });
+    // The GPU's voxelize stage (its timestamps) in a whole frame, each way.
+    if let Ok(gpu) = GpuRenderer::new() {
+        // A small image: the shading would take the time, and it is not what is measured.
+        let mut scene = scene.clone();
+        (scene.camera.width, scene.camera.height) = (64, 36);
+        let small = prepare(&scene, &Settings::default()).unwrap();
+        for (name, moving) in [("gpu-voxelize-all", false), ("gpu-voxelize-moving", true)] {
+            group.bench_function(BenchmarkId::new(name, &id), |b| {
+                b.iter_custom(|iters| {
+                    (0..iters)
+                        .map(|_| {
+                            let frame = if moving {
+                                gpu.render_moving(&small, Readback::default())
+                            } else {
+                                gpu.render(&small, Readback::default())
+                            };
+                            frame.expect("GPU frame").timings.get(Stage::Voxelize)
+                        })
+                        .sum()
+                })
+            });
+        }
+    }
     group.finish();
 }
 

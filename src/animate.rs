@@ -1,7 +1,8 @@
 //! `conetrace animate`: every frame of a scene file's animation, each re-voxelized and
-//! rendered like a still frame (on the CPU only the moving triangles are voxelized again, on
-//! top of the still ones' sums: the same grid, byte for byte), with the frame times and the
-//! temporal stability (how much each frame differs from the one before) measured.
+//! rendered like a still frame (only the moving triangles are voxelized again, on top of the
+//! still ones' kept sums, on the CPU and on the GPU: the same grid, byte for byte), with the
+//! frame times and the temporal stability (how much each frame differs from the one before)
+//! measured.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -71,7 +72,7 @@ impl Frames {
     }
 }
 
-/// A renderer of an animation's frames: the GPU, or the CPU with the still triangles' sums.
+/// A renderer of an animation's frames, each keeping the still triangles' sums.
 pub enum FrameRenderer {
     Cpu {
         pool: rayon::ThreadPool,
@@ -103,7 +104,7 @@ impl FrameRenderer {
                 (frame.image, frame.timings)
             }
             FrameRenderer::Gpu(gpu) => {
-                let frame = gpu.render(&prep, Readback::default())?;
+                let frame = gpu.render_moving(&prep, Readback::default())?;
                 (frame.image, frame.timings)
             }
         };

@@ -450,8 +450,10 @@ mod soups {
 }
 
 /// The frames of an animation (an object and a light moving, the volume shared by all
-/// frames) are the same on both backends: the CPU voxelizing only the moving triangles on top
-/// of the still ones' sums, the GPU every triangle, through one kept set of GPU buffers.
+/// frames) are the same on both backends when each voxelizes only the moving triangles on top
+/// of the still ones' kept sums: every voxel and the image. On its own renderer, the first
+/// frame makes the still sums in a second submission; later frames allocate nothing and
+/// submit once.
 #[test]
 fn gpu_animated_frames_match() {
     use conetrace::animate::{FrameRenderer, Frames};
@@ -468,11 +470,31 @@ fn gpu_animated_frames_match() {
         pool: rayon::ThreadPoolBuilder::new().build().unwrap(),
         still: None,
     };
-    for &t in &frames.times {
+    let own = GpuRenderer::new().unwrap();
+    for (i, &t) in frames.times.iter().enumerate() {
+        let name = format!("animation at {t} s");
         let prep = frames.prepare(t).unwrap();
-        assert_identical(&format!("animation at {t} s"), &prep);
+        assert_identical(&name, &prep);
         let from_cpu = cpu.render(&frames, t).unwrap().image;
-        let from_gpu = gpu().render(&prep, Readback::default()).unwrap().image;
-        assert!(from_cpu == from_gpu, "animation at {t} s: images differ");
+        let moving = own
+            .render_moving(
+                &prep,
+                Readback {
+                    grid: true,
+                    gbuffer: false,
+                },
+            )
+            .unwrap();
+        let c = moving.counters;
+        if i == 0 {
+            assert_eq!(c.submissions, 2, "{c:?}");
+        } else {
+            assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
+        }
+        let full = render(&prep);
+        let grids = compare_grids(&full.grid, moving.grid.as_ref().unwrap());
+        assert!(grids.is_match(), "{name}:\n{grids}");
+        assert!(from_cpu == moving.image, "{name}: images differ");
+        assert!(full.image == moving.image, "{name}: images differ");
     }
 }

@@ -1,6 +1,6 @@
 //! `conetrace view` in a real window: under Xvfb (Debian's `xvfb`, which `scripts/test.sh`
 //! installs) with llvmpipe, the screenshot read back from the window's surface equals
-//! `conetrace render --backend gpu` at the same size and camera, byte for byte; without a
+//! `conetrace render` on the same backend at the same size and camera, byte for byte; without a
 //! display it says what to set and how to run it anyway.
 
 mod common;
@@ -12,18 +12,19 @@ fn pixels(path: &std::path::Path) -> Vec<u8> {
 }
 
 #[test]
-fn gpu_view_screenshot_is_the_gpu_render() {
+fn gpu_view_screenshot_is_the_render() {
     let dir = common::scratch_dir("view");
     if Command::new("xvfb-run").arg("--help").output().is_err() {
         panic!("xvfb-run is missing: `apt-get install xvfb xauth` (scripts/test.sh does)");
     }
     let size = ["--width", "96", "--height", "54", "--voxels", "32"];
-    for scene in ["cornell", "glossy"] {
+    // Each scene on a backend: the GPU renders, or the CPU does and the window presents it.
+    for (scene, backend) in [("cornell", "gpu"), ("glossy", "gpu"), ("glass", "cpu")] {
         let shot = dir.join(format!("{scene}-view.png"));
         let out = Command::new("xvfb-run")
             .args(["-a", "-s", "-screen 0 640x480x24"])
             .arg(env!("CARGO_BIN_EXE_conetrace"))
-            .args(["view", "--scene", scene])
+            .args(["view", "--scene", scene, "--backend", backend])
             .args(size)
             .args(["--exit-after-frames", "3", "--screenshot"])
             .arg(&shot)
@@ -36,7 +37,7 @@ fn gpu_view_screenshot_is_the_gpu_render() {
         assert!(stderr.contains("fps"), "the title line: {stderr}");
         let rendered = dir.join(format!("{scene}-render.png"));
         let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
-            .args(["render", "--scene", scene, "--backend", "gpu", "--quiet"])
+            .args(["render", "--scene", scene, "--backend", backend, "--quiet"])
             .args(size)
             .arg("--out")
             .arg(&rendered)

@@ -41,6 +41,7 @@ impl FrameBuffers {
     fn for_binding(&self, stage: Stage, name: &str, copy: usize) -> Option<&wgpu::Buffer> {
         match (stage, name) {
             (Stage::Visibility, "job_starts") => self.get("pixel_job_starts"),
+            (Stage::Voxelize, "job_starts") => self.get("coverage_job_starts"),
             (_, "job_starts") => self.get("voxel_job_starts"),
             (Stage::Mips, "job") => self.mip_jobs.get(copy),
             _ => self.get(name),
@@ -97,7 +98,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
 
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
 pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
-    let inputs: [(&str, &[u8]); 9] = [
+    let inputs: [(&str, &[u8]); 10] = [
         ("params", bytemuck::bytes_of(&plan.params)),
         (
             "voxel_triangles",
@@ -114,6 +115,10 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
         (
             "voxel_job_starts",
             bytemuck::cast_slice(&plan.voxel_table.starts),
+        ),
+        (
+            "coverage_job_starts",
+            bytemuck::cast_slice(&plan.coverage_table.starts),
         ),
         (
             "pixel_job_starts",

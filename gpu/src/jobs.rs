@@ -32,6 +32,15 @@ impl JobTable {
         Ok(JobTable { starts })
     }
 
+    /// The table of room for `triangles`: the starts of the missing ones are the total, so
+    /// they have no jobs.
+    pub fn padded(mut self, triangles: usize) -> Self {
+        let total = self.jobs();
+        self.starts
+            .resize(triangles.max(self.starts.len() - 1) + 1, total);
+        self
+    }
+
     /// All jobs of all triangles.
     pub fn jobs(&self) -> u32 {
         self.starts[self.starts.len() - 1]
@@ -95,7 +104,10 @@ mod tests {
                     }
                 })
                 .collect();
-            let table = JobTable::new(rows.iter().copied(), "test").unwrap();
+            // Padded with room for more triangles, which have no jobs.
+            let table = JobTable::new(rows.iter().copied(), "test")
+                .unwrap()
+                .padded(len + 5);
             let found: Vec<(u32, u32)> = (0..table.jobs())
                 .map(|j| find_job(&table.starts, j))
                 .collect();

@@ -9,6 +9,9 @@ use conetrace_shared::Stage;
 pub enum Work {
     /// One per row of a voxel triangle's bounding box (the voxelization job table).
     VoxelRows,
+    /// The same rows, of the triangles the coverage pass voxelizes this frame (all of them,
+    /// or in an animation only the moving ones: see `plan::Coverage`).
+    CoverageRows,
     /// One per voxel of level 0.
     Voxels,
     /// One per voxel of the parent level, once per mip level.
@@ -46,7 +49,7 @@ pub const PASSES: [PassSpec; 10] = [
         Stage::Voxelize,
         "coverage_pass",
         "fragment_pass",
-        Work::VoxelRows,
+        Work::CoverageRows,
     ),
     pass(
         Stage::Voxelize,

@@ -27,15 +27,40 @@ pub struct Plan {
     pub gamma_lut_len: usize,
     pub opacity_scale_len: usize,
     pub voxel_table: JobTable,
+    /// The coverage pass's rows: `voxel_table`'s, of the triangles `coverage` names.
+    pub coverage_table: JobTable,
+    pub coverage: Coverage,
     pub raster_table: JobTable,
     /// Every buffer's size, by the name it is bound as.
     pub shape: Shape,
     /// Workgroups of each kind of work; `MipParents` has one entry per mip pass.
     pub voxel_rows: (u32, u32),
+    pub coverage_rows: (u32, u32),
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub pixel_rows: (u32, u32),
     pub pixels_groups: (u32, u32),
+}
+
+/// Which voxel triangles the coverage pass voxelizes. An animation keeps the sums of the
+/// triangles that do not move (`Prepared::static_voxel_triangles`) on the GPU, made once by a
+/// `Still` pass, and each frame voxelizes only the `Moving` ones on top of a copy of them:
+/// integer adds, so the same grid as `All`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coverage {
+    All,
+    Still,
+    Moving,
+}
+
+impl Coverage {
+    fn covers(self, triangle: usize, still: usize) -> bool {
+        match self {
+            Coverage::All => true,
+            Coverage::Still => triangle < still,
+            Coverage::Moving => triangle >= still,
+        }
+    }
 }
 
 /// The byte size of every buffer a plan needs: frames of the same shape reuse one set of
@@ -52,16 +77,22 @@ impl Plan {
     fn buffer_sizes(&self) -> Shape {
         let bytes = |n: usize, each: usize| (n * each) as u64;
         let voxels = self.voxels * 4;
-        Shape {
+        let mut shape = Shape {
             sizes: vec![
                 ("params", size_of::<GpuFrameParams>() as u64),
                 (
                     "voxel_triangles",
-                    bytes(self.voxel_triangles.len(), size_of::<GpuVoxelTriangle>()),
+                    bytes(
+                        room(self.voxel_triangles.len()),
+                        size_of::<GpuVoxelTriangle>(),
+                    ),
                 ),
                 (
                     "raster_triangles",
-                    bytes(self.raster_triangles.len(), size_of::<GpuRasterTriangle>()),
+                    bytes(
+                        room(self.raster_triangles.len()),
+                        size_of::<GpuRasterTriangle>(),
+                    ),
                 ),
                 (
                     "materials",
@@ -71,6 +102,10 @@ impl Plan {
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
                 ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
+                (
+                    "coverage_job_starts",
+                    bytes(self.coverage_table.starts.len(), 4),
+                ),
                 ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
                 ("counts", voxels),
                 ("alpha_sums", voxels),
@@ -86,18 +121,34 @@ impl Plan {
                 ("image", self.pixels * 4),
             ],
             mip_passes: self.mip_parents.len(),
+        };
+        // The still triangles' kept sums, only for the frames of an animation.
+        if self.coverage != Coverage::All {
+            shape.sizes.push(("still_counts", voxels));
+            shape.sizes.push(("still_alpha_sums", voxels));
         }
+        shape
     }
 
     pub fn groups(&self, work: Work) -> Vec<(u32, u32)> {
         match work {
             Work::VoxelRows => vec![self.voxel_rows],
+            Work::CoverageRows => vec![self.coverage_rows],
             Work::Voxels => vec![self.voxels_groups],
             Work::MipParents => self.mip_parents.clone(),
             Work::PixelRows => vec![self.pixel_rows],
             Work::Pixels => vec![self.pixels_groups],
         }
     }
+}
+
+/// Room for `n` triangles in a buffer: `n` rounded up to a granule of at least an eighth of
+/// it (a power of two), so that an animation whose culled or clipped triangle count moves a
+/// little from frame to frame keeps one set of buffers. The job tables are padded to the same
+/// room with their total, which `find_job` never lands in.
+pub fn room(n: usize) -> usize {
+    let granule = (n / 8).max(1).next_power_of_two();
+    n.div_ceil(granule).max(1) * granule
 }
 
 /// Workgroups `(x, y)` for `jobs` invocations.
@@ -117,8 +168,9 @@ fn workgroups(
 }
 
 /// Plans a frame: every buffer's contents or size and every dispatch's workgroups,
-/// checked against the adapter's limits.
-pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
+/// checked against the adapter's limits; `coverage` says which triangles the coverage pass
+/// voxelizes.
+pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Result<Plan, GpuError> {
     let p = &prep.params;
     let voxels = (p.resolution as u64).pow(3);
     let pixels = (p.width * p.height) as u64;
@@ -138,6 +190,17 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
         prep.voxel_triangles.iter().map(|t| voxel_rows(t, p)),
         "voxelization",
     )?;
+    let still = prep.static_voxel_triangles;
+    let coverage_table = JobTable::new(
+        prep.voxel_triangles.iter().enumerate().map(|(i, t)| {
+            if coverage.covers(i, still) {
+                voxel_rows(t, p)
+            } else {
+                0
+            }
+        }),
+        "voxelization",
+    )?;
     let raster_table = JobTable::new(
         prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
         "rasterization",
@@ -145,9 +208,11 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
     let mip_parents = (1..p.levels)
         .map(|l| workgroups(limits, ((p.resolution >> l) as u64).pow(3), "mips"))
         .collect::<Result<_, _>>()?;
+    let (voxel_room, raster_room) = (room(voxel_triangles.len()), room(raster_triangles.len()));
     let mut plan = Plan {
         shape: Shape::default(),
         voxel_rows: workgroups(limits, voxel_table.jobs() as u64, "voxelization")?,
+        coverage_rows: workgroups(limits, coverage_table.jobs() as u64, "voxelization")?,
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         pixel_rows: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
@@ -163,8 +228,10 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared) -> Result<Plan, GpuError> {
         lights,
         gamma_lut_len: prep.gamma_lut.len(),
         opacity_scale_len: prep.opacity_scale.len(),
-        voxel_table,
-        raster_table,
+        voxel_table: voxel_table.padded(voxel_room),
+        coverage_table: coverage_table.padded(voxel_room),
+        coverage,
+        raster_table: raster_table.padded(raster_room),
     };
     plan.shape = plan.buffer_sizes();
     check_sizes(limits, &plan.shape)?;
@@ -176,11 +243,10 @@ fn describe(name: &str) -> &str {
     match name {
         "voxel_triangles" => "voxel triangle buffer",
         "raster_triangles" => "raster triangle buffer",
-        "voxel_job_starts" => "voxelization job table",
+        "voxel_job_starts" | "coverage_job_starts" => "voxelization job table",
         "pixel_job_starts" => "rasterization job table",
-        "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" => {
-            "voxel count buffer (one u32 per voxel)"
-        }
+        "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "still_counts"
+        | "still_alpha_sums" => "voxel count buffer (one u32 per voxel)",
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "pixels" => "G-buffer",
         "depth" | "winner" => "G-buffer depth buffer",
@@ -239,7 +305,11 @@ mod tests {
                 resolution,
                 ..Settings::default()
             };
-            plan(&llvmpipe(), &prepare(&scene, &settings).unwrap())
+            plan(
+                &llvmpipe(),
+                &prepare(&scene, &settings).unwrap(),
+                Coverage::All,
+            )
         };
         let fits = at(256).unwrap();
         let largest = fits.shape.sizes.iter().map(|s| s.1).max().unwrap();
