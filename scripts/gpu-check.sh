@@ -22,11 +22,22 @@ set -e
 ./target/release/conetrace bench --backend gpu --voxels 64,128 --size 1280x720 --frames 5 \
   --json "$log/bench.json" | tee "$log/bench.txt"
 
+# The viewer's frame rate at 1280x720, 64^3, in a virtual X server (its title line names the
+# adapter that presented: a GPU whose driver cannot present to Xvfb shows up as such).
+if command -v xvfb-run >/dev/null 2>&1; then
+  timeout 300 xvfb-run -a -s "-screen 0 1920x1080x24" ./target/release/conetrace view \
+    --width 1280 --height 720 --voxels 64 --exit-after-frames 120 2>&1 \
+    | grep "conetrace ·" > "$log/view.txt" || echo "view did not run under xvfb-run" > "$log/view.txt"
+else
+  echo "no xvfb-run: the viewer's frame rate is not measured (apt-get install xvfb xauth)" > "$log/view.txt"
+fi
+
 echo
 echo "== gpu-check summary =="
 grep -m1 "GPU tests run on" "$log/differential.txt" || head -n1 "$log/adapters.txt"
 grep "test result" "$log/differential.txt" | tail -n1
 echo "differential tests: $([ "$tests" -eq 0 ] && echo identical bytes on every stage || echo FAILED, see $log/differential.txt)"
 grep -E "^cornell at|^\| total" "$log/bench.txt"
+echo "view: $(cat "$log/view.txt")"
 echo "targets (BENCHMARKS.md): GPU total at 1280x720 <= 1 ms at 64^3 and <= 3 ms at 128^3"
 exit "$tests"
