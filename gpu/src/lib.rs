@@ -22,8 +22,8 @@
 //! a fast CPU path beside the plain twin in the same file, held byte-equal to it by the tests
 //! (`tests/twins.rs`): `mips.rs` (`build_mips_twin`; the fast path sums two channels per
 //! word), `visibility.rs` (`rasterize_twin`; the fast path fuses the two depth passes into one
-//! 64-bit atomic) and `cone.rs` (`TwinGrid`; the fast path pads the grid, skips empty
-//! footprints and precomputes each aperture's steps). `conetrace_reference::render_twin` runs
+//! 64-bit atomic) and `cone.rs` (`TwinGrid`; the fast path, in `traced_grid.rs`, pads the
+//! grid, skips empty footprints and precomputes each aperture's steps). `conetrace_reference::render_twin` runs
 //! the twins end to end, and the GPU is compared with both.
 
 pub mod context;

@@ -20,6 +20,7 @@ pub mod inject;
 pub mod mips;
 pub mod visibility;
 pub mod cone;
+pub mod traced_grid;
 pub mod shade;
 pub mod truth;
 

@@ -17,9 +17,10 @@ use conetrace_shared::gamma::quantize;
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
-use crate::cone::{trace_cone, ConeKind, ConeSchedule, ConeTracing, TracedGrid, TwinGrid};
+use crate::cone::{trace_cone, ConeKind, ConeSchedule, ConeTracing, TwinGrid};
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
+use crate::traced_grid::TracedGrid;
 use crate::visibility::{GBuffer, NO_TRIANGLE};
 
 /// `v` mirrored about the unit normal `n`: `v - 2(n·v)n`.

@@ -1,0 +1,281 @@
+//! The cone tracer's fast path (see [`crate::cone`]): the grid copied inside a border of
+//! transparent texels, so that every footprint is read without bounds checks, a flag per
+//! footprint that says whether it is empty, and trilinear samples as wide lerps that
+//! vectorize. The tests in `cone.rs` hold it byte-equal to the twin, [`crate::cone::TwinGrid`].
+
+use conetrace_shared::fixed::{add3, scale_wide, ONE};
+use conetrace_shared::types::FrameParams;
+use rayon::prelude::*;
+
+use crate::cone::{lerp8, ConeSchedule, ConeTracing, Facing};
+use crate::grid::{four_rows, voxel_index, VoxelGrid};
+
+/// The 16-bit channels of four `RGBA16` voxels, in order.
+#[inline(always)]
+fn unpack(v: [u64; 4]) -> [i32; 16] {
+    let mut out = [0; 16];
+    for k in 0..4 {
+        for c in 0..4 {
+            out[4 * k + c] = ((v[k] >> (16 * c)) & 0xffff) as i32;
+        }
+    }
+    out
+}
+
+/// [`blend_faces`] packed back into an `RGBA16` value, two channels per multiply: red and blue
+/// in the 32-bit halves of one `u64`, green and alpha in another (a channel times a weight is
+/// below 2^28, and so is the sum, so no carry crosses a half; the shift's stray fraction bits
+/// fall in the masked-off gap).
+#[inline(always)]
+fn blend_packed(faces: &[u64], facing: &Facing) -> u64 {
+    const LANES: u64 = 0x0000_ffff_0000_ffff;
+    let (mut red_blue, mut green_alpha) = (0u64, 0u64);
+    for a in 0..3 {
+        let w = facing.weight[a] as u64;
+        let v = faces[facing.face[a] as usize];
+        red_blue += (v & LANES) * w;
+        green_alpha += ((v >> 16) & LANES) * w;
+    }
+    ((red_blue >> 12) & LANES) | (((green_alpha >> 12) & LANES) << 16)
+}
+
+/// The voxel grid as the CPU cone tracer's fast path reads it. Each level is copied inside a border of
+/// transparent texels (texel `(x, y, z)`, each coordinate in `-1..=side`, sits at
+/// `(x + 1, y + 1, z + 1)` of a `(side + 2)³` array), so that every footprint of a position
+/// inside the volume is read directly, without the bounds checks of the WGSL twin's `texel`.
+/// Beside it, a flag per footprint says whether any of its 2×2×2 texels is non-zero: an
+/// empty footprint interpolates to exactly zero, and half of all footprints are empty.
+pub struct TracedGrid {
+    levels: Vec<PaddedLevel>,
+}
+
+struct PaddedLevel {
+    /// `side + 2`: the distance between rows of the padded copy, in voxels.
+    stride: usize,
+    /// Values per voxel.
+    faces: usize,
+    texels: Vec<u64>,
+    /// Indexed like the footprint's first voxel.
+    occupied: Vec<bool>,
+}
+
+impl TracedGrid {
+    pub fn new(grid: &VoxelGrid) -> Self {
+        let levels = grid
+            .levels
+            .iter()
+            .enumerate()
+            .map(|(l, level)| {
+                let side = grid.side(l) as usize;
+                let faces = grid.faces(l);
+                let texels = padded(level, side, faces);
+                // A voxel counts as empty when every one of its values is.
+                let occupied = if faces == 1 {
+                    footprint_flags(&texels, side + 2)
+                } else {
+                    let any: Vec<u64> = texels
+                        .par_chunks_exact(faces)
+                        .map(|v| v.iter().fold(0, |a, b| a | b))
+                        .collect();
+                    footprint_flags(&any, side + 2)
+                };
+                PaddedLevel {
+                    stride: side + 2,
+                    faces,
+                    texels,
+                    occupied,
+                }
+            })
+            .collect();
+        TracedGrid { levels }
+    }
+}
+
+/// A copy of a level of `side³` voxels of `faces` values inside a border of zeros one voxel
+/// wide.
+fn padded(level: &[u64], side: usize, faces: usize) -> Vec<u64> {
+    let stride = side + 2;
+    let mut out = vec![0u64; stride.pow(3) * faces];
+    out.par_chunks_mut(stride * stride * faces)
+        .skip(1)
+        .take(side)
+        .enumerate()
+        .for_each(|(z, slab)| {
+            let rows = slab.chunks_exact_mut(stride * faces).skip(1).take(side);
+            for (y, row) in rows.enumerate() {
+                let start = voxel_index(side as u32, 0, y as u32, z as u32) * faces;
+                row[faces..(side + 1) * faces].copy_from_slice(&level[start..start + side * faces]);
+            }
+        });
+    out
+}
+
+/// Whether each footprint of a `side³` array holds a non-zero texel: the OR of the four rows
+/// of each (y, z), then of neighbours along x. Flags on the last row, column or slice (no
+/// footprint starts there) are false.
+fn footprint_flags(level: &[u64], side: usize) -> Vec<bool> {
+    let mut flags = vec![false; level.len()];
+    flags
+        .par_chunks_mut(side * side)
+        .take(side.saturating_sub(1))
+        .enumerate()
+        .for_each(|(z, slab)| {
+            for (y, out) in slab.chunks_exact_mut(side).take(side - 1).enumerate() {
+                let [r0, r1, r2, r3] = four_rows(level, side, y, z);
+                let column = |x: usize| r0[x] | r1[x] | r2[x] | r3[x];
+                for x in 0..side - 1 {
+                    out[x] = (column(x) | column(x + 1)) != 0;
+                }
+            }
+        });
+    flags
+}
+
+/// Rows `a` and `b` (four lanes each) of `lanes`, side by side.
+#[inline(always)]
+fn two_rows(lanes: &[i32; 16], a: usize, b: usize) -> [i32; 8] {
+    std::array::from_fn(|k| lanes[4 * if k < 4 { a } else { b } + k % 4])
+}
+
+impl ConeTracing for TracedGrid {
+    fn levels(&self) -> usize {
+        self.levels.len()
+    }
+
+    #[inline(always)]
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+        sample_padded(self, level, facing, p)
+    }
+
+    /// One `i64` product per component: the same integers as the twin's `scale_unit`.
+    #[inline(always)]
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
+        add3(origin, scale_wide(dir, t))
+    }
+
+    fn schedule<'a>(
+        &self,
+        p: &FrameParams,
+        aperture: i32,
+        opacity_scale: &'a [u32],
+    ) -> ConeSchedule<'a> {
+        ConeSchedule::new(p, aperture, opacity_scale)
+    }
+}
+
+/// The fast path's trilinear sample: the twin's four lerps along x, two along y and one
+/// along z as one 16-lane, one 8-lane and one 4-lane lerp, which vectorize, from the padded
+/// copy, and nothing at all for an empty footprint.
+#[inline(always)]
+fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+    let padded = &traced.levels[level as usize];
+    // Texel coordinates of this level, relative to texel centres.
+    let q = [
+        (p[0] >> level) - ONE / 2,
+        (p[1] >> level) - ONE / 2,
+        (p[2] >> level) - ONE / 2,
+    ];
+    let i = [q[0] >> 12, q[1] >> 12, q[2] >> 12];
+    let f = [
+        (q[0] & (ONE - 1)) >> 4,
+        (q[1] & (ONE - 1)) >> 4,
+        (q[2] & (ONE - 1)) >> 4,
+    ];
+    // The eight texels: the left and the right one of each (y, z) row, rows in the order
+    // (0, 0), (1, 0), (0, 1), (1, 1), from the padded copy (for a position inside the volume,
+    // `i` is in `-1..side`).
+    let s = padded.stride;
+    let base = (i[0] + 1) as usize + s * ((i[1] + 1) as usize + s * (i[2] + 1) as usize);
+    if !padded.occupied[base] {
+        return [0; 4];
+    }
+    let n = padded.faces;
+    let footprint = &padded.texels[base * n..(base + s * s + s + 2) * n];
+    let mut left = [0u64; 4];
+    let mut right = [0u64; 4];
+    for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
+        if n == 1 {
+            left[k] = footprint[row];
+            right[k] = footprint[row + 1];
+        } else {
+            left[k] = blend_packed(&footprint[row * n..(row + 1) * n], facing);
+            right[k] = blend_packed(&footprint[(row + 1) * n..(row + 2) * n], facing);
+        }
+    }
+    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0]);
+    let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1]);
+    let [a0, a1, a2, a3, b0, b1, b2, b3] = planes;
+    lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_padded_copy_has_every_texel_inside_a_zero_border() {
+        let side = 4usize;
+        let level: Vec<u64> = (1..=side.pow(3) as u64).collect();
+        let copy = padded(&level, side, 1);
+        let stride = side + 2;
+        for z in 0..stride {
+            for y in 0..stride {
+                for x in 0..stride {
+                    let got = copy[voxel_index(stride as u32, x as u32, y as u32, z as u32)];
+                    let inside = (1..=side).contains(&x)
+                        && (1..=side).contains(&y)
+                        && (1..=side).contains(&z);
+                    let want = if inside {
+                        level[voxel_index(side as u32, x as u32 - 1, y as u32 - 1, z as u32 - 1)]
+                    } else {
+                        0
+                    };
+                    assert_eq!(got, want, "({x}, {y}, {z})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn footprint_flags_are_the_or_of_the_eight_texels() {
+        let side = 6usize;
+        let mut x = 0x2545_f491u32;
+        // Sparse texels: most footprints empty, some not.
+        let level: Vec<u64> = (0..side.pow(3))
+            .map(|_| {
+                crate::grid::noise(&mut x);
+                if x.is_multiple_of(11) {
+                    (x >> 8) as u64
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let flags = footprint_flags(&level, side);
+        let at = |x, y, z| level[voxel_index(side as u32, x as u32, y as u32, z as u32)];
+        let (mut empty, mut full) = (0, 0);
+        for z in 0..side {
+            for y in 0..side {
+                for x in 0..side {
+                    let interior = x + 1 < side && y + 1 < side && z + 1 < side;
+                    let any = interior
+                        && (0..8).any(|k| at(x + (k & 1), y + ((k >> 1) & 1), z + (k >> 2)) != 0);
+                    let i = voxel_index(side as u32, x as u32, y as u32, z as u32);
+                    assert_eq!(flags[i], any, "footprint at ({x}, {y}, {z})");
+                    if interior {
+                        if any {
+                            full += 1;
+                        } else {
+                            empty += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            empty > 0 && full > 0,
+            "{empty} empty and {full} occupied footprints"
+        );
+        assert!(footprint_flags(&[7], 1) == vec![false]);
+    }
+}
