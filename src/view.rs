@@ -25,7 +25,7 @@ use conetrace_gpu::{GpuRenderer, Presenter, Readback};
 use conetrace_reference as reference;
 use conetrace_shared::animation::Animation;
 use conetrace_shared::scene::MAX_IMAGE_SIDE;
-use conetrace_shared::{prepare, Scene, Settings, StageTimes, Toggle, VoxelizeMode};
+use conetrace_shared::{prepare, Named, Scene, Settings, StageTimes, Toggle, VoxelizeMode};
 
 use crate::overrides::{animated_scene, Overrides};
 use crate::voxel_view::voxel_view;
@@ -222,7 +222,7 @@ impl Viewer {
             .map(|t| t.name())
             .collect();
         format!(
-            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {:?}{}{}{}",
+            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {}{}{}{}",
             self.gpu.context.adapter.name,
             if self.cpu.is_some() {
                 " (frames on the CPU)"
@@ -232,7 +232,7 @@ impl Viewer {
             self.fps,
             stages.join(" "),
             self.settings.resolution,
-            self.settings.voxelize,
+            self.settings.voxelize.name(),
             self.level
                 .map(|l| format!(" · mip level {l}"))
                 .unwrap_or_default(),

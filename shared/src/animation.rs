@@ -379,30 +379,28 @@ impl Animation {
         let at = |m: String| SceneError::Invalid(format!("animation at t = {t} s: {m}"));
         for track in &self.tracks {
             let value = |field| track.value(field, t);
+            let set3 = |slot: &mut [f32; 3], field| {
+                if let Some(v) = value(field) {
+                    *slot = v.to_array();
+                }
+            };
+            let set1 = |slot: &mut f32, field| {
+                if let Some(v) = value(field) {
+                    *slot = v.x;
+                }
+            };
             match track.target {
                 Target::Camera => {
                     let c = &mut scene.camera;
-                    if let Some(v) = value("eye") {
-                        c.eye = v.to_array();
-                    }
-                    if let Some(v) = value("target") {
-                        c.target = v.to_array();
-                    }
-                    if let Some(v) = value("fov_deg") {
-                        c.fov_deg = v.x;
-                    }
+                    set3(&mut c.eye, "eye");
+                    set3(&mut c.target, "target");
+                    set1(&mut c.fov_deg, "fov_deg");
                 }
                 Target::Light(i) => {
                     let l = &mut scene.lights[i];
-                    if let Some(v) = value("position") {
-                        l.position = v.to_array();
-                    }
-                    if let Some(v) = value("color") {
-                        l.color = v.to_array();
-                    }
-                    if let Some(v) = value("intensity") {
-                        l.intensity = v.x;
-                    }
+                    set3(&mut l.position, "position");
+                    set3(&mut l.color, "color");
+                    set1(&mut l.intensity, "intensity");
                 }
                 Target::Object(o) => {
                     let object = self

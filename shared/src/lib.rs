@@ -37,5 +37,5 @@ pub use builtin::{builtin_scene, BUILTIN_SCENES};
 pub use error::SceneError;
 pub use prepare::{prepare, Prepared};
 pub use scene::{Camera, Material, Mesh, PointLight, Scene, Volume};
-pub use settings::{LightFalloff, Settings, Toggle, VoxelizeMode};
+pub use settings::{LightFalloff, Named, Settings, Toggle, VoxelizeMode};
 pub use stage::{Stage, StageTimes};

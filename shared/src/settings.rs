@@ -14,6 +14,26 @@ use crate::scene::validate_resolution;
 /// `sweep` default the truth's bounces to it.
 pub const VCT_BOUNCES: u32 = 1;
 
+/// An enum of values that the command line and the files name: each value's name, the
+/// value of a name, and an error that lists them all.
+pub trait Named: Copy + Sized + 'static {
+    /// What the values are, for errors ("sampler").
+    const WHAT: &'static str;
+    const ALL: &'static [Self];
+    fn name(self) -> &'static str;
+
+    fn from_name(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|v| v.name()).collect();
+                format!("unknown {} `{s}` ({})", Self::WHAT, names.join(", "))
+            })
+    }
+}
+
 /// How triangles become voxels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -29,16 +49,21 @@ pub enum VoxelizeMode {
     Conservative,
 }
 
+impl Named for VoxelizeMode {
+    const WHAT: &'static str = "voxelization mode";
+    const ALL: &'static [Self] = &[VoxelizeMode::Surface, VoxelizeMode::Conservative];
+    fn name(self) -> &'static str {
+        match self {
+            VoxelizeMode::Surface => "surface",
+            VoxelizeMode::Conservative => "conservative",
+        }
+    }
+}
+
 impl std::str::FromStr for VoxelizeMode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "surface" => Ok(VoxelizeMode::Surface),
-            "conservative" => Ok(VoxelizeMode::Conservative),
-            _ => Err(format!(
-                "unknown voxelization mode `{s}` (surface, conservative)"
-            )),
-        }
+        Self::from_name(s)
     }
 }
 
@@ -57,8 +82,10 @@ pub enum LightFalloff {
     Report,
 }
 
-impl LightFalloff {
-    pub fn name(self) -> &'static str {
+impl Named for LightFalloff {
+    const WHAT: &'static str = "light falloff";
+    const ALL: &'static [Self] = &[LightFalloff::InverseSquare, LightFalloff::Report];
+    fn name(self) -> &'static str {
         match self {
             LightFalloff::InverseSquare => "inverse-square",
             LightFalloff::Report => "report",
@@ -69,10 +96,7 @@ impl LightFalloff {
 impl std::str::FromStr for LightFalloff {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        [LightFalloff::InverseSquare, LightFalloff::Report]
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| format!("unknown light falloff `{s}` (inverse-square, report)"))
+        Self::from_name(s)
     }
 }
 

@@ -3,6 +3,8 @@
 
 use glam::Vec3;
 
+use conetrace_shared::settings::Named;
+
 /// How a sample draws its numbers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Sampler {
@@ -16,8 +18,10 @@ pub enum Sampler {
     Sobol,
 }
 
-impl Sampler {
-    pub fn name(self) -> &'static str {
+impl Named for Sampler {
+    const WHAT: &'static str = "sampler";
+    const ALL: &'static [Self] = &[Sampler::Independent, Sampler::Sobol];
+    fn name(self) -> &'static str {
         match self {
             Sampler::Independent => "independent",
             Sampler::Sobol => "sobol",
@@ -28,10 +32,7 @@ impl Sampler {
 impl std::str::FromStr for Sampler {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        [Sampler::Independent, Sampler::Sobol]
-            .into_iter()
-            .find(|x| x.name() == s)
-            .ok_or_else(|| format!("unknown sampler `{s}` (independent, sobol)"))
+        Self::from_name(s)
     }
 }
 

@@ -19,7 +19,7 @@ use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::animation::MAX_FPS;
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::settings::VCT_BOUNCES;
-use conetrace::shared::{prepare, Scene, Settings, Stage, StageTimes};
+use conetrace::shared::{prepare, Named, Scene, Settings, Stage, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
 use conetrace::truth_part::{merge_parts, read_part, write_part, Part};
