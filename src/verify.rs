@@ -271,6 +271,7 @@ pub fn verify_frame(
         Readback {
             grid: true,
             gbuffer: true,
+            keep_image: false,
         },
     )?;
     let (grid, gbuffer) = match (&out.grid, &out.gbuffer) {

@@ -21,7 +21,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
-use conetrace_gpu::{GpuRenderer, Presenter, Readback};
+use conetrace_gpu::{FrameSource, GpuRenderer, Presenter, Readback};
 use conetrace_reference as reference;
 use conetrace_shared::animation::Animation;
 use conetrace_shared::scene::MAX_IMAGE_SIDE;
@@ -160,19 +160,29 @@ impl Viewer {
         Ok(scene)
     }
 
-    /// Renders and presents one frame; returns its stage times.
+    /// Renders and presents one frame; returns its stage times. The GPU's image is
+    /// presented straight from its buffer on the device, without a readback, unless the
+    /// window shows a mip level (drawn on the host) or a screenshot must come from the
+    /// pixels because the surface cannot be copied out.
     fn frame(&mut self) -> Result<StageTimes> {
         let prep = prepare(&self.scene_now()?, &self.settings)?;
         let want_grid = self.level.is_some();
+        let last = self.options.exit_after_frames == Some(self.frames + 1);
+        let capture = self.want_screenshot || (last && self.options.screenshot.is_some());
+        let (window, presenter) = self.window.as_mut().context("no window")?;
+        let in_place = self.cpu.is_none() && !want_grid && (presenter.can_capture || !capture);
         let (image, grid, timings) = match &self.cpu {
             None => {
-                let f = self.gpu.render(
-                    &prep,
-                    Readback {
-                        grid: want_grid,
-                        gbuffer: false,
-                    },
-                )?;
+                let readback = Readback {
+                    grid: want_grid,
+                    gbuffer: false,
+                    keep_image: in_place,
+                };
+                // An animation's still triangles stay voxelized on the GPU between frames.
+                let f = match self.animation {
+                    Some(_) => self.gpu.render_moving(&prep, readback)?,
+                    None => self.gpu.render(&prep, readback)?,
+                };
                 (f.image, f.grid, f.timings)
             }
             Some(pool) => {
@@ -184,11 +194,16 @@ impl Viewer {
             (Some(l), Some(grid)) => voxel_view(&prep, &grid, l.min(prep.params.levels - 1)),
             _ => image,
         };
-        let last = self.options.exit_after_frames == Some(self.frames + 1);
-        let capture = self.want_screenshot || (last && self.options.screenshot.is_some());
-        let (window, presenter) = self.window.as_mut().context("no window")?;
-        let shown =
-            presenter.present(&self.gpu.context, &image, self.size.0, self.size.1, capture)?;
+        let (ctx, size) = (&self.gpu.context, self.size);
+        let shown = if in_place {
+            self.gpu
+                .with_image(|buffer| {
+                    presenter.present(ctx, FrameSource::Buffer(buffer), size.0, size.1, capture)
+                })
+                .context("the GPU has rendered no frame")??
+        } else {
+            presenter.present(ctx, FrameSource::Pixels(&image), size.0, size.1, capture)?
+        };
         if let Some(pixels) = shown.filter(|_| capture) {
             let path = match (&self.options.screenshot, last) {
                 (Some(p), true) => p.clone(),

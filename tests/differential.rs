@@ -159,7 +159,7 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     // Asking for the grid as well makes its two staging copies once, then nothing again.
     let both = Readback {
         grid: true,
-        gbuffer: false,
+        ..Readback::default()
     };
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 2);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
@@ -481,7 +481,7 @@ fn gpu_animated_frames_match() {
                 &prep,
                 Readback {
                     grid: true,
-                    gbuffer: false,
+                    ..Readback::default()
                 },
             )
             .unwrap();

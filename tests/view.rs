@@ -19,8 +19,19 @@ fn gpu_view_screenshot_is_the_render() {
     }
     let size = ["--width", "96", "--height", "54", "--voxels", "32"];
     // Each scene on a backend: the GPU renders, or the CPU does and the window presents it.
-    for (scene, backend) in [("cornell", "gpu"), ("glossy", "gpu"), ("glass", "cpu")] {
-        let shot = dir.join(format!("{scene}-view.png"));
+    // The animation's frames keep the still triangles voxelized on the GPU; the GPU's frames
+    // go to the window without leaving the device.
+    let animation = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/animation.toml");
+    for (i, (scene, backend)) in [
+        ("cornell", "gpu"),
+        ("glossy", "gpu"),
+        ("glass", "cpu"),
+        (animation, "gpu"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let shot = dir.join(format!("{i}-view.png"));
         let out = Command::new("xvfb-run")
             .args(["-a", "-s", "-screen 0 640x480x24"])
             .arg(env!("CARGO_BIN_EXE_conetrace"))
@@ -35,7 +46,7 @@ fn gpu_view_screenshot_is_the_render() {
         assert!(out.status.success(), "{scene}: view failed:\n{stderr}");
         assert!(!stderr.contains("cannot be read back"), "{stderr}");
         assert!(stderr.contains("fps"), "the title line: {stderr}");
-        let rendered = dir.join(format!("{scene}-render.png"));
+        let rendered = dir.join(format!("{i}-render.png"));
         let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
             .args(["render", "--scene", scene, "--backend", backend, "--quiet"])
             .args(size)

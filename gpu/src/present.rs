@@ -7,6 +7,14 @@
 use crate::context::GpuContext;
 use crate::error::GpuError;
 
+/// Where the frame to present is: in host memory (uploaded first), or already in a GPU
+/// buffer of the same device (the renderer's image, presented without a readback).
+#[derive(Clone, Copy)]
+pub enum FrameSource<'a> {
+    Pixels(&'a [u32]),
+    Buffer(&'a wgpu::Buffer),
+}
+
 /// A window's surface and the pass that draws frames on it.
 pub struct Presenter {
     surface: wgpu::Surface<'static>,
@@ -163,11 +171,12 @@ impl Presenter {
 
     /// Draws a `width × height` frame (RGBA8, red in the low byte) on the surface and
     /// presents it; with `capture`, also returns the surface texture's pixels as presented,
-    /// in the same layout (cropped to the frame).
+    /// in the same layout (cropped to the frame). A surface that cannot be copied out
+    /// captures nothing from a [`FrameSource::Buffer`] (ask for the pixels instead).
     pub fn present(
         &mut self,
         gpu: &GpuContext,
-        frame: &[u32],
+        frame: FrameSource<'_>,
         width: u32,
         height: u32,
         capture: bool,
@@ -182,18 +191,24 @@ impl Presenter {
             }
             _ => return Ok(None),
         };
-        let bytes = (frame.len() * 4) as u64;
-        if self.image.as_ref().is_none_or(|b| b.size() != bytes) {
-            self.image = Some(device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("present image"),
-                size: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }));
-        }
-        let image = self.image.as_ref().expect("made above");
+        let image = match frame {
+            FrameSource::Buffer(buffer) => buffer,
+            FrameSource::Pixels(pixels) => {
+                let bytes = (pixels.len() * 4) as u64;
+                if self.image.as_ref().is_none_or(|b| b.size() != bytes) {
+                    self.image = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("present image"),
+                        size: bytes,
+                        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    }));
+                }
+                let image = self.image.as_ref().expect("made above");
+                queue.write_buffer(image, 0, bytemuck::cast_slice(pixels));
+                image
+            }
+        };
         queue.write_buffer(&self.size, 0, bytemuck::cast_slice(&[width, height, 0, 0]));
-        queue.write_buffer(image, 0, bytemuck::cast_slice(frame));
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("present"),
             layout: &self.layout,
@@ -283,8 +298,10 @@ impl Presenter {
                 }
                 Some(pixels)
             }
-            None if capture => Some(frame.to_vec()),
-            None => None,
+            None => match frame {
+                FrameSource::Pixels(pixels) if capture => Some(pixels.to_vec()),
+                _ => None,
+            },
         };
         queue.present(texture);
         Ok(captured)

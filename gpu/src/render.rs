@@ -27,6 +27,9 @@ use crate::shaders::{self, Access, Binding};
 pub struct Readback {
     pub grid: bool,
     pub gbuffer: bool,
+    /// Leave the image on the GPU (`GpuFrame::image` is empty): a window presents it from
+    /// there ([`GpuRenderer::with_image`]).
+    pub keep_image: bool,
 }
 
 /// How the stage times were measured.
@@ -232,6 +235,13 @@ impl GpuRenderer {
         self.render_with(prep, readback, Coverage::Moving)
     }
 
+    /// Runs `f` on the GPU buffer that holds the last frame's image (row-major RGBA8, red in
+    /// the low byte), or gives `None` before the first frame.
+    pub fn with_image<R>(&self, f: impl FnOnce(&wgpu::Buffer) -> R) -> Option<R> {
+        let kept = self.resources.lock().unwrap_or_else(|e| e.into_inner());
+        kept.as_ref().and_then(|r| r.buffers.get("image")).map(f)
+    }
+
     /// Voxelizes the still triangles alone, in a submission of its own, into the kept
     /// `still_counts` and `still_alpha_sums`.
     fn keep_still_sums(
@@ -365,7 +375,10 @@ impl GpuRenderer {
             ));
             counters.allocations += 3;
         }
-        let mut reads = vec!["image"];
+        let mut reads = vec![];
+        if !readback.keep_image {
+            reads.push("image");
+        }
         if readback.grid {
             reads.extend(["grid_rg", "grid_ba"]);
         }
@@ -498,7 +511,10 @@ impl GpuRenderer {
         };
 
         let mut words = words.into_iter();
-        let image = words.next().expect("the image was read back");
+        let image = match readback.keep_image {
+            true => vec![],
+            false => words.next().expect("the image was read back"),
+        };
         let grid = readback.grid.then(|| {
             let rg = words.next().expect("the grid was read back");
             let ba = words.next().expect("the grid was read back");
