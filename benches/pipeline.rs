@@ -105,39 +105,41 @@ fn cpu_stages(c: &mut Criterion) {
     group.finish();
 }
 
-/// An animation's voxelization: a still scene of about 100k triangles with one small moving
-/// object (the room's glowing ball, 264 triangles), voxelized whole against only the moving
-/// triangles on top of the still ones' kept sums (`animate`'s CPU path; the same grid).
+/// An animation's voxelization: the room with a 100k-triangle sphere, in which either the
+/// small glowing ball (264 triangles) or the big sphere moves, voxelized whole against only
+/// the moving triangles on top of the still ones' kept sums (`animate`'s path; the same
+/// grid): the cost follows the moving triangles.
 fn animation_voxelize(c: &mut Criterion) {
     let mut group = short_group(c, "animation");
-    let mut scene = with_triangles(builtin_scene("cornell").unwrap(), 100_000);
-    scene.moving_meshes = vec![scene
-        .meshes
-        .iter()
-        .position(|m| m.name == "light ball")
-        .expect("cornell has its light ball")];
-    let prep = prepare(&scene, &Settings::default()).unwrap();
-    let moving = prep.voxel_triangles.len() - prep.static_voxel_triangles;
-    let id = format!("64^3/{}of{}tris", moving, prep.voxel_triangles.len());
-    let still = voxelize::StaticCoverage::new(&prep);
-    group.bench_function(BenchmarkId::new("voxelize-all", &id), |b| {
-        b.iter(|| voxelize::coverage_pass(&prep))
-    });
-    group.bench_function(BenchmarkId::new("voxelize-moving", &id), |b| {
-        b.iter(|| voxelize::coverage_pass_from(&prep, &still))
-    });
-    // The GPU's voxelize stage (its timestamps) in a whole frame, each way.
-    if let Ok(gpu) = GpuRenderer::new() {
-        // A small image: the shading would take the time, and it is not what is measured.
-        let mut scene = scene.clone();
+    let gpu = GpuRenderer::new().ok();
+    for moving in ["light ball", "dense sphere"] {
+        let mut scene = with_triangles(builtin_scene("cornell").unwrap(), 100_000);
+        scene.moving_meshes = vec![scene
+            .meshes
+            .iter()
+            .position(|m| m.name == moving)
+            .expect("the room has the mesh")];
+        let prep = prepare(&scene, &Settings::default()).unwrap();
+        let moved = prep.voxel_triangles.len() - prep.static_voxel_triangles;
+        let id = format!("64^3/{}of{}tris", moved, prep.voxel_triangles.len());
+        let still = voxelize::StaticCoverage::new(&prep);
+        group.bench_function(BenchmarkId::new("voxelize-all", &id), |b| {
+            b.iter(|| voxelize::coverage_pass(&prep))
+        });
+        group.bench_function(BenchmarkId::new("voxelize-moving", &id), |b| {
+            b.iter(|| voxelize::coverage_pass_from(&prep, &still))
+        });
+        // The GPU's voxelize stage (its timestamps) in a whole frame, each way, at a small
+        // image: the shading would take the time, and it is not what is measured.
+        let Some(gpu) = &gpu else { continue };
         (scene.camera.width, scene.camera.height) = (64, 36);
         let small = prepare(&scene, &Settings::default()).unwrap();
-        for (name, moving) in [("gpu-voxelize-all", false), ("gpu-voxelize-moving", true)] {
+        for (name, split) in [("gpu-voxelize-all", false), ("gpu-voxelize-moving", true)] {
             group.bench_function(BenchmarkId::new(name, &id), |b| {
                 b.iter_custom(|iters| {
                     (0..iters)
                         .map(|_| {
-                            let frame = if moving {
+                            let frame = if split {
                                 gpu.render_moving(&small, Readback::default())
                             } else {
                                 gpu.render(&small, Readback::default())
