@@ -505,3 +505,50 @@ pub fn view(options: ViewOptions) -> Result<()> {
         None => Ok(()),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera() -> CameraState {
+        CameraState {
+            eye: Vec3::new(0.0, 0.0, 3.9),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_deg: 40.0,
+        }
+    }
+
+    #[test]
+    fn orbit_keeps_the_distance_and_stops_short_of_the_pole() {
+        let mut c = camera();
+        c.orbit(0.5, 0.2);
+        assert!((c.eye.length() - 3.9).abs() < 1e-4, "{:?}", c.eye);
+        assert_eq!(c.target, Vec3::ZERO);
+        assert!(
+            c.eye.x.abs() > 0.1 && c.eye.y.abs() > 0.1,
+            "turned both ways: {:?}",
+            c.eye
+        );
+        for _ in 0..100 {
+            c.orbit(0.0, 0.2);
+        }
+        let toward_up = (c.eye - c.target).normalize().dot(Vec3::Y).abs();
+        assert!(toward_up < 0.99, "over the pole: {toward_up}");
+    }
+
+    #[test]
+    fn fly_moves_eye_and_target_together_and_zoom_only_the_eye() {
+        let mut c = camera();
+        c.fly(1.0, 0.0, 0.0);
+        assert!(c.eye.z < 3.9 && c.target.z < 0.0);
+        assert!(((c.eye - c.target).length() - 3.9).abs() < 1e-4);
+        let target = c.target;
+        c.zoom(1.0);
+        assert_eq!(c.target, target);
+        assert!(((c.eye - c.target).length() - 3.9 * 0.9).abs() < 1e-4);
+        let eye = c.eye;
+        c.look(0.3, 0.0);
+        assert_eq!(c.eye, eye, "looking around turns the target about the eye");
+    }
+}
