@@ -298,6 +298,16 @@ pub fn animate(
             "wrote {n} frames, animation.png and frames.csv in {}",
             out_dir.display()
         );
+        // Frames of an earlier, longer run stay (they are the user's files): say so.
+        let older = (n..)
+            .take_while(|i| out_dir.join(format!("frame_{i:04}.png")).exists())
+            .count();
+        if older > 0 {
+            eprintln!(
+                "note: {} also holds {older} frame_NNNN.png of an earlier, longer run (from frame_{n:04}.png on), not of this one",
+                out_dir.display()
+            );
+        }
     }
     Ok(())
 }
