@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 skip_gpu=0
 [ "${CONETRACE_SKIP_GPU_TESTS:-}" = "1" ] && skip_gpu=1
 
-if [ "$skip_gpu" = 0 ] && { ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || ! ldconfig -p | grep -q 'libvulkan.so.1 '; }; then
+if [ "$skip_gpu" = 0 ] && { ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || ! ldconfig -p | grep 'libvulkan.so.1 ' >/dev/null; }; then
   if command -v apt-get >/dev/null 2>&1; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"
@@ -21,13 +21,21 @@ if [ "$skip_gpu" = 0 ] && { ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/nul
   fi
 fi
 
-# The window test (tests/view.rs) opens `conetrace view` under a virtual X server.
-if [ "$skip_gpu" = 0 ] && ! command -v xvfb-run >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+# The window test (tests/view.rs) opens `conetrace view` under a virtual X server; winit
+# loads the X11 client libraries it needs at run time (keyboard, cursor, input).
+x11_libs="libX11-xcb.so.1 libxkbcommon-x11.so.0 libXcursor.so.1 libXi.so.6"
+missing_x11() {
+  command -v xvfb-run >/dev/null 2>&1 || return 0
+  for lib in $x11_libs; do ldconfig -p | grep "$lib" >/dev/null || return 0; done
+  return 1
+}
+if [ "$skip_gpu" = 0 ] && missing_x11 && command -v apt-get >/dev/null 2>&1; then
   sudo=""
   [ "$(id -u)" -eq 0 ] || sudo="sudo"
-  echo "installing a virtual X server for the window test (xvfb, xauth)"
+  echo "installing a virtual X server for the window test (xvfb, xauth, X11 client libraries)"
   $sudo env DEBIAN_FRONTEND=noninteractive apt-get update -qq
-  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth >/dev/null
+  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb xauth \
+    libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxi6 >/dev/null
 fi
 
 export CONETRACE_ASSETS="${CONETRACE_ASSETS:-$PWD/../shared/assets}"
