@@ -14,9 +14,9 @@ use anyhow::{bail, Context, Result};
 use conetrace_gpu::{GpuRenderer, Readback};
 use conetrace_reference::{self as reference, StaticCoverage};
 use conetrace_shared::animation::Animation;
-use conetrace_shared::{prepare, Prepared, Scene, SceneError, Settings, Stage, StageTimes};
+use conetrace_shared::{prepare, Prepared, Scene, Settings, Stage, StageTimes};
 
-use crate::output::temporary_beside;
+use crate::output::{temporary_beside, write_atomic};
 use crate::overrides::{animated_scene, Overrides};
 
 /// An animated scene with its settings and the frames to render.
@@ -40,16 +40,10 @@ impl Frames {
         frames: Option<u32>,
         fps: Option<f32>,
     ) -> Result<Frames> {
-        let (mut base, settings, animation, warnings) = animated_scene(name, overrides)?;
+        let (base, settings, animation, warnings) = animated_scene(name, overrides)?;
         let Some(animation) = animation else {
             bail!("scene `{name}` has no [animation] table to animate (see the README's \"Animation\")");
         };
-        let in_file = |e: SceneError| e.in_file(Path::new(name));
-        base.volume = Some(
-            animation
-                .volume(&base, settings.resolution, settings.volume_margin)
-                .map_err(in_file)?,
-        );
         let (times, fps) = animation.frame_times(frames, fps);
         Ok(Frames {
             base,
@@ -149,7 +143,14 @@ pub struct TimeSummary {
     pub stages: Vec<(Stage, Duration)>,
 }
 
-pub fn summarize(frames: &[RenderedFrame]) -> TimeSummary {
+/// A frame's times without its image, for the summary.
+struct FrameTimes {
+    wall: Duration,
+    prepare: Duration,
+    stages: StageTimes,
+}
+
+fn summarize(frames: &[FrameTimes]) -> TimeSummary {
     let n = frames.len().max(1) as u32;
     let mut walls: Vec<Duration> = frames.iter().map(|f| f.wall).collect();
     walls.sort();
@@ -169,6 +170,75 @@ pub fn summarize(frames: &[RenderedFrame]) -> TimeSummary {
             })
             .collect(),
     }
+}
+
+/// What a run of `animate` measured.
+pub struct Run {
+    pub times: TimeSummary,
+    /// Each frame's change from the one before (none for the first).
+    pub changes: Vec<Change>,
+}
+
+/// Renders every frame of `frames` (`width × height` pixels) into `out_dir`:
+/// `frame_0000.png`…, `animation.png` and `frames.csv` (every frame's times and its change
+/// from the one before); `progress` is called after each frame.
+pub fn write_frames(
+    frames: &Frames,
+    renderer: &mut FrameRenderer,
+    (width, height): (u32, u32),
+    out_dir: &Path,
+    mut progress: impl FnMut(),
+) -> Result<Run> {
+    let n = frames.times.len();
+    let mut apng = Apng::create(
+        &out_dir.join("animation.png"),
+        width,
+        height,
+        n as u32,
+        frames.fps,
+    )?;
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let stage_columns: String = Stage::ALL
+        .iter()
+        .map(|s| format!(",{}_ms", s.name()))
+        .collect();
+    let mut csv = format!("frame,t_s,wall_ms,prepare_ms{stage_columns},mean_change,max_change\n");
+    let mut times = Vec::with_capacity(n);
+    let mut changes = Vec::with_capacity(n);
+    let mut previous: Option<Vec<u32>> = None;
+    for (i, &t) in frames.times.iter().enumerate() {
+        let f = renderer.render(frames, t)?;
+        crate::write_png(
+            &out_dir.join(format!("frame_{i:04}.png")),
+            width,
+            height,
+            &f.image,
+        )?;
+        apng.push(&f.image)?;
+        let c = previous.as_ref().map(|p| change(p, &f.image));
+        csv += &format!("{i},{t},{:.3},{:.3}", ms(f.wall), ms(f.prepare));
+        for stage in Stage::ALL {
+            csv += &format!(",{:.3}", ms(f.stages.get(stage)));
+        }
+        csv += &match c {
+            Some(c) => format!(",{:.4},{}\n", c.mean, c.max),
+            None => ",,\n".into(),
+        };
+        changes.extend(c);
+        times.push(FrameTimes {
+            wall: f.wall,
+            prepare: f.prepare,
+            stages: f.stages,
+        });
+        previous = Some(f.image);
+        progress();
+    }
+    apng.finish()?;
+    write_atomic(&out_dir.join("frames.csv"), csv.as_bytes())?;
+    Ok(Run {
+        times: summarize(&times),
+        changes,
+    })
 }
 
 /// An animated PNG of RGBA8 frames (red in each pixel's low byte) that loops forever,

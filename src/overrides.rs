@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 
 use conetrace_shared::animation::Animation;
 use conetrace_shared::scene_file::load_settings_file;
-use conetrace_shared::{Scene, SceneError, Settings, Toggle, VoxelizeMode};
+use conetrace_shared::{Scene, Settings, Toggle, VoxelizeMode};
 
 use crate::load_scene;
 
@@ -36,8 +36,7 @@ pub fn frame_scene(
 ) -> Result<(Scene, Settings, Vec<String>)> {
     let (scene, settings, animation, warnings) =
         scene_with_overrides(name, overrides, default_size)?;
-    // An animated file's still frame is its frame at `time` (0 s unless the command asks),
-    // in the volume all its frames share.
+    // An animated file's still frame is its frame at `time` (0 s unless the command asks).
     if let Some(t) = overrides.time {
         if animation.is_none() {
             bail!("--time {t}: scene `{name}` has no [animation] table");
@@ -47,22 +46,16 @@ pub fn frame_scene(
         }
     }
     let scene = match animation {
-        Some(a) => {
-            let in_file = |e: SceneError| e.in_file(Path::new(name));
-            let mut base = scene;
-            base.volume = Some(
-                a.volume(&base, settings.resolution, settings.volume_margin)
-                    .map_err(in_file)?,
-            );
-            a.scene_at(&base, overrides.time.unwrap_or(0.0))
-                .map_err(in_file)?
-        }
+        Some(a) => a
+            .scene_at(&scene, overrides.time.unwrap_or(0.0))
+            .map_err(|e| e.in_file(Path::new(name)))?,
         None => scene,
     };
     Ok((scene, settings, warnings))
 }
 
-/// A scene file with its animation (if it has one) and the overrides applied.
+/// A scene file with its animation (if it has one) and the overrides applied; an animated
+/// scene comes in the volume all its frames share.
 pub fn animated_scene(
     name: &str,
     overrides: &Overrides,
@@ -99,6 +92,14 @@ fn scene_with_overrides(
     }
     for toggle in &overrides.disable {
         *toggle.field(&mut settings) = false;
+    }
+    // Every frame of an animation is voxelized in the one volume the animation spans, so
+    // that what stays still voxelizes the same in each (and `--time T` is `animate`'s frame).
+    if let Some(a) = &loaded.animation {
+        let volume = a
+            .volume(&scene, settings.resolution, settings.volume_margin)
+            .map_err(|e| e.in_file(Path::new(name)))?;
+        scene.volume = Some(volume);
     }
     Ok((scene, settings, loaded.animation, loaded.warnings))
 }

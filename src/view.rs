@@ -446,10 +446,6 @@ pub fn view(options: ViewOptions) -> Result<()> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let mut base = base;
-    if let Some(a) = &animation {
-        base.volume = Some(a.volume(&base, settings.resolution, settings.volume_margin)?);
-    }
     // Checked once before the window opens: a bad scene is an error, not an empty window.
     prepare(&base, &settings)?;
     let event_loop = EventLoop::new().context(

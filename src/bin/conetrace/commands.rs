@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 
-use conetrace::animate::{change, summarize, Apng, FrameRenderer, Frames, RenderedFrame};
+use conetrace::animate::{write_frames, FrameRenderer, Frames, Run};
 use conetrace::bench::{format_case, run_matrix, BenchMatrix};
 use conetrace::export::export_scene;
 use conetrace::gpu::{GpuRenderer, Readback};
@@ -19,7 +19,7 @@ use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::animation::MAX_FPS;
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::settings::VCT_BOUNCES;
-use conetrace::shared::{prepare, Named, Scene, Settings, Stage, StageTimes};
+use conetrace::shared::{prepare, Named, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
 use conetrace::truth_part::{merge_parts, read_part, write_part, Part};
@@ -222,13 +222,6 @@ pub fn animate(
         );
     }
     drop(first);
-    let mut apng = Apng::create(
-        &out_dir.join("animation.png"),
-        width,
-        height,
-        n as u32,
-        animation.fps,
-    )?;
     let bar = if frame.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -240,40 +233,11 @@ pub fn animate(
         )
         .expect("a valid template"),
     );
-    let mut rendered = Vec::with_capacity(n);
-    let mut changes = Vec::with_capacity(n);
-    let mut previous: Option<Vec<u32>> = None;
-    let mut csv = String::from(
-        "frame,t_s,wall_ms,prepare_ms,voxelize_ms,inject_ms,mips_ms,visibility_ms,shade_ms,mean_change,max_change\n",
-    );
-    for (i, &t) in animation.times.iter().enumerate() {
-        let f = renderer.render(&animation, t)?;
-        write_png(
-            &out_dir.join(format!("frame_{i:04}.png")),
-            width,
-            height,
-            &f.image,
-        )?;
-        apng.push(&f.image)?;
-        let c = previous.as_ref().map(|p| change(p, &f.image));
-        let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        csv += &format!("{i},{t},{:.3},{:.3}", ms(f.wall), ms(f.prepare));
-        for stage in Stage::ALL {
-            csv += &format!(",{:.3}", ms(f.stages.get(stage)));
-        }
-        csv += &match c {
-            Some(c) => format!(",{:.4},{}\n", c.mean, c.max),
-            None => ",,\n".into(),
-        };
-        changes.extend(c);
-        previous = Some(f.image.clone());
-        rendered.push(RenderedFrame { image: vec![], ..f });
-        bar.inc(1);
-    }
+    let Run { times, changes } =
+        write_frames(&animation, &mut renderer, (width, height), &out_dir, || {
+            bar.inc(1)
+        })?;
     bar.finish_and_clear();
-    apng.finish()?;
-    write_atomic(&out_dir.join("frames.csv"), csv.as_bytes())?;
-    let times = summarize(&rendered);
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     println!(
         "{n} frames: mean {:.1} ms, p95 {:.1} ms per frame (prepare {:.1} ms)",
