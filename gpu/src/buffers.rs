@@ -41,7 +41,10 @@ impl FrameBuffers {
     fn for_binding(&self, stage: Stage, name: &str, copy: usize) -> Option<&wgpu::Buffer> {
         match (stage, name) {
             (Stage::Visibility, "job_starts") => self.get("pixel_job_starts"),
-            (Stage::Voxelize, "job_starts") => self.get("coverage_job_starts"),
+            // The coverage pass's own table where a frame has one (an animation's).
+            (Stage::Voxelize, "job_starts") => self
+                .get("coverage_job_starts")
+                .or_else(|| self.get("voxel_job_starts")),
             (_, "job_starts") => self.get("voxel_job_starts"),
             (Stage::Mips, "job") => self.mip_jobs.get(copy),
             _ => self.get(name),
@@ -98,6 +101,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
 
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
 pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
+    let coverage = plan.coverage_table.as_ref().map(|t| t.starts.as_slice());
     let inputs: [(&str, &[u8]); 10] = [
         ("params", bytemuck::bytes_of(&plan.params)),
         (
@@ -118,7 +122,7 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
         ),
         (
             "coverage_job_starts",
-            bytemuck::cast_slice(&plan.coverage_table.starts),
+            bytemuck::cast_slice(coverage.unwrap_or_default()),
         ),
         (
             "pixel_job_starts",
@@ -127,6 +131,9 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
     ];
     let mut bytes = 0;
     for (name, data) in inputs {
+        if data.is_empty() {
+            continue;
+        }
         let buffer = buffers.get(name).expect("every input has its buffer");
         queue.write_buffer(buffer, 0, data);
         bytes += data.len() as u64;

@@ -27,8 +27,9 @@ pub struct Plan {
     pub gamma_lut_len: usize,
     pub opacity_scale_len: usize,
     pub voxel_table: JobTable,
-    /// The coverage pass's rows: `voxel_table`'s, of the triangles `coverage` names.
-    pub coverage_table: JobTable,
+    /// The coverage pass's rows when it voxelizes only some triangles (`voxel_table`'s rows
+    /// of the triangles `coverage` names); `None`: it walks `voxel_table`.
+    pub coverage_table: Option<JobTable>,
     pub coverage: Coverage,
     pub raster_table: JobTable,
     /// Every buffer's size, by the name it is bound as.
@@ -102,10 +103,6 @@ impl Plan {
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
                 ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
-                (
-                    "coverage_job_starts",
-                    bytes(self.coverage_table.starts.len(), 4),
-                ),
                 ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
                 ("counts", voxels),
                 ("alpha_sums", voxels),
@@ -122,8 +119,12 @@ impl Plan {
             ],
             mip_passes: self.mip_parents.len(),
         };
-        // The still triangles' kept sums, only for the frames of an animation.
-        if self.coverage != Coverage::All {
+        // The coverage pass's own table and the still triangles' kept sums, only for the
+        // frames of an animation.
+        if let Some(table) = &self.coverage_table {
+            shape
+                .sizes
+                .push(("coverage_job_starts", bytes(table.starts.len(), 4)));
             shape.sizes.push(("still_counts", voxels));
             shape.sizes.push(("still_alpha_sums", voxels));
         }
@@ -186,21 +187,23 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
     let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
     let materials: Vec<GpuMaterial> = array(&prep.materials);
     let lights: Vec<GpuLight> = array(&prep.lights);
-    let voxel_table = JobTable::new(
-        prep.voxel_triangles.iter().map(|t| voxel_rows(t, p)),
-        "voxelization",
-    )?;
+    let rows: Vec<u32> = prep
+        .voxel_triangles
+        .iter()
+        .map(|t| voxel_rows(t, p))
+        .collect();
+    let voxel_table = JobTable::new(rows.iter().copied(), "voxelization")?;
     let still = prep.static_voxel_triangles;
-    let coverage_table = JobTable::new(
-        prep.voxel_triangles.iter().enumerate().map(|(i, t)| {
-            if coverage.covers(i, still) {
-                voxel_rows(t, p)
-            } else {
-                0
-            }
-        }),
-        "voxelization",
-    )?;
+    let coverage_table = match coverage {
+        Coverage::All => None,
+        _ => Some(JobTable::new(
+            rows.iter()
+                .enumerate()
+                .map(|(i, &r)| if coverage.covers(i, still) { r } else { 0 }),
+            "voxelization",
+        )?),
+    };
+    let coverage_jobs = coverage_table.as_ref().unwrap_or(&voxel_table).jobs();
     let raster_table = JobTable::new(
         prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
         "rasterization",
@@ -212,7 +215,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
     let mut plan = Plan {
         shape: Shape::default(),
         voxel_rows: workgroups(limits, voxel_table.jobs() as u64, "voxelization")?,
-        coverage_rows: workgroups(limits, coverage_table.jobs() as u64, "voxelization")?,
+        coverage_rows: workgroups(limits, coverage_jobs as u64, "voxelization")?,
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         pixel_rows: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
@@ -229,7 +232,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         gamma_lut_len: prep.gamma_lut.len(),
         opacity_scale_len: prep.opacity_scale.len(),
         voxel_table: voxel_table.padded(voxel_room),
-        coverage_table: coverage_table.padded(voxel_room),
+        coverage_table: coverage_table.map(|t| t.padded(voxel_room)),
         coverage,
         raster_table: raster_table.padded(raster_room),
     };
