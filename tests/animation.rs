@@ -5,7 +5,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use conetrace::animate::Frames;
 use conetrace::overrides::Overrides;
@@ -99,36 +98,19 @@ fn a_moving_object_changes_opacity_only_where_it_was_or_is() {
     }
 }
 
+/// The small frame every command line of these tests renders.
+const SMALL: [&str; 7] = [
+    "--width", "48", "--height", "27", "--voxels", "16", "--quiet",
+];
+
 /// Runs the binary; panics on failure, returns stdout.
 fn conetrace(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "conetrace {} failed:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    common::conetrace_ok(&std::env::temp_dir(), args)
 }
 
 fn small_args<'a>(scene: &'a str, dir: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut args = vec![
-        "animate",
-        "--scene",
-        scene,
-        "--width",
-        "48",
-        "--height",
-        "27",
-        "--voxels",
-        "16",
-        "--quiet",
-        "--out-dir",
-        dir,
-    ];
+    let mut args = vec!["animate", "--scene", scene, "--out-dir", dir];
+    args.extend(SMALL);
     args.extend(extra);
     args
 }
@@ -197,22 +179,16 @@ fn animate_writes_frames_an_apng_and_the_stability_table() {
 
     // `render --time` is the frame at that time: frame 2 of 4 over 2 s is at 1 s.
     let still = dir.join("still.png");
-    conetrace(&[
+    let render = [
         "render",
         "--scene",
         scene,
-        "--width",
-        "48",
-        "--height",
-        "27",
-        "--voxels",
-        "16",
-        "--quiet",
         "--time",
         "1",
         "--out",
         still.to_str().unwrap(),
-    ]);
+    ];
+    conetrace(&[&render[..], &SMALL].concat());
     assert_eq!(std::fs::read(&still).unwrap(), frames[2]);
 }
 

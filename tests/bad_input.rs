@@ -477,11 +477,17 @@ fn bad_keyframes_name_file_line_and_field() {
         std::fs::write(dir.join("scene.toml"), &scene).unwrap();
         let scene = dir.join("scene.toml");
         // Through `animate`, as a user meets it: before any frame is rendered.
-        let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
-            .args(["animate", "--scene", scene.to_str().unwrap(), "--out-dir"])
-            .arg(dir.join("frames"))
-            .output()
-            .unwrap();
+        let frames = dir.join("frames");
+        let out = common::conetrace_in(
+            &dir,
+            &[
+                "animate",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--out-dir",
+                frames.to_str().unwrap(),
+            ],
+        );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{name}: accepted");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");

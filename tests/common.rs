@@ -63,7 +63,10 @@ pub fn scratch_dir(test: &str) -> std::path::PathBuf {
 }
 
 /// Runs the `conetrace` binary in `dir`.
-pub fn conetrace_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+pub fn conetrace_in<S: AsRef<std::ffi::OsStr>>(
+    dir: &std::path::Path,
+    args: &[S],
+) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_conetrace"))
         .args(args)
         .current_dir(dir)
@@ -72,7 +75,10 @@ pub fn conetrace_in(dir: &std::path::Path, args: &[&str]) -> std::process::Outpu
 }
 
 /// Runs the `conetrace` binary in `dir`, which must succeed; returns its standard output.
-pub fn conetrace_ok(dir: &std::path::Path, args: &[&str]) -> String {
+pub fn conetrace_ok<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(
+    dir: &std::path::Path,
+    args: &[S],
+) -> String {
     let out = conetrace_in(dir, args);
     assert!(
         out.status.success(),

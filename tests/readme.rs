@@ -5,8 +5,9 @@
 
 mod common;
 
+use common::conetrace_ok;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn readme() -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap()
@@ -34,21 +35,6 @@ fn assets() -> PathBuf {
     std::env::var("CONETRACE_ASSETS")
         .map(PathBuf::from)
         .unwrap_or_else(|_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets"))
-}
-
-/// Runs the binary in `dir`, with later flags overriding earlier ones; panics on failure.
-fn conetrace(dir: &Path, args: &[String]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "conetrace {} failed:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 /// Small-size overrides for a command, appended after the README's own flags.
@@ -90,7 +76,7 @@ fn every_readme_command_line_runs() {
             };
             let mut args = args;
             args.extend(small(&args[0]));
-            conetrace(&dir, &args);
+            conetrace_ok(&dir, &args);
             ran += 1;
         }
     }
@@ -160,7 +146,7 @@ fn the_readme_scene_and_settings_files_work() {
             "16",
         ]),
     ] {
-        conetrace(&dir, &[command, small.clone()].concat());
+        conetrace_ok(&dir, &[command, small.clone()].concat());
     }
 }
 
@@ -182,7 +168,7 @@ fn every_example_scene_renders() {
                     dir.join("example.png").display().to_string(),
                 ])
                 .collect();
-            conetrace(&dir, &args);
+            conetrace_ok(&dir, &args);
             count += 1;
         }
     }
