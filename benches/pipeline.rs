@@ -13,6 +13,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Cr
 use conetrace::bench::{row_name, row_time, rows, with_triangles};
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::reference::{inject, mips, render, shade, visibility, voxelize};
+use conetrace::shared::samples::PIXEL_CENTRE;
 use conetrace::shared::types::flags;
 use conetrace::shared::Stage;
 use conetrace::shared::{builtin_scene, prepare, Prepared, Settings};
@@ -84,7 +85,7 @@ fn cpu_stages(c: &mut Criterion) {
             anisotropic,
             levels,
         };
-        let gbuffer = visibility::rasterize(&prep.raster_triangles, &prep.params);
+        let gbuffer = visibility::rasterize(&prep.raster_triangles, &prep.params, PIXEL_CENTRE);
         group.bench_function(BenchmarkId::new(Stage::Voxelize.name(), &id), |b| {
             b.iter(|| voxelize::coverage_pass(&prep))
         });
@@ -95,7 +96,7 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| mips::build_mips(level0.clone(), r, anisotropic))
         });
         group.bench_function(BenchmarkId::new(Stage::Visibility.name(), &id), |b| {
-            b.iter(|| visibility::rasterize(&prep.raster_triangles, &prep.params))
+            b.iter(|| visibility::rasterize(&prep.raster_triangles, &prep.params, PIXEL_CENTRE))
         });
         group.bench_function(BenchmarkId::new(Stage::Shade.name(), &id), |b| {
             b.iter(|| shade::shade_image(&prep, &grid, &gbuffer))

@@ -32,6 +32,12 @@ for f in nodither:dither-before cornell:dither-after; do
   convert "$img" -crop 200x100+460+180 -level 55%,80% -scale 300% "docs/crops/$dst.png"
 done
 
+# Supersampling: the glossy spheres at 320×180 with 1 and 16 samples per pixel, 4× crops.
+for n in 1 16; do
+  "$ct" render --scene glossy --width 320 --height 180 --samples-per-pixel "$n" --out "/tmp/docs-aa-$n.png" --quiet
+  convert "/tmp/docs-aa-$n.png" -crop 110x70+100+100 +repage -scale 400% "docs/crops/aa-$n.png"
+done
+
 # The leak scene with isotropic voxels, beside the default anisotropic ones.
 printf 'anisotropic = false\n' > /tmp/docs-iso.toml
 "$ct" render --scene leak --settings /tmp/docs-iso.toml --out /tmp/docs-leak-iso.png --quiet

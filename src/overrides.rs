@@ -1,5 +1,6 @@
 //! What the command line changes in a scene and its settings, in one place: the image size,
-//! the voxel resolution and mode, a settings file, and lighting terms switched off.
+//! the voxel resolution and mode, the samples per pixel, a settings file, and lighting terms
+//! switched off.
 
 use std::path::{Path, PathBuf};
 
@@ -18,6 +19,7 @@ pub struct Overrides {
     pub height: Option<u32>,
     pub voxels: Option<u32>,
     pub voxelize: Option<VoxelizeMode>,
+    pub samples_per_pixel: Option<u32>,
     /// A TOML file of `Settings` fields, replacing the scene file's `[settings]`.
     pub settings_file: Option<PathBuf>,
     pub disable: Vec<Toggle>,
@@ -89,6 +91,9 @@ fn scene_with_overrides(
     }
     if let Some(mode) = overrides.voxelize {
         settings.voxelize = mode;
+    }
+    if let Some(n) = overrides.samples_per_pixel {
+        settings.samples_per_pixel = n;
     }
     for toggle in &overrides.disable {
         *toggle.field(&mut settings) = false;

@@ -224,6 +224,17 @@ fn out_of_range_settings_name_the_field() {
         ],
     );
     expect_error(result, &["gamma"]);
+    let result = load(
+        "bad-samples",
+        &[
+            (
+                "scene.toml",
+                &scene_with_obj("[settings]\nsamples_per_pixel = 3\n"),
+            ),
+            ("mesh.obj", TRIANGLE),
+        ],
+    );
+    expect_error(result, &["samples_per_pixel", "1, 4 or 16", "3"]);
 }
 
 #[test]
@@ -248,6 +259,8 @@ fn cli_reports_errors_without_panicking() {
         vec!["bench", "--runs", "0", "--backend", "cpu"],
         vec!["bench", "--size", "640by360", "--backend", "cpu"],
         vec!["truth", "--spp", "0", "--quiet"],
+        vec!["render", "--samples-per-pixel", "3", "--quiet"],
+        vec!["truth", "--samples-per-pixel", "4", "--quiet"],
         vec!["compare", "--truth", "missing.exr", "--quiet"],
     ] {
         let out = Command::new(bin)

@@ -163,6 +163,23 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     };
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 2);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
+    // Four samples per pixel: the visibility and shade passes four times, still one
+    // submission and nothing made once the shape is known; the same bytes as the CPU's.
+    let four = small(
+        "cornell",
+        64,
+        36,
+        &Settings {
+            samples_per_pixel: 4,
+            ..settings.clone()
+        },
+    );
+    gpu.render(&four, Readback::default()).unwrap();
+    let again = gpu.render(&four, Readback::default()).unwrap();
+    let c = again.counters;
+    assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
+    assert_eq!(c.dispatches, 4 + four.params.levels - 1 + 4 * 5, "{c:?}");
+    assert_eq!(again.image, render(&four).image);
     // Another shape (another image size) makes its own objects.
     let other = small("cornell", 48, 27, &settings);
     assert!(

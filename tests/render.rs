@@ -197,3 +197,92 @@ fn a_one_voxel_wall_holds_the_light() {
     assert!(ratio <= 0.02, "dark/lit = {ratio}");
     assert!(iso_ratio > 2.0 * ratio, "isotropic {iso_ratio} vs {ratio}");
 }
+
+/// A supersampled frame is the rounded mean of its sample points' linear colours: each point
+/// rasterized and shaded on its own, summed, averaged and encoded by hand, gives the image
+/// `render` makes. The points really differ (their G-buffers do), and so do the images.
+#[test]
+fn supersampling_is_the_mean_of_its_sample_points() {
+    use conetrace::reference::{build_grid, shade, visibility};
+    use conetrace::shared::samples::{resolve, sample_points};
+    for samples_per_pixel in [4, 16] {
+        let settings = Settings {
+            resolution: 32,
+            samples_per_pixel,
+            ..Settings::default()
+        };
+        let prep = small("glossy", 64, 36, &settings);
+        let grid = build_grid(&prep, &mut Default::default());
+        let pixels = (64 * 36) as usize;
+        let mut sums = vec![[0i64; 3]; pixels];
+        let mut triangles = Vec::new();
+        for point in sample_points(samples_per_pixel) {
+            let g = visibility::rasterize(&prep.raster_triangles, &prep.params, point);
+            let mut one = vec![[0; 3]; pixels];
+            shade::shade_sample(&prep, &grid, &g, &mut one);
+            for (sum, c) in sums.iter_mut().zip(&one) {
+                for k in 0..3 {
+                    sum[k] += c[k] as i64;
+                }
+            }
+            triangles.push(g.triangle);
+        }
+        let by_hand: Vec<u32> = sums
+            .iter()
+            .enumerate()
+            .map(|(px, s)| {
+                let mean = s.map(|v| resolve(v as i32, samples_per_pixel));
+                shade::encode_pixel(&prep, mean, px)
+            })
+            .collect();
+        let frame = render(&prep);
+        assert_eq!(frame.image, by_hand, "{samples_per_pixel} samples");
+        assert_eq!(frame.gbuffer.triangle, *triangles.last().unwrap());
+        triangles.dedup();
+        assert_eq!(triangles.len(), samples_per_pixel as usize);
+        let one = render(&small(
+            "glossy",
+            64,
+            36,
+            &Settings {
+                samples_per_pixel: 1,
+                ..settings
+            },
+        ));
+        assert_ne!(frame.image, one.image);
+    }
+}
+
+/// Supersampling smooths silhouettes without moving the brightness: the image's total
+/// variation (the sum of 8-bit steps between neighbours, which every stair-stepped edge
+/// adds to) falls with 4 and again with 16 samples, and the mean stays within 1%.
+#[test]
+fn supersampling_smooths_edges_and_keeps_the_brightness() {
+    let measure = |samples_per_pixel| {
+        let settings = Settings {
+            resolution: 32,
+            samples_per_pixel,
+            ..Settings::default()
+        };
+        let frame = render(&small("glossy", 160, 90, &settings));
+        let luma = |px: usize| rgb(&frame, px).iter().sum::<f64>();
+        let (w, h) = (frame.width as usize, frame.height as usize);
+        let mut variation = 0.0;
+        for y in 0..h - 1 {
+            for x in 0..w - 1 {
+                let px = y * w + x;
+                variation += (luma(px + 1) - luma(px)).abs() + (luma(px + w) - luma(px)).abs();
+            }
+        }
+        let mean = (0..w * h).map(luma).sum::<f64>() / (w * h) as f64;
+        (variation, mean)
+    };
+    let (tv1, mean1) = measure(1);
+    let (tv4, mean4) = measure(4);
+    let (tv16, mean16) = measure(16);
+    eprintln!("total variation 1: {tv1:.0}, 4: {tv4:.0}, 16: {tv16:.0}; mean {mean1:.2} {mean4:.2} {mean16:.2}");
+    assert!(tv4 < 0.97 * tv1 && tv16 < tv4, "{tv1} {tv4} {tv16}");
+    for mean in [mean4, mean16] {
+        assert!((mean / mean1 - 1.0).abs() < 0.01, "{mean} against {mean1}");
+    }
+}

@@ -36,18 +36,27 @@ fn voxel_bounds(tri: VoxelTriangle) -> VoxelBounds {
     return b;
 }
 
-fn pixel_range(min_c: i32, max_c: i32, side: u32) -> vec2<i32> {
-    let half = 1 << (SUBPIXEL_BITS - 1u);
-    let lo = (min_c - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
-    let hi = (max_c - half) >> SUBPIXEL_BITS;
+fn pixel_range(min_c: i32, max_c: i32, side: u32, span: vec2<i32>) -> vec2<i32> {
+    let lo = (min_c - span.y + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
+    let hi = (max_c - span.x) >> SUBPIXEL_BITS;
     return vec2<i32>(max(lo, 0), min(hi, i32(side) - 1));
+}
+
+// shared/src/samples.rs' `sample_span`: where a pixel's sample points lie, from its corner.
+fn sample_span() -> vec2<i32> {
+    if (params.samples_per_pixel > 1u) {
+        return vec2<i32>(0, (1 << SUBPIXEL_BITS) - 1);
+    }
+    let centre = 1 << (SUBPIXEL_BITS - 1u);
+    return vec2<i32>(centre, centre);
 }
 
 // (x0, x1, y0, y1), inclusive.
 fn pixel_bounds(t: RasterTriangle) -> vec4<i32> {
     let xs = vec3<i32>(t.xy[0].x, t.xy[1].x, t.xy[2].x);
     let ys = vec3<i32>(t.xy[0].y, t.xy[1].y, t.xy[2].y);
-    let x = pixel_range(min(min(xs.x, xs.y), xs.z), max(max(xs.x, xs.y), xs.z), params.width);
-    let y = pixel_range(min(min(ys.x, ys.y), ys.z), max(max(ys.x, ys.y), ys.z), params.height);
+    let span = sample_span();
+    let x = pixel_range(min(min(xs.x, xs.y), xs.z), max(max(xs.x, xs.y), xs.z), params.width, span);
+    let y = pixel_range(min(min(ys.x, ys.y), ys.z), max(max(ys.x, ys.y), ys.z), params.height, span);
     return vec4<i32>(x.x, x.y, y.x, y.y);
 }

@@ -9,6 +9,8 @@
 @group(0) @binding(6) var<storage, read> gamma_lut: array<u32>;
 @group(0) @binding(7) var<storage, read> opacity_scale: array<u32>;
 @group(0) @binding(8) var<storage, read_write> image: array<u32>;
+@group(0) @binding(9) var<storage, read_write> sample_sums: array<i32>;
+@group(0) @binding(10) var<uniform> pixel_sample: PixelSample;
 
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);
@@ -167,5 +169,17 @@ fn shade_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) gro
     if (px >= params.width * params.height) {
         return;
     }
-    image[px] = encode_pixel(shade_pixel(px), px);
+    // The samples' sum so far (shared/src/samples.rs); the last sample resolves and encodes it.
+    var sum = clamp(shade_pixel(px), vec3<i32>(0), vec3<i32>(SAMPLE_MAX));
+    if (pixel_sample.index > 0u) {
+        sum += vec3<i32>(sample_sums[3u * px], sample_sums[3u * px + 1u], sample_sums[3u * px + 2u]);
+    }
+    if (pixel_sample.index + 1u < params.samples_per_pixel) {
+        for (var c = 0u; c < 3u; c++) {
+            sample_sums[3u * px + c] = sum[c];
+        }
+        return;
+    }
+    let n = i32(params.samples_per_pixel);
+    image[px] = encode_pixel((sum + vec3<i32>(n / 2)) / n, px);
 }

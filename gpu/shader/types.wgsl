@@ -28,6 +28,14 @@ struct FrameParams {
     diffuse_weights: array<i32, DIFFUSE_CONES>,
     // Word offset of each mip level in the grid buffer.
     level_offsets: array<u32, MAX_LEVELS>,
+    samples_per_pixel: u32,
+}
+
+// One sample of the frame's pixels (shared/src/samples.rs), a uniform of the visibility and
+// shade passes: its point in the pixel (subpixel units from the pixel's corner) and its index.
+struct PixelSample {
+    point: vec2<i32>,
+    index: u32,
 }
 
 struct VoxelTriangle {

@@ -1,6 +1,7 @@
 // Twin of reference/src/visibility.rs, the visibility stage: the integer rasterizer and its
 // three passes (minimum depth, then minimum triangle index at that depth, then
-// perspective-correct attributes).
+// perspective-correct attributes), at one sample point of every pixel: each sample of a
+// supersampled frame runs them again with its own `pixel_sample`.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> raster_triangles: array<RasterTriangle>;
@@ -8,6 +9,7 @@
 @group(0) @binding(3) var<storage, read_write> winner: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> pixels: array<GPixel>;
 @group(0) @binding(5) var<storage, read> job_starts: array<u32>;
+@group(0) @binding(6) var<uniform> pixel_sample: PixelSample;
 
 fn edge(a: vec2<i32>, b: vec2<i32>, p: vec2<i32>) -> i32 {
     return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
@@ -29,9 +31,8 @@ struct Coverage {
     b: vec3<i32>,
 }
 
-fn coverage(t: RasterTriangle, x: i32, y: i32) -> Coverage {
-    let half = 1 << (SUBPIXEL_BITS - 1u);
-    let c = vec2<i32>((x << SUBPIXEL_BITS) + half, (y << SUBPIXEL_BITS) + half);
+fn coverage(t: RasterTriangle, x: i32, y: i32, point: vec2<i32>) -> Coverage {
+    let c = vec2<i32>((x << SUBPIXEL_BITS) + point.x, (y << SUBPIXEL_BITS) + point.y);
     let v0 = t.xy[0];
     let v1 = t.xy[1];
     let v2 = t.xy[2];
@@ -76,7 +77,7 @@ fn raster_job(job: u32) {
     let bounds = pixel_bounds(t);
     let y = bounds.z + i32(j.y);
     for (var x = bounds.x; x <= bounds.y; x++) {
-        let cov = coverage(t, x, y);
+        let cov = coverage(t, x, y, pixel_sample.point);
         if (cov.covered) {
             let px = u32(y) * params.width + u32(x);
             let z = pixel_depth(t, cov.b);
@@ -116,7 +117,7 @@ fn resolve_pixel(tri: u32, px: u32) -> GPixel {
     let x = i32(px % params.width);
     let y = i32(px / params.width);
     var b = vec3<i32>(ONE_Q15, 0, 0);
-    let cov = coverage(t, x, y);
+    let cov = coverage(t, x, y, pixel_sample.point);
     if (cov.covered) {
         b = cov.b;
     }

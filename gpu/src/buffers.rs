@@ -3,10 +3,11 @@
 //! and reused: a later frame of the same shape only writes its inputs into them and clears
 //! the sums on the GPU.
 
+use conetrace_shared::samples::sample_points;
 use conetrace_shared::{Prepared, Stage};
 
 use crate::error::GpuError;
-use crate::layout::GpuMipJob;
+use crate::layout::{GpuMipJob, GpuPixelSample};
 use crate::plan::{Plan, Shape};
 use crate::shaders::Binding;
 
@@ -26,6 +27,8 @@ pub struct FrameBuffers {
     named: Vec<(&'static str, wgpu::Buffer)>,
     /// One uniform per mip pass: the child level it reads.
     mip_jobs: Vec<wgpu::Buffer>,
+    /// One uniform per sample point: the visibility and shade passes of that sample read it.
+    pixel_samples: Vec<wgpu::Buffer>,
     /// Bytes of all buffers.
     pub bytes: u64,
 }
@@ -47,13 +50,32 @@ impl FrameBuffers {
                 .or_else(|| self.get("voxel_job_starts")),
             (_, "job_starts") => self.get("voxel_job_starts"),
             (Stage::Mips, "job") => self.mip_jobs.get(copy),
+            (_, "pixel_sample") => self.pixel_samples.get(copy),
             _ => self.get(name),
         }
     }
 }
 
-/// Creates every buffer of a frame shape (wgpu zeroes them); the mip jobs, which depend on
-/// the shape alone, are written once here. Returns the buffers and the bytes uploaded.
+/// A uniform buffer holding `value`, written once.
+fn uniform<T: bytemuck::Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    value: &T,
+) -> wgpu::Buffer {
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size_of::<T>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    queue.write_buffer(&buffer, 0, bytemuck::bytes_of(value));
+    buffer
+}
+
+/// Creates every buffer of a frame shape (wgpu zeroes them); the mip jobs and the sample
+/// points, which depend on the shape alone, are written once here. Returns the buffers and
+/// the bytes uploaded.
 pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (FrameBuffers, u64) {
     let storage =
         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
@@ -70,33 +92,38 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             (name, buffer)
         })
         .collect();
-    let mut uploaded = 0;
     let mip_jobs = (0..shape.mip_passes as u32)
         .map(|child_level| {
-            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("mip job"),
-                size: size_of::<GpuMipJob>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
             let job = GpuMipJob {
                 child_level,
                 _pad: [0; 3],
             };
-            queue.write_buffer(&buffer, 0, bytemuck::bytes_of(&job));
-            uploaded += size_of::<GpuMipJob>() as u64;
-            buffer
+            uniform(device, queue, "mip job", &job)
         })
         .collect();
-    let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>()
-        + (shape.mip_passes * size_of::<GpuMipJob>()) as u64;
+    let points = sample_points(shape.samples as u32);
+    let pixel_samples = (0..)
+        .zip(points)
+        .map(|(index, point)| {
+            let sample = GpuPixelSample {
+                point,
+                index,
+                _pad: 0,
+            };
+            uniform(device, queue, "pixel sample", &sample)
+        })
+        .collect();
+    let uniforms = (shape.mip_passes * size_of::<GpuMipJob>()
+        + shape.samples * size_of::<GpuPixelSample>()) as u64;
+    let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>() + uniforms;
     let buffers = FrameBuffers {
         shape: shape.clone(),
         named,
         mip_jobs,
+        pixel_samples,
         bytes,
     };
-    (buffers, uploaded)
+    (buffers, uniforms)
 }
 
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
@@ -141,8 +168,8 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
     bytes
 }
 
-/// Each stage's bind groups, built from its WGSL bindings by name: one per stage, and one
-/// per mip pass for the mips stage.
+/// Each stage's bind groups, built from its WGSL bindings by name: one per stage, one per mip
+/// pass for the mips stage, and one per sample point for the stages that bind the sample.
 pub fn bind(
     device: &wgpu::Device,
     kits: &[StageKit],
@@ -152,6 +179,8 @@ pub fn bind(
     for kit in kits {
         let copies = if kit.stage == Stage::Mips {
             buffers.mip_jobs.len()
+        } else if kit.bindings.iter().any(|b| b.name == "pixel_sample") {
+            buffers.pixel_samples.len()
         } else {
             1
         };

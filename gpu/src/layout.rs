@@ -54,7 +54,7 @@ pub struct GpuFrameParams {
     pub diffuse_dirs: [Vec3Padded; conetrace_shared::types::DIFFUSE_CONES],
     pub diffuse_weights: [i32; conetrace_shared::types::DIFFUSE_CONES],
     pub level_offsets: [u32; MAX_LEVELS],
-    pub _pad: u32,
+    pub samples_per_pixel: u32,
 }
 
 impl GpuFrameParams {
@@ -86,7 +86,7 @@ impl GpuFrameParams {
             diffuse_dirs: p.diffuse_dirs.map(padded),
             diffuse_weights: p.diffuse_weights,
             level_offsets: offsets,
-            _pad: 0,
+            samples_per_pixel: p.samples_per_pixel,
         }
     }
 }
@@ -213,6 +213,16 @@ pub struct GpuMipJob {
     pub _pad: [u32; 3],
 }
 
+/// `PixelSample`, a uniform: the sample the visibility and shade passes of one sample of a
+/// frame work on (see `conetrace_shared::samples`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuPixelSample {
+    pub point: [i32; 2],
+    pub index: u32,
+    pub _pad: u32,
+}
+
 /// The array of a storage binding, with one zeroed element when `items` is empty (a binding
 /// cannot be empty).
 pub fn array<'a, T: 'a, G: Pod + From<&'a T>>(items: &'a [T]) -> Vec<G> {
@@ -270,6 +280,7 @@ mod tests {
                     diffuse_dirs,
                     diffuse_weights,
                     level_offsets,
+                    samples_per_pixel,
                 }
             ),
             layout!(
@@ -319,6 +330,7 @@ mod tests {
                 }
             ),
             layout!("MipJob", GpuMipJob { child_level }),
+            layout!("PixelSample", GpuPixelSample { point, index }),
         ];
         let mut seen = Vec::new();
         for stage in Stage::ALL {
@@ -338,7 +350,7 @@ mod tests {
                     .collect();
                 assert_eq!(&naga_fields, fields, "{name} in the {stage} module");
                 // Uniforms bind whole 16-byte blocks; storage structs are exactly the span.
-                let expected = if *name == "MipJob" {
+                let expected = if ["MipJob", "PixelSample"].contains(name) {
                     16
                 } else {
                     *span as usize

@@ -22,6 +22,14 @@ pub enum Work {
     Pixels,
 }
 
+impl Work {
+    /// Whether the pass runs once per sample point of the frame (the visibility and shade
+    /// passes; their bind group's copy `i` binds sample `i`).
+    pub fn per_sample(self) -> bool {
+        matches!(self, Work::PixelRows | Work::Pixels)
+    }
+}
+
 /// One compute pass of the frame.
 pub struct PassSpec {
     pub stage: Stage,
@@ -42,7 +50,8 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
     }
 }
 
-/// Every pass of a frame, in the order they run.
+/// Every pass of a frame, in the order they run: those of the grid once, then the per-sample
+/// ones once per sample point.
 pub const PASSES: [PassSpec; 10] = [
     // The voxelize and inject stages share their entry points (fragments.wgsl).
     pass(

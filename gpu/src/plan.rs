@@ -17,6 +17,8 @@ use crate::shaders::WORKGROUP_SIZE;
 pub struct Plan {
     pub voxels: u64,
     pub pixels: u64,
+    /// Sample points per pixel.
+    pub samples: u32,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
     pub params: GpuFrameParams,
@@ -70,6 +72,8 @@ impl Coverage {
 pub struct Shape {
     pub sizes: Vec<(&'static str, u64)>,
     pub mip_passes: usize,
+    /// Sample points per pixel: the visibility and shade passes run once for each.
+    pub samples: usize,
 }
 
 impl Plan {
@@ -116,8 +120,14 @@ impl Plan {
                 ("winner", self.pixels * 4),
                 ("pixels", self.pixels * size_of::<GpuPixel>() as u64),
                 ("image", self.pixels * 4),
+                // Three sums per pixel when there are samples to sum (a binding is never empty).
+                (
+                    "sample_sums",
+                    self.pixels * 12 * (self.samples > 1) as u64 + 16,
+                ),
             ],
             mip_passes: self.mip_parents.len(),
+            samples: self.samples as usize,
         };
         // The coverage pass's own table and the still triangles' kept sums, only for the
         // frames of an animation.
@@ -222,6 +232,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         pixels_groups: workgroups(limits, pixels, "shading")?,
         voxels,
         pixels,
+        samples: p.samples_per_pixel,
         level_offsets,
         grid_words,
         params,
@@ -254,6 +265,7 @@ fn describe(name: &str) -> &str {
         "pixels" => "G-buffer",
         "depth" | "winner" => "G-buffer depth buffer",
         "image" => "image buffer",
+        "sample_sums" => "supersampling buffer (three sums per pixel)",
         "materials" => "material buffer",
         "lights" => "light buffer",
         other => other,

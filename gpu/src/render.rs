@@ -327,18 +327,22 @@ impl GpuRenderer {
         }
         counters.bytes_uploaded += upload(queue, &res.buffers, &plan, prep);
 
-        // Every dispatch in order: (stage, pipeline, label, bind group, workgroups).
+        // Every dispatch in order: (stage, pipeline, label, bind group, workgroups); the grid's
+        // passes once, then the visibility and shade passes once per sample point.
         let mut dispatches = Vec::new();
-        for (spec, pipeline) in PASSES.iter().zip(&self.pipelines) {
-            let s = spec.stage.index();
+        let passes = || PASSES.iter().zip(&self.pipelines);
+        for (spec, pipeline) in passes().filter(|(spec, _)| !spec.work.per_sample()) {
             for (copy, groups) in plan.groups(spec.work).into_iter().enumerate() {
-                dispatches.push((
-                    spec.stage,
-                    pipeline,
-                    spec.label,
-                    &res.bind_groups[s][copy],
-                    groups,
-                ));
+                let bind_group = &res.bind_groups[spec.stage.index()][copy];
+                dispatches.push((spec.stage, pipeline, spec.label, bind_group, groups));
+            }
+        }
+        for sample in 0..shape.samples {
+            for (spec, pipeline) in passes().filter(|(spec, _)| spec.work.per_sample()) {
+                let bind_group = &res.bind_groups[spec.stage.index()][sample];
+                for groups in plan.groups(spec.work) {
+                    dispatches.push((spec.stage, pipeline, spec.label, bind_group, groups));
+                }
             }
         }
         counters.dispatches += dispatches.len() as u32;

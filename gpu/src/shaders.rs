@@ -7,6 +7,7 @@
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::{FACES, NO_TRIANGLE};
 use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
+use conetrace_shared::samples::SAMPLE_MAX;
 use conetrace_shared::settings::Toggle;
 use conetrace_shared::snap::SNAP_DILATION;
 use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, MAX_INCOMING, SUBPIXEL_BITS};
@@ -72,6 +73,7 @@ pub fn constants() -> String {
         ("SNAP_DILATION", SNAP_DILATION),
         ("VOXEL_MAX", VOXEL_MAX),
         ("MAX_INCOMING", MAX_INCOMING),
+        ("SAMPLE_MAX", SAMPLE_MAX),
     ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }

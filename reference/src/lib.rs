@@ -26,6 +26,7 @@ pub mod truth;
 
 use std::time::Instant;
 
+use conetrace_shared::samples::sample_points;
 use conetrace_shared::types::{flags, FrameParams, RasterTriangle};
 use conetrace_shared::{Prepared, Stage, StageTimes};
 
@@ -41,6 +42,7 @@ pub struct Frame {
     /// Row-major RGBA8, red in the low byte.
     pub image: Vec<u32>,
     pub grid: VoxelGrid,
+    /// The G-buffer of the frame's last sample point (its only one, unless supersampled).
     pub gbuffer: GBuffer,
     pub timings: StageTimes,
 }
@@ -80,7 +82,7 @@ pub fn render(prep: &Prepared) -> Frame {
         None,
         mips::build_mips,
         visibility::rasterize,
-        shade::shade_image,
+        shade::shade_sample,
     )
 }
 
@@ -93,7 +95,7 @@ pub fn render_twin(prep: &Prepared) -> Frame {
         None,
         mips::build_mips_twin,
         visibility::rasterize_twin,
-        shade::shade_image_twin,
+        shade::shade_sample_twin,
     )
 }
 
@@ -105,7 +107,7 @@ pub fn render_moving(prep: &Prepared, still: &StaticCoverage) -> Frame {
         Some(still),
         mips::build_mips,
         visibility::rasterize,
-        shade::shade_image,
+        shade::shade_sample,
     )
 }
 
@@ -113,16 +115,25 @@ fn render_by(
     prep: &Prepared,
     still: Option<&StaticCoverage>,
     mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
-    rasterize: fn(&[RasterTriangle], &FrameParams) -> GBuffer,
-    shade: fn(&Prepared, &VoxelGrid, &GBuffer) -> Vec<u32>,
+    rasterize: fn(&[RasterTriangle], &FrameParams, [i32; 2]) -> GBuffer,
+    shade: fn(&Prepared, &VoxelGrid, &GBuffer, &mut [[i32; 3]]),
 ) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
     let grid = grid_by(prep, still, &mut timings, mips);
-    let gbuffer = timings.time(Stage::Visibility, || {
-        rasterize(&prep.raster_triangles, &prep.params)
-    });
-    let image = timings.time(Stage::Shade, || shade(prep, &grid, &gbuffer));
+    let p = &prep.params;
+    // Visibility and shading once per sample point, into one sum per pixel.
+    let mut sums = vec![[0; 3]; (p.width * p.height) as usize];
+    let mut gbuffer = None;
+    for point in sample_points(p.samples_per_pixel) {
+        let g = timings.time(Stage::Visibility, || {
+            rasterize(&prep.raster_triangles, p, point)
+        });
+        timings.time(Stage::Shade, || shade(prep, &grid, &g, &mut sums));
+        gbuffer = Some(g);
+    }
+    let gbuffer = gbuffer.expect("every frame has a sample");
+    let image = timings.time(Stage::Shade, || shade::resolve_samples(prep, &sums));
     timings.total = start.elapsed();
     Frame {
         width: prep.params.width,

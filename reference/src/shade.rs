@@ -5,8 +5,10 @@
 //! (Blinn-Phong, soft-shadowed by one shadow cone each); then gamma through the lookup table.
 //! (The order follows the report's shader.) Each term has its toggle in `Settings`.
 //!
-//! The cones are traced through either reader of [`crate::cone`]: [`shade_image_twin`] the
-//! WGSL twin's, [`shade_image`] the fast path's; the per-pixel code is the same.
+//! A frame of several samples per pixel shades each sample's G-buffer in turn into a sum per
+//! pixel ([`shade_sample`]) and encodes their mean ([`resolve_samples`]).
+//! The cones are traced through either reader of [`crate::cone`]: [`shade_sample_twin`] the
+//! WGSL twin's, [`shade_sample`] the fast path's; the per-pixel code is the same.
 
 use rayon::prelude::*;
 
@@ -14,6 +16,7 @@ use conetrace_shared::fixed::{
     add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
 use conetrace_shared::gamma::quantize;
+use conetrace_shared::samples::{resolve, SAMPLE_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
@@ -230,21 +233,43 @@ pub fn shade_pixel<G: ConeTracing>(
     color
 }
 
-/// The display RGBA8 image of a frame, pixel by pixel in parallel, by the fast path.
+/// The display RGBA8 image of a frame of one sample per pixel from its G-buffer, by the fast
+/// path.
 pub fn shade_image(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
-    shade_with(prep, &TracedGrid::new(grid), g)
+    let mut sums = vec![[0; 3]; g.depth.len()];
+    shade_sample(prep, grid, g, &mut sums);
+    resolve_samples(prep, &sums)
 }
 
-/// The same image with the cones traced as `cone.wgsl` traces them.
-pub fn shade_image_twin(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
-    shade_with(prep, &TwinGrid { grid }, g)
+/// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` is),
+/// clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by pixel in parallel, by the fast
+/// path.
+pub fn shade_sample(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, sums: &mut [[i32; 3]]) {
+    shade_with(prep, &TracedGrid::new(grid), g, sums)
 }
 
-fn shade_with<G: ConeTracing>(prep: &Prepared, grid: &G, g: &GBuffer) -> Vec<u32> {
+/// The same sums with the cones traced as `cone.wgsl` traces them.
+pub fn shade_sample_twin(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, sums: &mut [[i32; 3]]) {
+    shade_with(prep, &TwinGrid { grid }, g, sums)
+}
+
+fn shade_with<G: ConeTracing>(prep: &Prepared, grid: &G, g: &GBuffer, sums: &mut [[i32; 3]]) {
     let cones = Cones::new(prep, grid);
-    (0..g.depth.len())
-        .into_par_iter()
-        .map(|px| encode_pixel(prep, shade_pixel(prep, &cones, grid, g, px), px))
+    sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
+        let color = shade_pixel(prep, &cones, grid, g, px);
+        for c in 0..3 {
+            sum[c] += color[c].clamp(0, SAMPLE_MAX);
+        }
+    });
+}
+
+/// The display RGBA8 image from the sums of every pixel's `samples_per_pixel` samples: their
+/// rounded mean, encoded.
+pub fn resolve_samples(prep: &Prepared, sums: &[[i32; 3]]) -> Vec<u32> {
+    let n = prep.params.samples_per_pixel;
+    sums.par_iter()
+        .enumerate()
+        .map(|(px, sum)| encode_pixel(prep, sum.map(|s| resolve(s, n)), px))
         .collect()
 }
 

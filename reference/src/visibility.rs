@@ -1,7 +1,8 @@
 //! Visibility: an integer rasterizer that fills the G-buffer.
 //!
-//! Pixel centres are sampled (`(x + 1/2, y + 1/2)`) against integer edge functions of the
-//! snapped screen coordinates, with the top-left fill rule (a pixel centre exactly on an edge
+//! One sample point per pixel (its centre `(x + 1/2, y + 1/2)`, or one of a supersampled
+//! frame's points: `conetrace_shared::samples`) is tested against integer edge functions of the
+//! snapped screen coordinates, with the top-left fill rule (a sample point exactly on an edge
 //! belongs to the triangle when that edge is a top edge — horizontal, interior below — or a
 //! left edge — interior to its right). Three passes make the depth test deterministic:
 //!
@@ -38,11 +39,14 @@ fn inside(e: i32, top_left: bool) -> bool {
     e > 0 || (e == 0 && top_left)
 }
 
-/// Barycentric weights in `Q15` of pixel `(x, y)` if the triangle covers its centre.
-/// Edge values are shifted down until the area fits 15 bits, then divided by it.
-pub fn coverage(t: &RasterTriangle, x: i32, y: i32) -> Option<[i32; 3]> {
-    let half = 1 << (SUBPIXEL_BITS - 1);
-    let c = [(x << SUBPIXEL_BITS) + half, (y << SUBPIXEL_BITS) + half];
+/// Barycentric weights in `Q15` of pixel `(x, y)` if the triangle covers its sample point
+/// `point` (subpixel units from the pixel's corner). Edge values are shifted down until the
+/// area fits 15 bits, then divided by it.
+pub fn coverage(t: &RasterTriangle, x: i32, y: i32, point: [i32; 2]) -> Option<[i32; 3]> {
+    let c = [
+        (x << SUBPIXEL_BITS) + point[0],
+        (y << SUBPIXEL_BITS) + point[1],
+    ];
     let [v0, v1, v2] = t.xy;
     let e0 = edge(v1, v2, c);
     let e1 = edge(v2, v0, c);
@@ -78,17 +82,19 @@ pub fn perspective_weights(t: &RasterTriangle, b: [i32; 3]) -> [i32; 3] {
     [pc[0] / sum, pc[1] / sum, pc[2] / sum]
 }
 
-/// Runs `f(triangle index, pixel index, barycentrics)` for every covered pixel.
+/// Runs `f(triangle index, pixel index, barycentrics)` for every pixel whose sample `point`
+/// is covered.
 fn for_each_covered(
     triangles: &[RasterTriangle],
     p: &FrameParams,
+    point: [i32; 2],
     f: impl Fn(u32, usize, [i32; 3]) + Sync,
 ) {
     triangles.par_iter().enumerate().for_each(|(i, t)| {
         let (x0, x1, y0, y1) = pixel_bounds(t, p);
         (y0..=y1).into_par_iter().for_each(|y| {
             for x in x0..=x1 {
-                if let Some(b) = coverage(t, x, y) {
+                if let Some(b) = coverage(t, x, y, point) {
                     f(i as u32, (y as u32 * p.width + x as u32) as usize, b);
                 }
             }
@@ -97,22 +103,23 @@ fn for_each_covered(
 }
 
 /// Twin of the three passes of `visibility.wgsl`: the minimum depth per pixel, then the
-/// minimum triangle index among the triangles at exactly that depth, then the attributes.
-pub fn rasterize_twin(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
+/// minimum triangle index among the triangles at exactly that depth, then the attributes; at
+/// sample `point` of every pixel.
+pub fn rasterize_twin(triangles: &[RasterTriangle], p: &FrameParams, point: [i32; 2]) -> GBuffer {
     let pixels = (p.width * p.height) as usize;
     let depth = atomic_filled(pixels, u32::MAX);
-    for_each_covered(triangles, p, |i, px, b| {
+    for_each_covered(triangles, p, point, |i, px, b| {
         depth[px].fetch_min(pixel_depth(&triangles[i as usize], b), Ordering::Relaxed);
     });
     let winner = atomic_filled(pixels, NO_TRIANGLE);
-    for_each_covered(triangles, p, |i, px, b| {
+    for_each_covered(triangles, p, point, |i, px, b| {
         if pixel_depth(&triangles[i as usize], b) == depth[px].load(Ordering::Relaxed) {
             winner[px].fetch_min(i, Ordering::Relaxed);
         }
     });
     let depth: Vec<u32> = depth.into_iter().map(AtomicU32::into_inner).collect();
     let triangle: Vec<u32> = winner.into_iter().map(AtomicU32::into_inner).collect();
-    gbuffer(triangles, p, depth, triangle)
+    gbuffer(triangles, p, point, depth, triangle)
 }
 
 fn atomic_filled(len: usize, value: u32) -> Vec<AtomicU32> {
@@ -123,6 +130,7 @@ fn atomic_filled(len: usize, value: u32) -> Vec<AtomicU32> {
 fn gbuffer(
     triangles: &[RasterTriangle],
     p: &FrameParams,
+    point: [i32; 2],
     depth: Vec<u32>,
     triangle: Vec<u32>,
 ) -> GBuffer {
@@ -130,7 +138,7 @@ fn gbuffer(
     let (position, (normal, material)) = (0..pixels)
         .into_par_iter()
         .map(|px| {
-            let (position, normal, material) = resolve_pixel(triangles, p, triangle[px], px);
+            let (position, normal, material) = resolve_pixel(triangles, p, point, triangle[px], px);
             (position, (normal, material))
         })
         .unzip();
@@ -150,14 +158,14 @@ fn gbuffer(
 /// then the lowest triangle index at that depth, the pair the WGSL twin finds in two passes
 /// (WGSL has no 64-bit atomics). An uncovered pixel keeps `u64::MAX`: depth `u32::MAX` and
 /// `NO_TRIANGLE`, as there.
-pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
+pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams, point: [i32; 2]) -> GBuffer {
     const _: () = assert!(NO_TRIANGLE == u32::MAX, "an uncovered pixel's low word");
     let pixels = (p.width * p.height) as usize;
     let nearest: Vec<AtomicU64> = (0..pixels)
         .into_par_iter()
         .map(|_| AtomicU64::new(u64::MAX))
         .collect();
-    for_each_covered(triangles, p, |i, px, b| {
+    for_each_covered(triangles, p, point, |i, px, b| {
         let depth = pixel_depth(&triangles[i as usize], b);
         nearest[px].fetch_min(((depth as u64) << 32) | i as u64, Ordering::Relaxed);
     });
@@ -168,13 +176,15 @@ pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams) -> GBuffer {
             ((n >> 32) as u32, n as u32)
         })
         .unzip();
-    gbuffer(triangles, p, depth, triangle)
+    gbuffer(triangles, p, point, depth, triangle)
 }
 
-/// Pass 3 for one pixel: position, camera-facing normal and material of its winner.
+/// Pass 3 for one pixel: position, camera-facing normal and material of its winner at
+/// sample `point`.
 pub fn resolve_pixel(
     triangles: &[RasterTriangle],
     p: &FrameParams,
+    point: [i32; 2],
     winner: u32,
     px: usize,
 ) -> ([i32; 3], [i32; 3], u32) {
@@ -184,7 +194,7 @@ pub fn resolve_pixel(
     let t = &triangles[winner as usize];
     let (x, y) = ((px as u32 % p.width) as i32, (px as u32 / p.width) as i32);
     // The winner covers this pixel by construction of pass 2.
-    let b = coverage(t, x, y).unwrap_or([ONE_Q15, 0, 0]);
+    let b = coverage(t, x, y, point).unwrap_or([ONE_Q15, 0, 0]);
     let w = perspective_weights(t, b);
     let mut position = [0; 3];
     let mut normal = [0; 3];
@@ -203,6 +213,7 @@ pub fn resolve_pixel(
 mod tests {
     use super::*;
     use crate::fragments::tests::params;
+    use conetrace_shared::samples::PIXEL_CENTRE as CENTRE;
     use conetrace_shared::VoxelizeMode;
 
     /// A triangle over the top-left half of the image at constant depth `depth` (`Q24`).
@@ -226,7 +237,7 @@ mod tests {
         let p = params(16, VoxelizeMode::Surface);
         let px = (3 * p.width + 5) as usize;
         let winner = |tris: &[RasterTriangle]| {
-            let g = rasterize(tris, &p);
+            let g = rasterize(tris, &p, CENTRE);
             (g.triangle[px], g.depth[px])
         };
         let (near, far) = (flat(&p, 1000), flat(&p, 2000));
@@ -235,10 +246,13 @@ mod tests {
         assert_eq!(winner(&[far, near]), (1, nearest));
         assert_eq!(winner(&[near, far]), (0, nearest));
         assert_eq!(winner(&[far, near, near]), (1, nearest));
-        let g = rasterize(&[], &p);
+        let g = rasterize(&[], &p, CENTRE);
         assert_eq!((g.triangle[px], g.depth[px]), (NO_TRIANGLE, u32::MAX));
         for tris in [vec![far, near, near], vec![near, far], vec![]] {
-            assert_eq!(rasterize(&tris, &p), rasterize_twin(&tris, &p));
+            assert_eq!(
+                rasterize(&tris, &p, CENTRE),
+                rasterize_twin(&tris, &p, CENTRE)
+            );
         }
     }
 }

@@ -2,6 +2,7 @@
 //! pixels a raster triangle's rows span. Voxelization and rasterization start from them, and
 //! the GPU counts each triangle's jobs (one per row) with them. Twin: `bounds.wgsl`.
 
+use crate::samples::sample_span;
 use crate::snap::SNAP_DILATION;
 use crate::types::{flags, FrameParams, RasterTriangle, VoxelTriangle, SUBPIXEL_BITS};
 
@@ -48,11 +49,11 @@ pub fn voxel_bounds(tri: &VoxelTriangle, p: &FrameParams) -> ([i32; 3], [i32; 3]
     (lo, hi)
 }
 
-/// Pixel range `[lo, hi]` whose centres lie in `[min, max]` (subpixel units), within `0..side`.
-pub fn pixel_range(min: i32, max: i32, side: u32) -> (i32, i32) {
-    let half = 1 << (SUBPIXEL_BITS - 1);
-    let lo = (min - half + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
-    let hi = (max - half) >> SUBPIXEL_BITS;
+/// Pixel range `[lo, hi]` of the pixels with a sample point in `[min, max]` (subpixel units),
+/// within `0..side`; the sample points of a pixel lie `span` (see [`sample_span`]) from its corner.
+pub fn pixel_range(min: i32, max: i32, side: u32, span: (i32, i32)) -> (i32, i32) {
+    let lo = (min - span.1 + (1 << SUBPIXEL_BITS) - 1) >> SUBPIXEL_BITS;
+    let hi = (max - span.0) >> SUBPIXEL_BITS;
     (lo.max(0), hi.min(side as i32 - 1))
 }
 
@@ -60,15 +61,18 @@ pub fn pixel_range(min: i32, max: i32, side: u32) -> (i32, i32) {
 pub fn pixel_bounds(t: &RasterTriangle, p: &FrameParams) -> (i32, i32, i32, i32) {
     let xs = [t.xy[0][0], t.xy[1][0], t.xy[2][0]];
     let ys = [t.xy[0][1], t.xy[1][1], t.xy[2][1]];
+    let span = sample_span(p.samples_per_pixel);
     let (x0, x1) = pixel_range(
         xs[0].min(xs[1]).min(xs[2]),
         xs[0].max(xs[1]).max(xs[2]),
         p.width,
+        span,
     );
     let (y0, y1) = pixel_range(
         ys[0].min(ys[1]).min(ys[2]),
         ys[0].max(ys[1]).max(ys[2]),
         p.height,
+        span,
     );
     (x0, x1, y0, y1)
 }

@@ -28,6 +28,7 @@ pub mod prepare;
 pub mod camera;
 pub mod clip;
 pub mod snap;
+pub mod samples;
 pub mod bounds;
 pub mod material;
 pub mod cones;

@@ -165,6 +165,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         shadow_aperture: aperture(settings.shadow_cone_half_angle_deg),
         diffuse_dirs,
         diffuse_weights,
+        samples_per_pixel: settings.samples_per_pixel,
     };
     let lights = scene
         .lights

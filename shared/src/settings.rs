@@ -7,6 +7,7 @@
 use serde::Deserialize;
 
 use crate::error::SceneError;
+use crate::samples::SAMPLE_COUNTS;
 use crate::scene::validate_resolution;
 
 /// The indirect bounces VCT traces: direct light (with emission) plus one bounce of the
@@ -237,6 +238,10 @@ pub struct Settings {
     /// An ordered (4×4 Bayer) dither at the final 8-bit quantization, so that smooth gradients
     /// do not show as contour bands.
     pub dither: bool,
+    /// Samples per pixel, 1, 4 or 16: supersampling at fixed points, averaged in linear light
+    /// (a box filter, as the truth's), against stair-stepped silhouettes; each costs a frame's
+    /// visibility and shading again.
+    pub samples_per_pixel: u32,
     /// Colour of pixels that hit nothing, linear RGB.
     #[serde(deserialize_with = "crate::scene::array3")]
     pub background: [f32; 3],
@@ -271,6 +276,7 @@ impl Default for Settings {
             cone_max_distance: 1.0,
             gamma: 2.2,
             dither: true,
+            samples_per_pixel: 1,
             background: [0.0, 0.0, 0.0],
         }
     }
@@ -338,6 +344,12 @@ impl Settings {
         check("cone_step", self.cone_step, 0.05, 4.0)?;
         check("cone_max_distance", self.cone_max_distance, 0.0, 2.0)?;
         check("gamma", self.gamma, 0.5, 4.0)?;
+        if !SAMPLE_COUNTS.contains(&self.samples_per_pixel) {
+            return Err(SceneError::Invalid(format!(
+                "settings: `samples_per_pixel` must be 1, 4 or 16, got {}",
+                self.samples_per_pixel
+            )));
+        }
         for c in self.background {
             check("background", c, 0.0, 1.0)?;
         }

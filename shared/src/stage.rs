@@ -70,11 +70,16 @@ impl StageTimes {
             .sum()
     }
 
-    /// Runs `f` as `stage` and records its wall-clock time.
+    /// Runs `f` as `stage` and adds its wall-clock time to the stage's (a frame of several
+    /// samples per pixel runs visibility and shading once per sample).
     pub fn time<T>(&mut self, stage: Stage, f: impl FnOnce() -> T) -> T {
         let start = std::time::Instant::now();
         let value = f();
-        self.stages.push((stage, start.elapsed()));
+        let elapsed = start.elapsed();
+        match self.stages.iter_mut().find(|(s, _)| *s == stage) {
+            Some((_, d)) => *d += elapsed,
+            None => self.stages.push((stage, elapsed)),
+        }
         value
     }
 }

@@ -89,6 +89,8 @@ pub struct FrameParams {
     pub diffuse_dirs: [[i32; 3]; DIFFUSE_CONES],
     /// Cosine weights of the diffuse cones, `Q12`, summing to 1.0.
     pub diffuse_weights: [i32; DIFFUSE_CONES],
+    /// Samples per pixel, 1, 4 or 16 (see `samples`).
+    pub samples_per_pixel: u32,
 }
 
 impl FrameParams {

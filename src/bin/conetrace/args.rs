@@ -263,6 +263,10 @@ pub struct FrameArgs {
     /// Voxelization mode: `conservative` (default) or `surface`.
     #[arg(long)]
     pub voxelize: Option<VoxelizeMode>,
+    /// Supersampling: 1 (default), 4 or 16 samples per pixel at fixed points, averaged.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["1", "4", "16"])
+        .map(|s| s.parse::<u32>().expect("a listed count")))]
+    pub samples_per_pixel: Option<u32>,
     /// A TOML file of `Settings` fields that override the scene's (see the README).
     #[arg(long)]
     pub settings: Option<PathBuf>,
@@ -305,6 +309,7 @@ impl FrameArgs {
             height: self.height,
             voxels: self.voxels,
             voxelize: self.voxelize,
+            samples_per_pixel: self.samples_per_pixel,
             settings_file: self.settings.clone(),
             disable: self.disable.clone(),
             time: self.time,

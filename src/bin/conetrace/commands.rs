@@ -393,6 +393,9 @@ pub fn truth(
     (slices, slice): (u32, u32),
 ) -> Result<()> {
     check_file(&out, &["exr"], "--out")?;
+    if frame.samples_per_pixel.is_some() {
+        bail!("--samples-per-pixel is the VCT's supersampling; the truth's samples per pixel are --spp");
+    }
     if slice >= slices {
         bail!("--slice {slice} is not below --slices {slices}");
     }
