@@ -124,12 +124,48 @@ impl Provenance {
     }
 }
 
-/// A stable name for a scene's content (meshes, materials, lights, camera): 64-bit FNV-1a of
-/// its debug form, in which every float is printed exactly.
+/// A stable name for what the path tracer sees of a scene: 64-bit FNV-1a over the bits of the
+/// camera, every mesh's positions, normals, indices and material, the materials and the lights,
+/// in order. Names, the voxel volume and which meshes move change no ray, so they are left
+/// out, and a truth stays valid when the scene model gains a field of that kind. (It hashed
+/// the scene's debug text before, which any new field changed.)
 pub fn scene_hash(scene: &conetrace_shared::Scene) -> String {
-    let text = format!("{scene:?}");
+    let mut w: Vec<u32> = Vec::new();
+    let floats = |w: &mut Vec<u32>, v: &[f32]| w.extend(v.iter().map(|f| f.to_bits()));
+    let c = &scene.camera;
+    floats(&mut w, &[c.eye, c.target, c.up].concat());
+    floats(&mut w, &[c.fov_deg]);
+    w.extend([c.width, c.height]);
+    for m in &scene.meshes {
+        w.extend([m.positions.len(), m.indices.len(), m.material].map(|n| n as u32));
+        for v in m.positions.iter().chain(&m.normals) {
+            floats(&mut w, &v.to_array());
+        }
+        w.extend(&m.indices);
+    }
+    for m in &scene.materials {
+        floats(
+            &mut w,
+            &[m.diffuse_color, m.specular_color, m.emissive_color].concat(),
+        );
+        floats(
+            &mut w,
+            &[
+                m.diffuse_reflectivity,
+                m.specular_reflectivity,
+                m.specular_diffusion,
+                m.emissivity,
+                m.transparency,
+                m.refractive_index,
+            ],
+        );
+    }
+    for l in &scene.lights {
+        floats(&mut w, &[l.position, l.color].concat());
+        floats(&mut w, &[l.intensity]);
+    }
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
+    for b in w.iter().flat_map(|w| w.to_le_bytes()) {
         h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
     }
     format!("{h:016x}")
@@ -340,5 +376,34 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("spp"), "{err}");
+    }
+
+    /// The hash follows every ray-visible part of a scene, and nothing else: names, the voxel
+    /// volume and the moving meshes leave it alone.
+    #[test]
+    fn the_scene_hash_follows_what_rays_see() {
+        let scene = conetrace_shared::builtin_scene("cornell").unwrap();
+        let hash = scene_hash(&scene);
+        let same = |f: &dyn Fn(&mut conetrace_shared::Scene)| {
+            let mut s = scene.clone();
+            f(&mut s);
+            scene_hash(&s) == hash
+        };
+        assert!(same(&|s| s.name = "renamed".into()));
+        assert!(same(&|s| s.meshes[0].name = "renamed".into()));
+        assert!(same(&|s| s.moving_meshes = vec![0]));
+        assert!(same(&|s| {
+            s.volume = Some(conetrace_shared::Volume {
+                center: glam::Vec3::ZERO,
+                size: 3.0,
+                resolution: 32,
+            })
+        }));
+        assert!(!same(&|s| s.meshes[1].positions[0].x += 1e-3));
+        assert!(!same(&|s| s.meshes[1].indices.swap(0, 1)));
+        assert!(!same(&|s| s.materials[0].specular_diffusion += 0.01));
+        assert!(!same(&|s| s.lights[0].intensity *= 2.0));
+        assert!(!same(&|s| s.camera.width += 1));
+        assert!(!same(&|s| s.camera.eye[2] += 0.1));
     }
 }
