@@ -29,43 +29,6 @@ fn refract_dir(v: vec3<i32>, n: vec3<i32>, eta: i32) -> vec3<i32> {
     return normalize3(vec3<i32>(mul12(eta, v.x) + mul12(a, n.x), mul12(eta, v.y) + mul12(a, n.y), mul12(eta, v.z) + mul12(a, n.z)));
 }
 
-struct Frame {
-    t: vec3<i32>,
-    b: vec3<i32>,
-}
-
-fn tangent_frame(n: vec3<i32>) -> Frame {
-    var helper = vec3<i32>(0, ONE, 0);
-    if (abs(n.x) < ONE * 9 / 10) {
-        helper = vec3<i32>(ONE, 0, 0);
-    }
-    let t = normalize3(cross12(helper, n));
-    let b = cross12(n, t);
-    return Frame(t, b);
-}
-
-// Radiance in xyz, occlusion in w.
-fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>) -> vec4<i32> {
-    let f = tangent_frame(n);
-    var radiance = vec3<i32>(0);
-    var occlusion = 0;
-    for (var k = 0u; k < DIFFUSE_CONES; k++) {
-        let d = params.diffuse_dirs[k];
-        var dir = vec3<i32>(0);
-        for (var c = 0u; c < 3u; c++) {
-            dir[c] = mul12(f.t[c], d.x) + mul12(f.b[c], d.y) + mul12(n[c], d.z);
-        }
-        dir = normalize3(dir);
-        let r = trace_cone(origin, dir, params.diffuse_aperture, params.cone_max_distance, CONE_DIFFUSE, n);
-        let w = params.diffuse_weights[k];
-        for (var c = 0u; c < 3u; c++) {
-            radiance[c] += mul12(w, r[c]);
-        }
-        occlusion += mul12(w, r.w);
-    }
-    return vec4<i32>(radiance, occlusion);
-}
-
 fn any_positive(c: vec3<i32>) -> bool {
     return c.x > 0 || c.y > 0 || c.z > 0;
 }

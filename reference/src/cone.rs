@@ -21,8 +21,10 @@
 //! takes each aperture's steps from a table computed once per frame ([`ConeSchedule`]). The
 //! tests hold the two byte-equal.
 
-use conetrace_shared::fixed::{add3, channel16, dot12, log2_q8, mul12, mul_shr, scale_unit, ONE};
-use conetrace_shared::types::FrameParams;
+use conetrace_shared::fixed::{
+    add3, channel16, cross12, dot12, log2_q8, mul12, mul_shr, normalize3, scale_unit, ONE,
+};
+use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
 
 use crate::grid::{voxel_index, VoxelGrid};
 
@@ -324,6 +326,47 @@ pub fn trace_cone<G: ConeTracing>(
         k += 1;
     }
     acc
+}
+
+/// A tangent frame `(t, b)` around the unit normal `n`, from a fixed helper axis.
+pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
+    let helper = if n[0].abs() < ONE * 9 / 10 {
+        [ONE, 0, 0]
+    } else {
+        [0, ONE, 0]
+    };
+    let t = normalize3(cross12(helper, n));
+    let b = cross12(n, t);
+    (t, b)
+}
+
+/// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
+/// cosine-weighted diffuse cones around the unit normal `n`: a pixel's, or in a later bounce
+/// a voxel fragment's.
+pub fn diffuse_cones<G: ConeTracing>(
+    grid: &G,
+    p: &FrameParams,
+    cone: &ConeSchedule<'_>,
+    origin: [i32; 3],
+    n: [i32; 3],
+) -> ([i32; 3], i32) {
+    let (t, b) = tangent_frame(n);
+    let mut radiance = [0; 3];
+    let mut occlusion = 0;
+    for k in 0..DIFFUSE_CONES {
+        let d = p.diffuse_dirs[k];
+        let dir = normalize3(
+            [0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])),
+        );
+        let diffuse = ConeKind::Diffuse { n };
+        let r = trace_cone(grid, p, origin, dir, cone, p.cone_max_distance, diffuse);
+        let w = p.diffuse_weights[k];
+        for c in 0..3 {
+            radiance[c] += mul12(w, r[c]);
+        }
+        occlusion += mul12(w, r[3]);
+    }
+    (radiance, occlusion)
 }
 
 #[cfg(test)]

@@ -13,14 +13,14 @@
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{
-    add3, cross12, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
+    add3, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
 use conetrace_shared::gamma::quantize;
 use conetrace_shared::samples::{resolve, SAMPLE_MAX};
-use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
+use conetrace_shared::types::{flags, KernelMaterial};
 use conetrace_shared::Prepared;
 
-use crate::cone::{trace_cone, ConeKind, ConeSchedule, ConeTracing, TwinGrid};
+use crate::cone::{diffuse_cones, trace_cone, ConeKind, ConeSchedule, ConeTracing, TwinGrid};
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
 use crate::traced_grid::TracedGrid;
@@ -50,18 +50,6 @@ pub fn refract_dir(v: [i32; 3], n: [i32; 3], eta: i32) -> [i32; 3] {
     normalize3([0, 1, 2].map(|c| mul12(eta, v[c]) + mul12(a, n[c])))
 }
 
-/// A tangent frame `(t, b)` around the unit normal `n`, from a fixed helper axis.
-pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
-    let helper = if n[0].abs() < ONE * 9 / 10 {
-        [ONE, 0, 0]
-    } else {
-        [0, ONE, 0]
-    };
-    let t = normalize3(cross12(helper, n));
-    let b = cross12(n, t);
-    (t, b)
-}
-
 /// The step schedules of the frame's cone apertures: diffuse, shadow, and each material's
 /// specular (and refraction) cone.
 pub struct Cones<'a> {
@@ -84,34 +72,6 @@ impl<'a> Cones<'a> {
                 .collect(),
         }
     }
-}
-
-/// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
-/// cosine-weighted diffuse cones.
-fn diffuse_cones<G: ConeTracing>(
-    grid: &G,
-    p: &FrameParams,
-    cone: &ConeSchedule<'_>,
-    origin: [i32; 3],
-    n: [i32; 3],
-) -> ([i32; 3], i32) {
-    let (t, b) = tangent_frame(n);
-    let mut radiance = [0; 3];
-    let mut occlusion = 0;
-    for k in 0..DIFFUSE_CONES {
-        let d = p.diffuse_dirs[k];
-        let dir = normalize3(
-            [0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])),
-        );
-        let diffuse = ConeKind::Diffuse { n };
-        let r = trace_cone(grid, p, origin, dir, cone, p.cone_max_distance, diffuse);
-        let w = p.diffuse_weights[k];
-        for c in 0..3 {
-            radiance[c] += mul12(w, r[c]);
-        }
-        occlusion += mul12(w, r[3]);
-    }
-    (radiance, occlusion)
 }
 
 fn any_positive(c: [i32; 3]) -> bool {
