@@ -402,9 +402,7 @@ mod tests {
                 crate::grid::noise(&mut x);
                 let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
                 let level = x % 5;
-                let dir = conetrace_shared::fixed::normalize3(
-                    [x >> 5, x >> 9, x >> 13].map(|c| (c % 8192) as i32 - 4096),
-                );
+                let dir = normalize3([x >> 5, x >> 9, x >> 13].map(|c| (c % 8192) as i32 - 4096));
                 let f = facing(dir);
                 assert_eq!(
                     twin.sample_level(level, &f, p),
@@ -429,9 +427,7 @@ mod tests {
         let mut x = 0x0bad_cafeu32;
         for _ in 0..1000 {
             crate::grid::noise(&mut x);
-            let dir = conetrace_shared::fixed::normalize3(
-                [x, x >> 11, x >> 21].map(|c| (c % 2048) as i32 - 1024),
-            );
+            let dir = normalize3([x, x >> 11, x >> 21].map(|c| (c % 2048) as i32 - 1024));
             let f = facing(dir);
             assert_eq!(f.weight.iter().sum::<i32>(), ONE, "{dir:?}");
             assert!(f.weight.iter().all(|&w| w >= 0));
