@@ -77,7 +77,7 @@ fn cpu_stages(c: &mut Criterion) {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
         let coverage = voxelize::coverage_pass(&prep);
-        let level0 = inject::radiance_pass(&prep, &coverage);
+        let level0 = inject::radiance_pass(&prep, &coverage, None);
         let anisotropic = prep.params.has(flags::ANISOTROPIC);
         let levels = mips::build_mips(level0.clone(), r, anisotropic);
         let grid = conetrace::shared::frame::VoxelGrid {
@@ -90,7 +90,7 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| voxelize::coverage_pass(&prep))
         });
         group.bench_function(BenchmarkId::new(Stage::Inject.name(), &id), |b| {
-            b.iter(|| inject::radiance_pass(&prep, &coverage))
+            b.iter(|| inject::radiance_pass(&prep, &coverage, None))
         });
         group.bench_function(BenchmarkId::new(Stage::Mips.name(), &id), |b| {
             b.iter(|| mips::build_mips(level0.clone(), r, anisotropic))

@@ -1,6 +1,6 @@
 //! What the command line changes in a scene and its settings, in one place: the image size,
-//! the voxel resolution and mode, the samples per pixel, a settings file, and lighting terms
-//! switched off.
+//! the voxel resolution and mode, the bounces, the samples per pixel, a settings file, and
+//! lighting terms switched off.
 
 use std::path::{Path, PathBuf};
 
@@ -8,6 +8,7 @@ use anyhow::{bail, Result};
 
 use conetrace_shared::animation::Animation;
 use conetrace_shared::scene_file::load_settings_file;
+use conetrace_shared::settings::MAX_BOUNCES;
 use conetrace_shared::{Scene, Settings, Toggle, VoxelizeMode};
 
 use crate::load_scene;
@@ -20,6 +21,8 @@ pub struct Overrides {
     pub voxels: Option<u32>,
     pub voxelize: Option<VoxelizeMode>,
     pub samples_per_pixel: Option<u32>,
+    /// VCT's bounces of indirect light.
+    pub bounces: Option<u32>,
     /// A TOML file of `Settings` fields, replacing the scene file's `[settings]`.
     pub settings_file: Option<PathBuf>,
     pub disable: Vec<Toggle>,
@@ -94,6 +97,12 @@ fn scene_with_overrides(
     }
     if let Some(n) = overrides.samples_per_pixel {
         settings.samples_per_pixel = n;
+    }
+    if let Some(n) = overrides.bounces {
+        if !(1..=MAX_BOUNCES).contains(&n) {
+            bail!("--bounces {n}: VCT traces 1..={MAX_BOUNCES} bounces (the path tracer, `conetrace truth`, any number)");
+        }
+        settings.bounces = n;
     }
     for toggle in &overrides.disable {
         *toggle.field(&mut settings) = false;

@@ -235,6 +235,14 @@ fn out_of_range_settings_name_the_field() {
         ],
     );
     expect_error(result, &["samples_per_pixel", "1, 4 or 16", "3"]);
+    let result = load(
+        "bad-bounces",
+        &[
+            ("scene.toml", &scene_with_obj("[settings]\nbounces = 5\n")),
+            ("mesh.obj", TRIANGLE),
+        ],
+    );
+    expect_error(result, &["bounces", "1..=4", "5"]);
 }
 
 #[test]
@@ -261,6 +269,9 @@ fn cli_reports_errors_without_panicking() {
         vec!["truth", "--spp", "0", "--quiet"],
         vec!["render", "--samples-per-pixel", "3", "--quiet"],
         vec!["truth", "--samples-per-pixel", "4", "--quiet"],
+        vec!["render", "--bounces", "5", "--quiet"],
+        vec!["render", "--bounces", "0", "--quiet"],
+        vec!["truth", "--bounces", "0", "--quiet"],
         vec!["compare", "--truth", "missing.exr", "--quiet"],
     ] {
         let out = Command::new(bin)

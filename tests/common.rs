@@ -42,6 +42,15 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
             ..base.clone()
         },
     ));
+    for bounces in [2, 3] {
+        out.push((
+            format!("bounces = {bounces}"),
+            Settings {
+                bounces,
+                ..base.clone()
+            },
+        ));
+    }
     for samples_per_pixel in [4, 16] {
         out.push((
             format!("samples_per_pixel = {samples_per_pixel}"),

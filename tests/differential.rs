@@ -180,6 +180,27 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
     assert_eq!(c.dispatches, 4 + four.params.levels - 1 + 4 * 5, "{c:?}");
     assert_eq!(again.image, render(&four).image);
+    // Two bounces: injection and the mips twice, each later bounce's sums cleared by the
+    // resolve before; still one submission.
+    let two = small(
+        "cornell",
+        64,
+        36,
+        &Settings {
+            bounces: 2,
+            ..settings.clone()
+        },
+    );
+    gpu.render(&two, Readback::default()).unwrap();
+    let again = gpu.render(&two, Readback::default()).unwrap();
+    let c = again.counters;
+    assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
+    assert_eq!(
+        c.dispatches,
+        2 + 2 * (2 + two.params.levels - 1) + 5,
+        "{c:?}"
+    );
+    assert_eq!(again.image, render(&two).image);
     // Another shape (another image size) makes its own objects.
     let other = small("cornell", 48, 27, &settings);
     assert!(

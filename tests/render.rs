@@ -183,7 +183,7 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 
 /// At 64³ the dark room of `leak` gets at most 2% of the lit room's brightness (the truth's is
 /// 0) through a wall one voxel thick, with the default anisotropic voxels; isotropic ones leak
-/// several times more.
+/// several times more, and so do more bounces, a little.
 #[test]
 fn a_one_voxel_wall_holds_the_light() {
     let settings = Settings::default();
@@ -196,6 +196,19 @@ fn a_one_voxel_wall_holds_the_light() {
     eprintln!("leak at 64³: anisotropic {ratio:.4}, isotropic {iso_ratio:.4}");
     assert!(ratio <= 0.02, "dark/lit = {ratio}");
     assert!(iso_ratio > 2.0 * ratio, "isotropic {iso_ratio} vs {ratio}");
+    for bounces in [2, 3] {
+        let (lit, dark) = leak_rooms(&Settings {
+            bounces,
+            ..Settings::default()
+        });
+        // Each bounce re-injects what leaked before (2.6% and 3.3% measured): a guard.
+        eprintln!("leak at 64³ with {bounces} bounces: {:.4}", dark / lit);
+        assert!(
+            dark / lit <= 0.035,
+            "{bounces} bounces: dark/lit = {}",
+            dark / lit
+        );
+    }
 }
 
 /// A supersampled frame is the rounded mean of its sample points' linear colours: each point
@@ -285,4 +298,30 @@ fn supersampling_smooths_edges_and_keeps_the_brightness() {
     for mean in [mean4, mean16] {
         assert!((mean / mean1 - 1.0).abs() < 0.01, "{mean} against {mean1}");
     }
+}
+
+/// Each bounce adds the light of one more reflection: the image brightens with 2 and 3
+/// bounces, by less each time (a geometric series of the walls' albedo).
+#[test]
+fn more_bounces_add_less_and_less_light() {
+    let mean = |bounces| {
+        let settings = Settings {
+            resolution: 32,
+            bounces,
+            ..Settings::default()
+        };
+        let frame = render(&small("cornell", 80, 45, &settings));
+        let px = frame.image.len();
+        (0..px)
+            .map(|i| rgb(&frame, i).iter().sum::<f64>())
+            .sum::<f64>()
+            / px as f64
+    };
+    let (one, two, three) = (mean(1), mean(2), mean(3));
+    eprintln!("mean brightness: 1 bounce {one:.2}, 2 {two:.2}, 3 {three:.2}");
+    assert!(two > one * 1.02, "{one} {two}");
+    assert!(
+        three > two && three - two < two - one,
+        "{one} {two} {three}"
+    );
 }

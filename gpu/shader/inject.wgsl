@@ -1,7 +1,12 @@
 // Twin of reference/src/inject.rs (`radiance_pass`), the inject stage: the direct light of
-// every voxel fragment, summed with atomic adds per channel (`emit_fragment`), then averaged
-// into the RGBA16 grid, two words per voxel (`resolve_voxel`). The entry points are
-// fragments.wgsl's.
+// every voxel fragment (and in a later bounce the indirect light its diffuse cones gather from
+// the grid of the bounce before), summed with atomic adds per channel (`emit_fragment`), then
+// averaged into the RGBA16 grid, two words per voxel (`resolve_voxel`). The entry points are
+// fragments.wgsl's. The host runs the stage once per bounce, each with its own `bounce`.
+
+struct BounceJob {
+    index: u32,
+}
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
@@ -15,6 +20,8 @@
 @group(0) @binding(9) var<storage, read_write> grid_rg: array<u32>;
 @group(0) @binding(10) var<storage, read_write> grid_ba: array<u32>;
 @group(0) @binding(11) var<storage, read> job_starts: array<u32>;
+@group(0) @binding(12) var<storage, read> opacity_scale: array<u32>;
+@group(0) @binding(13) var<uniform> bounce: BounceJob;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);
@@ -61,6 +68,14 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
             radiance[c] += mul_shr(lit[c], vis, 12u);
         }
     }
+    let albedo = voxel_albedo(m);
+    if (bounce.index > 0u && any(albedo != vec3<i32>(0)) && m.transparency < ONE) {
+        let origin = center + vec3<i32>(mul12(n.x, params.cone_start), mul12(n.y, params.cone_start), mul12(n.z, params.cone_start));
+        let indirect = diffuse_cones(origin, n);
+        for (var c = 0u; c < 3u; c++) {
+            radiance[c] += mul12(mul12(albedo[c], indirect[c]), params.indirect_diffuse_strength);
+        }
+    }
     var out = vec3<u32>(0u);
     for (var c = 0u; c < 3u; c++) {
         out[c] = (u32(clamp(radiance[c], 0, VOXEL_MAX)) * m.opacity8 + 127u) / 255u;
@@ -86,12 +101,13 @@ fn alpha_q12(opacity8: u32) -> u32 {
     return (opacity8 * u32(ONE) + 127u) / 255u;
 }
 
-// The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel).
+// The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel). It
+// takes the sums and leaves zeros, so that the next bounce adds into cleared sums.
 fn resolve_voxel(i: u32) {
     let count = counts[i];
-    let r = resolve_mean(atomicLoad(&sum_r[i]), count);
-    let g = resolve_mean(atomicLoad(&sum_g[i]), count);
-    let b = resolve_mean(atomicLoad(&sum_b[i]), count);
+    let r = resolve_mean(atomicExchange(&sum_r[i], 0u), count);
+    let g = resolve_mean(atomicExchange(&sum_g[i], 0u), count);
+    let b = resolve_mean(atomicExchange(&sum_b[i], 0u), count);
     grid_rg[i] = pack16(r, g);
     grid_ba[i] = pack16(b, alpha_q12(opacity[i]));
 }

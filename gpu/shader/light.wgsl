@@ -74,6 +74,13 @@ fn voxel_reflectance(m: KernelMaterial, n: vec3<i32>, l: vec3<i32>) -> vec3<i32>
     return out;
 }
 
+fn voxel_albedo(m: KernelMaterial) -> vec3<i32> {
+    if (has_flag(FLAG_INVERSE_SQUARE)) {
+        return m.diffuse + m.specular;
+    }
+    return m.diffuse;
+}
+
 fn reflected(incoming: vec3<i32>, reflectance: vec3<i32>) -> vec3<i32> {
     var out = vec3<i32>(0);
     for (var c = 0u; c < 3u; c++) {

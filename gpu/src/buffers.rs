@@ -7,7 +7,7 @@ use conetrace_shared::samples::sample_points;
 use conetrace_shared::{Prepared, Stage};
 
 use crate::error::GpuError;
-use crate::layout::{GpuMipJob, GpuPixelSample};
+use crate::layout::{GpuBounceJob, GpuMipJob, GpuPixelSample};
 use crate::plan::{Plan, Shape};
 use crate::shaders::Binding;
 
@@ -29,6 +29,8 @@ pub struct FrameBuffers {
     mip_jobs: Vec<wgpu::Buffer>,
     /// One uniform per sample point: the visibility and shade passes of that sample read it.
     pixel_samples: Vec<wgpu::Buffer>,
+    /// One uniform per bounce: the inject passes of that bounce read it.
+    bounce_jobs: Vec<wgpu::Buffer>,
     /// Bytes of all buffers.
     pub bytes: u64,
 }
@@ -51,6 +53,7 @@ impl FrameBuffers {
             (_, "job_starts") => self.get("voxel_job_starts"),
             (Stage::Mips, "job") => self.mip_jobs.get(copy),
             (_, "pixel_sample") => self.pixel_samples.get(copy),
+            (_, "bounce") => self.bounce_jobs.get(copy),
             _ => self.get(name),
         }
     }
@@ -113,14 +116,25 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             uniform(device, queue, "pixel sample", &sample)
         })
         .collect();
+    let bounce_jobs = (0..shape.bounces as u32)
+        .map(|index| {
+            let job = GpuBounceJob {
+                index,
+                _pad: [0; 3],
+            };
+            uniform(device, queue, "bounce job", &job)
+        })
+        .collect();
     let uniforms = (shape.mip_passes * size_of::<GpuMipJob>()
-        + shape.samples * size_of::<GpuPixelSample>()) as u64;
+        + shape.samples * size_of::<GpuPixelSample>()
+        + shape.bounces * size_of::<GpuBounceJob>()) as u64;
     let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>() + uniforms;
     let buffers = FrameBuffers {
         shape: shape.clone(),
         named,
         mip_jobs,
         pixel_samples,
+        bounce_jobs,
         bytes,
     };
     (buffers, uniforms)
@@ -168,8 +182,9 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
     bytes
 }
 
-/// Each stage's bind groups, built from its WGSL bindings by name: one per stage, one per mip
-/// pass for the mips stage, and one per sample point for the stages that bind the sample.
+/// Each stage's bind groups, built from its WGSL bindings by name: one per stage, or one per
+/// uniform the stage binds a copy of: per mip pass (mips), per bounce (inject), per sample
+/// point (visibility, shade).
 pub fn bind(
     device: &wgpu::Device,
     kits: &[StageKit],
@@ -177,10 +192,13 @@ pub fn bind(
 ) -> Result<Vec<Vec<wgpu::BindGroup>>, GpuError> {
     let mut out = Vec::new();
     for kit in kits {
+        let binds = |name: &str| kit.bindings.iter().any(|b| b.name == name);
         let copies = if kit.stage == Stage::Mips {
             buffers.mip_jobs.len()
-        } else if kit.bindings.iter().any(|b| b.name == "pixel_sample") {
+        } else if binds("pixel_sample") {
             buffers.pixel_samples.len()
+        } else if binds("bounce") {
+            buffers.bounce_jobs.len()
         } else {
             1
         };

@@ -213,6 +213,14 @@ pub struct GpuMipJob {
     pub _pad: [u32; 3],
 }
 
+/// `BounceJob`, a uniform: which bounce the inject stage's passes work on.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuBounceJob {
+    pub index: u32,
+    pub _pad: [u32; 3],
+}
+
 /// `PixelSample`, a uniform: the sample the visibility and shade passes of one sample of a
 /// frame work on (see `conetrace_shared::samples`).
 #[repr(C)]
@@ -331,6 +339,7 @@ mod tests {
             ),
             layout!("MipJob", GpuMipJob { child_level }),
             layout!("PixelSample", GpuPixelSample { point, index }),
+            layout!("BounceJob", GpuBounceJob { index }),
         ];
         let mut seen = Vec::new();
         for stage in Stage::ALL {
@@ -350,7 +359,7 @@ mod tests {
                     .collect();
                 assert_eq!(&naga_fields, fields, "{name} in the {stage} module");
                 // Uniforms bind whole 16-byte blocks; storage structs are exactly the span.
-                let expected = if ["MipJob", "PixelSample"].contains(name) {
+                let expected = if ["MipJob", "PixelSample", "BounceJob"].contains(name) {
                     16
                 } else {
                     *span as usize

@@ -22,11 +22,26 @@ pub enum Work {
     Pixels,
 }
 
-impl Work {
-    /// Whether the pass runs once per sample point of the frame (the visibility and shade
-    /// passes; their bind group's copy `i` binds sample `i`).
-    pub fn per_sample(self) -> bool {
-        matches!(self, Work::PixelRows | Work::Pixels)
+/// How often a pass runs in a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Repeat {
+    /// Once: the coverage of the voxelize stage.
+    Once,
+    /// Once per bounce: injection and the mips; the inject stage's bind group copy `b` binds
+    /// bounce `b`.
+    PerBounce,
+    /// Once per sample point: visibility and shading; their bind group copy `s` binds sample
+    /// `s`.
+    PerSample,
+}
+
+impl Repeat {
+    pub fn of(stage: Stage) -> Repeat {
+        match stage {
+            Stage::Voxelize => Repeat::Once,
+            Stage::Inject | Stage::Mips => Repeat::PerBounce,
+            Stage::Visibility | Stage::Shade => Repeat::PerSample,
+        }
     }
 }
 
@@ -50,8 +65,8 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
     }
 }
 
-/// Every pass of a frame, in the order they run: those of the grid once, then the per-sample
-/// ones once per sample point.
+/// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
+/// injection and mips once per bounce, then visibility and shading once per sample point.
 pub const PASSES: [PassSpec; 10] = [
     // The voxelize and inject stages share their entry points (fragments.wgsl).
     pass(

@@ -19,6 +19,8 @@ pub struct Plan {
     pub pixels: u64,
     /// Sample points per pixel.
     pub samples: u32,
+    /// Bounces of indirect light.
+    pub bounces: u32,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
     pub params: GpuFrameParams,
@@ -74,6 +76,8 @@ pub struct Shape {
     pub mip_passes: usize,
     /// Sample points per pixel: the visibility and shade passes run once for each.
     pub samples: usize,
+    /// Bounces: the inject and mips passes run once for each.
+    pub bounces: usize,
 }
 
 impl Plan {
@@ -128,6 +132,7 @@ impl Plan {
             ],
             mip_passes: self.mip_parents.len(),
             samples: self.samples as usize,
+            bounces: self.bounces as usize,
         };
         // The coverage pass's own table and the still triangles' kept sums, only for the
         // frames of an animation.
@@ -233,6 +238,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         voxels,
         pixels,
         samples: p.samples_per_pixel,
+        bounces: p.bounces,
         level_offsets,
         grid_words,
         params,

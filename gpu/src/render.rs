@@ -18,7 +18,7 @@ use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, SUMS};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::layout::GpuPixel;
-use crate::passes::{Work, PASSES};
+use crate::passes::{Repeat, Work, PASSES};
 use crate::plan::{plan, Coverage, Plan};
 use crate::shaders::{self, Access, Binding};
 
@@ -327,21 +327,29 @@ impl GpuRenderer {
         }
         counters.bytes_uploaded += upload(queue, &res.buffers, &plan, prep);
 
-        // Every dispatch in order: (stage, pipeline, label, bind group, workgroups); the grid's
-        // passes once, then the visibility and shade passes once per sample point.
+        // Every dispatch in order: (stage, pipeline, label, bind group, workgroups); the
+        // coverage once, injection and mips once per bounce, visibility and shading once per
+        // sample point. A round's bind group copy is its bounce or sample, a mip pass's its level.
         let mut dispatches = Vec::new();
-        let passes = || PASSES.iter().zip(&self.pipelines);
-        for (spec, pipeline) in passes().filter(|(spec, _)| !spec.work.per_sample()) {
-            for (copy, groups) in plan.groups(spec.work).into_iter().enumerate() {
-                let bind_group = &res.bind_groups[spec.stage.index()][copy];
-                dispatches.push((spec.stage, pipeline, spec.label, bind_group, groups));
-            }
-        }
-        for sample in 0..shape.samples {
-            for (spec, pipeline) in passes().filter(|(spec, _)| spec.work.per_sample()) {
-                let bind_group = &res.bind_groups[spec.stage.index()][sample];
-                for groups in plan.groups(spec.work) {
-                    dispatches.push((spec.stage, pipeline, spec.label, bind_group, groups));
+        let rounds = [
+            (Repeat::Once, 1),
+            (Repeat::PerBounce, shape.bounces),
+            (Repeat::PerSample, shape.samples),
+        ];
+        for (repeat, count) in rounds {
+            for round in 0..count {
+                let passes = PASSES.iter().zip(&self.pipelines);
+                for (spec, pipeline) in passes.filter(|(spec, _)| Repeat::of(spec.stage) == repeat)
+                {
+                    for (level, groups) in plan.groups(spec.work).into_iter().enumerate() {
+                        let copy = if spec.work == Work::MipParents {
+                            level
+                        } else {
+                            round
+                        };
+                        let bind_group = &res.bind_groups[spec.stage.index()][copy];
+                        dispatches.push((spec.stage, pipeline, spec.label, bind_group, groups));
+                    }
                 }
             }
         }

@@ -84,7 +84,7 @@ pub fn constants() -> String {
 fn parts(stage: Stage) -> &'static [&'static str] {
     match stage {
         Stage::Voxelize => &["bounds", "jobs", "fragments", "voxelize"],
-        Stage::Inject => &["bounds", "jobs", "fragments", "light", "inject"],
+        Stage::Inject => &["bounds", "jobs", "fragments", "light", "cone", "inject"],
         Stage::Mips => &["mips"],
         Stage::Visibility => &["bounds", "jobs", "visibility"],
         Stage::Shade => &["light", "cone", "shade"],

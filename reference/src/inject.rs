@@ -2,9 +2,11 @@
 //!
 //! 1. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
 //!    each point light at the voxel centre as the same radiance in every direction, see
-//!    [`voxel_reflectance`], optionally shadowed through the opacity grid),
-//!    clamps it to the voxel format's range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`),
-//!    premultiplies it by its opacity, and adds the result to its voxel's sums.
+//!    [`voxel_reflectance`], optionally shadowed through the opacity grid), and in every bounce
+//!    after the first the indirect light the nine diffuse cones gather from the voxel centre
+//!    through the last bounce's grid, times [`voxel_albedo`]; clamps it to the voxel format's
+//!    range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and
+//!    adds the result to its voxel's sums.
 //! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
 //!    the voxel's opacity (as `Q12`) into the level-0 `RGBA16` grid.
 //!
@@ -17,14 +19,23 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
-use conetrace_shared::fixed::{add3, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
+use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
 use conetrace_shared::Prepared;
 
+use crate::cone::{diffuse_cones, ConeSchedule, ConeTracing, TwinGrid};
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
-use crate::grid::{atomic_values, atomic_zeros, voxel_index};
-use crate::light::{incoming, light_ray, reflected, voxel_reflectance};
+use crate::grid::{atomic_values, atomic_zeros, voxel_index, VoxelGrid};
+use crate::light::{incoming, light_ray, reflected, voxel_albedo, voxel_reflectance};
+use crate::traced_grid::TracedGrid;
 use crate::voxelize::Coverage;
+
+/// The grid of the bounce before, which a later bounce's fragments gather from, with the
+/// diffuse cones' step schedule on it.
+pub struct LastBounce<'a, G: ConeTracing> {
+    pub grid: &'a G,
+    pub cone: ConeSchedule<'a>,
+}
 
 /// Transmittance (`Q12`) from just off the voxel along its normal to the light, marching the
 /// opacity grid one voxel at a time with nearest lookups: `Π (255 - alpha) / 255`.
@@ -60,12 +71,14 @@ pub fn injection_visibility(
     transmittance
 }
 
-/// Direct light leaving one fragment, premultiplied by its opacity, `Q12` in `0..=VOXEL_MAX`.
-pub fn fragment_radiance(
+/// Light leaving one fragment, premultiplied by its opacity, `Q12` in `0..=VOXEL_MAX`: direct
+/// light, plus in a later bounce the indirect light gathered from `last`.
+pub fn fragment_radiance<G: ConeTracing>(
     prep: &Prepared,
     opacity: &[u32],
     tri: &VoxelTriangle,
     voxel: [i32; 3],
+    last: Option<&LastBounce<'_, G>>,
 ) -> [u32; 3] {
     let p = &prep.params;
     let m: &KernelMaterial = &prep.materials[tri.material as usize];
@@ -94,6 +107,15 @@ pub fn fragment_radiance(
             radiance[c] += mul_shr(lit[c], vis, 12);
         }
     }
+    let albedo = voxel_albedo(m, p);
+    if let Some(last) = last.filter(|_| albedo != [0; 3] && m.transparency < ONE) {
+        // The cones leave from `cone_start` off the voxel centre along the normal, as a pixel's.
+        let origin = add3(center, n.map(|c| mul12(c, p.cone_start)));
+        let (indirect, _) = diffuse_cones(last.grid, p, &last.cone, origin, n);
+        for c in 0..3 {
+            radiance[c] += mul12(mul12(albedo[c], indirect[c]), p.indirect_diffuse_strength);
+        }
+    }
     // Premultiplied by the 8-bit opacity, rounding to nearest: at most 0xffff·255, a u32.
     radiance.map(|r| (r.clamp(0, VOXEL_MAX) as u32 * m.opacity8 + 127) / 255)
 }
@@ -103,9 +125,30 @@ pub fn alpha_q12(opacity8: u32) -> u32 {
     (opacity8 * ONE as u32 + 127) / 255
 }
 
-/// Radiance and the resolve: the level-0 voxel grid.
-pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u64> {
+/// Radiance and the resolve: the level-0 voxel grid of the first bounce (`last: None`) or
+/// of a later one, gathering from the grid of the bounce before; by the fast path.
+pub fn radiance_pass(prep: &Prepared, coverage: &Coverage, last: Option<&VoxelGrid>) -> Vec<u64> {
+    match last {
+        Some(grid) => radiance_by(prep, coverage, Some(&TracedGrid::new(grid))),
+        None => radiance_by::<TracedGrid>(prep, coverage, None),
+    }
+}
+
+/// The same grid with the cones traced as `cone.wgsl` traces them.
+pub fn radiance_pass_twin(
+    prep: &Prepared,
+    coverage: &Coverage,
+    last: Option<&VoxelGrid>,
+) -> Vec<u64> {
+    radiance_by(prep, coverage, last.map(|grid| TwinGrid { grid }).as_ref())
+}
+
+fn radiance_by<G: ConeTracing>(prep: &Prepared, coverage: &Coverage, last: Option<&G>) -> Vec<u64> {
     let p = &prep.params;
+    let last = last.map(|grid| LastBounce {
+        grid,
+        cone: grid.schedule(p, p.diffuse_aperture, &prep.opacity_scale),
+    });
     let voxels = (p.resolution as usize).pow(3);
     let sums: [Vec<AtomicU32>; 3] = [
         atomic_zeros(voxels),
@@ -113,7 +156,7 @@ pub fn radiance_pass(prep: &Prepared, coverage: &Coverage) -> Vec<u64> {
         atomic_zeros(voxels),
     ];
     for_each_fragment(&prep.voxel_triangles, p, |tri, v| {
-        let rgb = fragment_radiance(prep, &coverage.opacity, tri, v);
+        let rgb = fragment_radiance(prep, &coverage.opacity, tri, v, last.as_ref());
         let i = voxel_of(p, v);
         for c in 0..3 {
             if rgb[c] != 0 {

@@ -49,87 +49,96 @@ pub struct Frame {
 
 /// Voxelization, injection and mips: the voxel grid of a prepared frame, by the fast path.
 pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
-    grid_by(prep, None, timings, mips::build_mips)
+    grid_by(prep, None, timings, Path::FAST)
+}
+
+/// The stage functions a frame runs: the fast paths or the WGSL kernels' plain twins.
+#[derive(Clone, Copy)]
+struct Path {
+    inject: fn(&Prepared, &voxelize::Coverage, Option<&VoxelGrid>) -> Vec<u64>,
+    mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
+    rasterize: fn(&[RasterTriangle], &FrameParams, [i32; 2]) -> GBuffer,
+    shade: fn(&Prepared, &VoxelGrid, &GBuffer, &mut [[i32; 3]]),
+}
+
+impl Path {
+    const FAST: Path = Path {
+        inject: inject::radiance_pass,
+        mips: mips::build_mips,
+        rasterize: visibility::rasterize,
+        shade: shade::shade_sample,
+    };
+    const TWIN: Path = Path {
+        inject: inject::radiance_pass_twin,
+        mips: mips::build_mips_twin,
+        rasterize: visibility::rasterize_twin,
+        shade: shade::shade_sample_twin,
+    };
 }
 
 /// `still`: the sums of the triangles that do not move, when only the moving ones are
-/// voxelized again (an animation's frames).
+/// voxelized again (an animation's frames). Injection and mips run once per bounce, each
+/// bounce after the first gathering from the grid of the one before.
 fn grid_by(
     prep: &Prepared,
     still: Option<&StaticCoverage>,
     timings: &mut StageTimes,
-    mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
+    path: Path,
 ) -> VoxelGrid {
     let coverage = timings.time(Stage::Voxelize, || match still {
         Some(still) => voxelize::coverage_pass_from(prep, still),
         None => voxelize::coverage_pass(prep),
     });
-    let level0 = timings.time(Stage::Inject, || inject::radiance_pass(prep, &coverage));
     let p = &prep.params;
     let anisotropic = p.has(flags::ANISOTROPIC);
-    let levels = timings.time(Stage::Mips, || mips(level0, p.resolution, anisotropic));
-    VoxelGrid {
-        resolution: p.resolution,
-        anisotropic,
-        levels,
+    let mut grid: Option<VoxelGrid> = None;
+    for _ in 0..p.bounces {
+        let level0 = timings.time(Stage::Inject, || {
+            (path.inject)(prep, &coverage, grid.as_ref())
+        });
+        let levels = timings.time(Stage::Mips, || {
+            (path.mips)(level0, p.resolution, anisotropic)
+        });
+        grid = Some(VoxelGrid {
+            resolution: p.resolution,
+            anisotropic,
+            levels,
+        });
     }
+    grid.expect("every frame has a bounce")
 }
 
 /// Renders a prepared frame on the CPU by the fast path, in the current rayon thread pool.
 pub fn render(prep: &Prepared) -> Frame {
-    render_by(
-        prep,
-        None,
-        mips::build_mips,
-        visibility::rasterize,
-        shade::shade_sample,
-    )
+    render_by(prep, None, Path::FAST)
 }
 
 /// Renders a prepared frame as the WGSL kernels do, stage by stage: the plain twins (the
 /// voxelize and inject stages have no other path; mips, visibility and the cone tracer use
 /// their `_twin` versions). Slower than [`render`] and byte-equal to it, which the tests hold.
 pub fn render_twin(prep: &Prepared) -> Frame {
-    render_by(
-        prep,
-        None,
-        mips::build_mips_twin,
-        visibility::rasterize_twin,
-        shade::shade_sample_twin,
-    )
+    render_by(prep, None, Path::TWIN)
 }
 
 /// Renders a frame of an animation as [`render`] does, voxelizing only the moving triangles
 /// on top of `still` (made once, from any frame: the still triangles are the same in all).
 pub fn render_moving(prep: &Prepared, still: &StaticCoverage) -> Frame {
-    render_by(
-        prep,
-        Some(still),
-        mips::build_mips,
-        visibility::rasterize,
-        shade::shade_sample,
-    )
+    render_by(prep, Some(still), Path::FAST)
 }
 
-fn render_by(
-    prep: &Prepared,
-    still: Option<&StaticCoverage>,
-    mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
-    rasterize: fn(&[RasterTriangle], &FrameParams, [i32; 2]) -> GBuffer,
-    shade: fn(&Prepared, &VoxelGrid, &GBuffer, &mut [[i32; 3]]),
-) -> Frame {
+fn render_by(prep: &Prepared, still: Option<&StaticCoverage>, path: Path) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
-    let grid = grid_by(prep, still, &mut timings, mips);
+    let grid = grid_by(prep, still, &mut timings, path);
     let p = &prep.params;
     // Visibility and shading once per sample point, into one sum per pixel.
     let mut sums = vec![[0; 3]; (p.width * p.height) as usize];
     let mut gbuffer = None;
     for point in sample_points(p.samples_per_pixel) {
         let g = timings.time(Stage::Visibility, || {
-            rasterize(&prep.raster_triangles, p, point)
+            (path.rasterize)(&prep.raster_triangles, p, point)
         });
-        timings.time(Stage::Shade, || shade(prep, &grid, &g, &mut sums));
+        timings.time(Stage::Shade, || (path.shade)(prep, &grid, &g, &mut sums));
         gbuffer = Some(g);
     }
     let gbuffer = gbuffer.expect("every frame has a sample");

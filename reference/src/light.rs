@@ -4,7 +4,7 @@
 //! direct term of the final image (per pixel). All `Q12`; distances in voxels.
 
 use conetrace_shared::fixed::{
-    bit_length, dot12, length3, mul12, mul_shr, normalize3, pow12, sub3, ONE,
+    add3, bit_length, dot12, length3, mul12, mul_shr, normalize3, pow12, sub3, ONE,
 };
 use conetrace_shared::types::{flags, FrameParams, KernelLight, KernelMaterial, MAX_INCOMING};
 
@@ -105,6 +105,16 @@ pub fn voxel_reflectance(
     }
     let ndl = dot12(n, l).max(0);
     [0, 1, 2].map(|c| mul12(m.diffuse[c] + m.specular[c], ndl))
+}
+
+/// The albedo a voxel fragment reflects gathered indirect light with (a later bounce's):
+/// `kd + ks`, as direct light with inverse-square falloff, or `kd` with the report's.
+pub fn voxel_albedo(m: &KernelMaterial, p: &FrameParams) -> [i32; 3] {
+    if p.has(flags::INVERSE_SQUARE) {
+        add3(m.diffuse, m.specular)
+    } else {
+        m.diffuse
+    }
 }
 
 /// `incoming × reflectance`, channel by channel.

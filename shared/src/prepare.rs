@@ -166,6 +166,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         diffuse_dirs,
         diffuse_weights,
         samples_per_pixel: settings.samples_per_pixel,
+        bounces: settings.bounces,
     };
     let lights = scene
         .lights

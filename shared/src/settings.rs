@@ -10,10 +10,9 @@ use crate::error::SceneError;
 use crate::samples::SAMPLE_COUNTS;
 use crate::scene::validate_resolution;
 
-/// The indirect bounces VCT traces: direct light (with emission) plus one bounce of the
-/// diffuse, specular and refraction cones through the directly lit voxels. `compare` and
-/// `sweep` default the truth's bounces to it.
-pub const VCT_BOUNCES: u32 = 1;
+/// The most bounces VCT traces (`Settings::bounces`; `compare` and `sweep` default the truth's
+/// bounces to the setting).
+pub const MAX_BOUNCES: u32 = 4;
 
 /// An enum of values that the command line and the files name: each value's name, the
 /// value of a name, and an error that lists them all.
@@ -203,6 +202,11 @@ pub struct Settings {
     /// Scale the ambient term by the diffuse cones' unoccluded fraction.
     pub ambient_occlusion: bool,
 
+    /// Bounces of indirect light, `1..=4`, as `truth --bounces`: 1 is direct light plus the
+    /// one bounce the pixels' diffuse cones gather; each more re-injects the indirect light
+    /// that diffuse cones from every voxel fragment gather into the grid, before the pixels'.
+    pub bounces: u32,
+
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
     /// a wall stays opaque to a wide cone that meets it face on, at every level.
     pub anisotropic: bool,
@@ -262,6 +266,7 @@ impl Default for Settings {
             shadows: true,
             refraction: true,
             ambient_occlusion: true,
+            bounces: 1,
             anisotropic: true,
             ambient: 0.0,
             indirect_diffuse_strength: 1.0,
@@ -344,6 +349,12 @@ impl Settings {
         check("cone_step", self.cone_step, 0.05, 4.0)?;
         check("cone_max_distance", self.cone_max_distance, 0.0, 2.0)?;
         check("gamma", self.gamma, 0.5, 4.0)?;
+        if !(1..=MAX_BOUNCES).contains(&self.bounces) {
+            return Err(SceneError::Invalid(format!(
+                "settings: `bounces` must be in 1..={MAX_BOUNCES}, got {}",
+                self.bounces
+            )));
+        }
         if !SAMPLE_COUNTS.contains(&self.samples_per_pixel) {
             return Err(SceneError::Invalid(format!(
                 "settings: `samples_per_pixel` must be 1, 4 or 16, got {}",

@@ -91,6 +91,9 @@ pub struct FrameParams {
     pub diffuse_weights: [i32; DIFFUSE_CONES],
     /// Samples per pixel, 1, 4 or 16 (see `samples`).
     pub samples_per_pixel: u32,
+    /// Bounces of indirect light, `1..=4`: the inject stage runs once per bounce, each after
+    /// the first gathering the grid of the one before through diffuse cones.
+    pub bounces: u32,
 }
 
 impl FrameParams {

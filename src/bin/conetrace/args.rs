@@ -219,10 +219,6 @@ pub struct TruthArgs {
     /// Samples per pixel, at least 1.
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
-    /// Indirect bounces (1: direct light plus one bounce). Default: 8 for `truth`; for
-    /// `compare` and `sweep`, the bounces VCT traces (1), so that both render one transport.
-    #[arg(long)]
-    pub bounces: Option<u32>,
     /// The most surfaces a path visits, mirror and glass included (they are not bounces).
     #[arg(long, default_value_t = DEFAULT_MAX_DEPTH, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_depth: u32,
@@ -263,6 +259,11 @@ pub struct FrameArgs {
     /// Voxelization mode: `conservative` (default) or `surface`.
     #[arg(long)]
     pub voxelize: Option<VoxelizeMode>,
+    /// Bounces of indirect light (1: direct light plus one bounce). VCT: 1..=4, default the
+    /// `bounces` setting (1); `truth`: default 8; `compare` and `sweep` give the truth the
+    /// VCT's, so that both render one transport.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub bounces: Option<u32>,
     /// Supersampling: 1 (default), 4 or 16 samples per pixel at fixed points, averaged.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["1", "4", "16"])
         .map(|s| s.parse::<u32>().expect("a listed count")))]
@@ -310,6 +311,7 @@ impl FrameArgs {
             voxels: self.voxels,
             voxelize: self.voxelize,
             samples_per_pixel: self.samples_per_pixel,
+            bounces: self.bounces,
             settings_file: self.settings.clone(),
             disable: self.disable.clone(),
             time: self.time,
@@ -382,11 +384,11 @@ impl FrameArgs {
 pub const TRUTH_BOUNCES: u32 = 8;
 
 impl TruthArgs {
-    /// The path tracer's settings, with `default_bounces` unless `--bounces` was given.
-    pub fn settings(&self, settings: &Settings, default_bounces: u32) -> TruthSettings {
+    /// The path tracer's settings, tracing `bounces`.
+    pub fn settings(&self, settings: &Settings, bounces: u32) -> TruthSettings {
         TruthSettings {
             spp: self.spp,
-            bounces: self.bounces.unwrap_or(default_bounces),
+            bounces,
             max_depth: self.max_depth,
             slices: 1,
             slice: 0,

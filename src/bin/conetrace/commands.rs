@@ -18,7 +18,6 @@ use conetrace::reference::{
 use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::animation::MAX_FPS;
 use conetrace::shared::scene::validate_resolution;
-use conetrace::shared::settings::VCT_BOUNCES;
 use conetrace::shared::{prepare, Named, Scene, Settings, StageTimes};
 use conetrace::sweep::{table_row, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
@@ -140,9 +139,19 @@ fn truth_for(
     settings: &Settings,
 ) -> Result<(TruthImage, Option<Provenance>)> {
     if let Some(path) = &against.truth_file {
-        return read_truth_for(path, scene, against.frame.quiet);
+        let (truth, provenance) = read_truth_for(path, scene, against.frame.quiet)?;
+        match &provenance {
+            Some(p) if p.bounces != settings.bounces && !against.frame.quiet => eprintln!(
+                "warning: {} traces {} bounces, VCT {}: the difference includes the missing transport",
+                path.display(),
+                p.bounces,
+                settings.bounces
+            ),
+            _ => {}
+        }
+        return Ok((truth, provenance));
     }
-    let truth_settings = against.truth.settings(settings, VCT_BOUNCES);
+    let truth_settings = against.truth.settings(settings, settings.bounces);
     let truth = against.frame.pool()?.install(|| {
         path_trace(
             scene,
@@ -387,11 +396,13 @@ pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
 }
 
 pub fn truth(
-    frame: FrameArgs,
+    mut frame: FrameArgs,
     args: TruthArgs,
     out: PathBuf,
     (slices, slice): (u32, u32),
 ) -> Result<()> {
+    // The truth's bounces, not the VCT setting's (which allows fewer).
+    let bounces = frame.bounces.take().unwrap_or(TRUTH_BOUNCES);
     check_file(&out, &["exr"], "--out")?;
     if frame.samples_per_pixel.is_some() {
         bail!("--samples-per-pixel is the VCT's supersampling; the truth's samples per pixel are --spp");
@@ -411,7 +422,7 @@ pub fn truth(
     let truth_settings = TruthSettings {
         slices,
         slice,
-        ..args.settings(&settings, TRUTH_BOUNCES)
+        ..args.settings(&settings, bounces)
     };
     if slices > 1 {
         let (sums, done) = frame
