@@ -25,6 +25,7 @@ use conetrace_gpu::{FrameSource, GpuRenderer, Presenter, Readback};
 use conetrace_reference as reference;
 use conetrace_shared::animation::Animation;
 use conetrace_shared::scene::MAX_IMAGE_SIDE;
+use conetrace_shared::settings::MAX_BOUNCES;
 use conetrace_shared::{prepare, Named, Scene, Settings, StageTimes, Toggle, VoxelizeMode};
 
 use crate::overrides::{animated_scene, Overrides};
@@ -48,6 +49,7 @@ mouse drag: orbit · right drag: look around · wheel: zoom · W A S D Q E: fly
 1-8: toggle direct, indirect-diffuse, indirect-specular, shadows, refraction,
      ambient-occlusion, shadowed-injection, dither
 V: voxel resolution 32/64/128 · M: surface/conservative voxelization
+B: bounces 1-4 · N: samples per pixel 1/4/16
 L: step through the voxel grid's mip levels (and back to the image)
 Space: play/pause the animation · P: screenshot · Esc: quit";
 
@@ -237,7 +239,7 @@ impl Viewer {
             .map(|t| t.name())
             .collect();
         format!(
-            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {}{}{}{}",
+            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp{}{}{}",
             self.gpu.context.adapter.name,
             if self.cpu.is_some() {
                 " (frames on the CPU)"
@@ -248,6 +250,9 @@ impl Viewer {
             stages.join(" "),
             self.settings.resolution,
             self.settings.voxelize.name(),
+            self.settings.bounces,
+            if self.settings.bounces == 1 { "" } else { "s" },
+            self.settings.samples_per_pixel,
             self.level
                 .map(|l| format!(" · mip level {l}"))
                 .unwrap_or_default(),
@@ -303,6 +308,14 @@ impl Viewer {
                 self.settings.voxelize = match self.settings.voxelize {
                     VoxelizeMode::Surface => VoxelizeMode::Conservative,
                     VoxelizeMode::Conservative => VoxelizeMode::Surface,
+                }
+            }
+            KeyCode::KeyB => self.settings.bounces = self.settings.bounces % MAX_BOUNCES + 1,
+            KeyCode::KeyN => {
+                self.settings.samples_per_pixel = match self.settings.samples_per_pixel {
+                    1 => 4,
+                    4 => 16,
+                    _ => 1,
                 }
             }
             KeyCode::KeyL => {

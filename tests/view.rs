@@ -20,13 +20,14 @@ fn gpu_view_screenshot_is_the_render() {
     let size = ["--width", "96", "--height", "54", "--voxels", "32"];
     // Each scene on a backend: the GPU renders, or the CPU does and the window presents it.
     // The animation's frames keep the still triangles voxelized on the GPU; the GPU's frames
-    // go to the window without leaving the device.
+    // go to the window without leaving the device; one frame has two bounces and four samples.
     let animation = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/animation.toml");
-    for (i, (scene, backend)) in [
-        ("cornell", "gpu"),
-        ("glossy", "gpu"),
-        ("glass", "cpu"),
-        (animation, "gpu"),
+    let more: &[&str] = &["--bounces", "2", "--samples-per-pixel", "4"];
+    for (i, (scene, backend, extra)) in [
+        ("cornell", "gpu", more),
+        ("glossy", "gpu", &[]),
+        ("glass", "cpu", &[]),
+        (animation, "gpu", &[]),
     ]
     .into_iter()
     .enumerate()
@@ -37,6 +38,7 @@ fn gpu_view_screenshot_is_the_render() {
             .arg(env!("CARGO_BIN_EXE_conetrace"))
             .args(["view", "--scene", scene, "--backend", backend])
             .args(size)
+            .args(extra)
             .args(["--exit-after-frames", "3", "--screenshot"])
             .arg(&shot)
             .env_remove("WAYLAND_DISPLAY")
@@ -50,6 +52,7 @@ fn gpu_view_screenshot_is_the_render() {
         let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
             .args(["render", "--scene", scene, "--backend", backend, "--quiet"])
             .args(size)
+            .args(extra)
             .arg("--out")
             .arg(&rendered)
             .output()
