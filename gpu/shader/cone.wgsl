@@ -101,12 +101,23 @@ fn in_volume(q: vec3<i32>) -> bool {
     return all(q >= vec3<i32>(0)) && all(q < vec3<i32>(max_c));
 }
 
-// The step at distance t: its mip level (Q8) in x, the distance of the next step in y.
-// (The CPU computes these once per aperture, in `ConeSchedule`.)
+// The step at distance t: its mip level (Q8) in x, the distance of the next step in y
+// (shared/src/cones.rs).
 fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     let diameter = max(mul_shr(aperture, t, 12u), ONE);
     let next = t + max(mul_shr(diameter, cone_step, 12u), ONE / 2);
     return vec2<i32>(log2_q8(diameter), next);
+}
+
+// Step k of step table `table` (shared/src/cones.rs `step_table`, made once per frame on the
+// host): `cone_steps[table]` is the table's (offset, length), then the steps follow; past its
+// end (a zero direction) the step is computed.
+fn step_of(table: u32, k: u32, aperture: i32, t: i32) -> vec2<i32> {
+    let h = cone_steps[table];
+    if (k < u32(h.y)) {
+        return cone_steps[u32(h.x) + k];
+    }
+    return step_at(aperture, params.cone_step, t);
 }
 
 // The kinds of cone (ConeKind in cone.rs); `n` is only read by a diffuse cone.
@@ -114,10 +125,11 @@ const CONE_RADIANCE: u32 = 0u;
 const CONE_DIFFUSE: u32 = 1u;
 const CONE_SHADOW: u32 = 2u;
 
-fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i32, kind: u32, n: vec3<i32>) -> vec4<i32> {
+fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_distance: i32, kind: u32, n: vec3<i32>) -> vec4<i32> {
     let shadow = kind == CONE_SHADOW;
     var acc = vec4<i32>(0);
     var t = 0;
+    var k = 0u;
     let cone_facing = facing(dir);
     while (t < max_distance && acc.w < OPAQUE) {
         var q = origin + scale_unit(dir, t);
@@ -130,11 +142,14 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i3
         if (!in_volume(q)) {
             break;
         }
-        var step = step_at(aperture, params.cone_step, t);
+        var step: vec2<i32>;
         if (shadow && 2 * t > max_distance) {
+            // The step of a cone as wide as this one's remaining length.
             let rest = max_distance - t;
             step = step_at(aperture, params.cone_step, rest);
             step.y = t + (step.y - rest);
+        } else {
+            step = step_of(table, k, aperture, t);
         }
         let sample = sample_grid(step.x, cone_facing, q);
         // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
@@ -151,6 +166,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, max_distance: i3
         }
         acc.w += mul12(free, s.w);
         t = step.y;
+        k++;
     }
     return acc;
 }
@@ -183,7 +199,7 @@ fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>) -> vec4<i32> {
             dir[c] = mul12(f.t[c], d.x) + mul12(f.b[c], d.y) + mul12(n[c], d.z);
         }
         dir = normalize3(dir);
-        let r = trace_cone(origin, dir, params.diffuse_aperture, params.cone_max_distance, CONE_DIFFUSE, n);
+        let r = trace_cone(origin, dir, params.diffuse_aperture, DIFFUSE_STEPS, params.cone_max_distance, CONE_DIFFUSE, n);
         let w = params.diffuse_weights[k];
         for (var c = 0u; c < 3u; c++) {
             radiance[c] += mul12(w, r[c]);

@@ -22,6 +22,7 @@ struct BounceJob {
 @group(0) @binding(11) var<storage, read> job_starts: array<u32>;
 @group(0) @binding(12) var<storage, read> opacity_scale: array<u32>;
 @group(0) @binding(13) var<uniform> bounce: BounceJob;
+@group(0) @binding(14) var<storage, read> cone_steps: array<vec2<i32>>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);

@@ -11,6 +11,7 @@
 @group(0) @binding(8) var<storage, read_write> image: array<u32>;
 @group(0) @binding(9) var<storage, read_write> sample_sums: array<i32>;
 @group(0) @binding(10) var<uniform> pixel_sample: PixelSample;
+@group(0) @binding(11) var<storage, read> cone_steps: array<vec2<i32>>;
 
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);
@@ -70,7 +71,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
         }
     }
     if (has_flag(FLAG_INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0) {
-        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, params.cone_max_distance, CONE_RADIANCE, n);
+        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n);
         for (var c = 0u; c < 3u; c++) {
             color[c] += mul12(mul12(m.specular[c], r[c]), params.indirect_specular_strength);
         }
@@ -78,7 +79,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     color += m.emission;
     if (has_flag(FLAG_REFRACTION) && m.transparency > 0) {
         let inside_p = pos - offset;
-        let r = trace_cone(inside_p, refract_dir(view, n, m.eta), m.specular_aperture, params.cone_max_distance, CONE_RADIANCE, n);
+        let r = trace_cone(inside_p, refract_dir(view, n, m.eta), m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n);
         for (var c = 0u; c < 3u; c++) {
             color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
         }
@@ -94,7 +95,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
             var visibility = ONE;
             if (has_flag(FLAG_SHADOWS)) {
                 let reach = ray.distance - params.cone_start - ONE;
-                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, reach, CONE_SHADOW, n).w;
+                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, SHADOW_STEPS, reach, CONE_SHADOW, n).w;
             }
             for (var c = 0u; c < 3u; c++) {
                 color[c] += mul_shr(lit[c], visibility, 12u);

@@ -143,7 +143,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
 pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
     let coverage = plan.coverage_table.as_ref().map(|t| t.starts.as_slice());
-    let inputs: [(&str, &[u8]); 10] = [
+    let inputs: [(&str, &[u8]); 11] = [
         ("params", bytemuck::bytes_of(&plan.params)),
         (
             "voxel_triangles",
@@ -156,6 +156,7 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
         ("materials", bytemuck::cast_slice(&plan.materials)),
         ("lights", bytemuck::cast_slice(&plan.lights)),
         ("gamma_lut", bytemuck::cast_slice(&prep.gamma_lut)),
+        ("cone_steps", bytemuck::cast_slice(&plan.cone_steps)),
         ("opacity_scale", bytemuck::cast_slice(&prep.opacity_scale)),
         (
             "voxel_job_starts",

@@ -1,6 +1,7 @@
 //! The plan of a frame: every buffer's contents or size and every dispatch's workgroups,
 //! checked against the adapter's limits before anything exists on the device.
 
+use conetrace_shared::cones::{step_table, step_table_apertures};
 use conetrace_shared::frame::faces;
 use conetrace_shared::types::flags;
 use conetrace_shared::Prepared;
@@ -29,6 +30,8 @@ pub struct Plan {
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
     pub gamma_lut_len: usize,
+    /// Every step table's (offset, length), then the tables (`cone.wgsl`'s `cone_steps`).
+    pub cone_steps: Vec<[i32; 2]>,
     pub opacity_scale_len: usize,
     pub voxel_table: JobTable,
     /// The coverage pass's rows when it voxelizes only some triangles (`voxel_table`'s rows
@@ -109,6 +112,7 @@ impl Plan {
                 ),
                 ("lights", bytes(self.lights.len(), size_of::<GpuLight>())),
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
+                ("cone_steps", bytes(room(self.cone_steps.len()), 8)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
                 ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
                 ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
@@ -247,6 +251,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         materials,
         lights,
         gamma_lut_len: prep.gamma_lut.len(),
+        cone_steps: cone_steps(prep),
         opacity_scale_len: prep.opacity_scale.len(),
         voxel_table: voxel_table.padded(voxel_room),
         coverage_table: coverage_table.map(|t| t.padded(voxel_room)),
@@ -256,6 +261,22 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
     plan.shape = plan.buffer_sizes();
     check_sizes(limits, &plan.shape)?;
     Ok(plan)
+}
+
+/// The frame's step tables behind a header of each one's (offset, length).
+fn cone_steps(prep: &Prepared) -> Vec<[i32; 2]> {
+    let tables: Vec<Vec<(i32, i32)>> = step_table_apertures(&prep.params, &prep.materials)
+        .into_iter()
+        .map(|aperture| step_table(&prep.params, aperture))
+        .collect();
+    let mut header = Vec::new();
+    let mut steps = Vec::new();
+    for table in &tables {
+        header.push([(tables.len() + steps.len()) as i32, table.len() as i32]);
+        steps.extend(table.iter().map(|&(level, next)| [level, next]));
+    }
+    header.extend(steps);
+    header
 }
 
 /// What a buffer holds, for the error that says it is too large.
@@ -273,6 +294,7 @@ fn describe(name: &str) -> &str {
         "image" => "image buffer",
         "sample_sums" => "supersampling buffer (three sums per pixel)",
         "materials" => "material buffer",
+        "cone_steps" => "cone step tables",
         "lights" => "light buffer",
         other => other,
     }

@@ -4,6 +4,7 @@
 //! definitions, so the two sides cannot drift; bindings come from the WGSL, read by naga, so
 //! they are written once.
 
+use conetrace_shared::cones::{DIFFUSE_STEPS, SHADOW_STEPS, SPECULAR_STEPS};
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::{FACES, NO_TRIANGLE};
 use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
@@ -66,6 +67,9 @@ pub fn constants() -> String {
     u32c("FLAG_ANISOTROPIC", flags::ANISOTROPIC);
     u32c("FACES", FACES as u32);
     u32c("GAMMA_FRACTION_BITS", GAMMA_FRACTION_BITS);
+    u32c("DIFFUSE_STEPS", DIFFUSE_STEPS);
+    u32c("SHADOW_STEPS", SHADOW_STEPS);
+    u32c("SPECULAR_STEPS", SPECULAR_STEPS);
     for (name, v) in [
         ("ONE", ONE),
         ("ONE_Q15", ONE_Q15),

@@ -21,8 +21,9 @@
 //! takes each aperture's steps from a table computed once per frame ([`ConeSchedule`]). The
 //! tests hold the two byte-equal.
 
+use conetrace_shared::cones::{step_at, step_table};
 use conetrace_shared::fixed::{
-    add3, channel16, cross12, dot12, log2_q8, mul12, mul_shr, normalize3, scale_unit, ONE,
+    add3, channel16, cross12, dot12, mul12, mul_shr, normalize3, scale_unit, ONE,
 };
 use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
 
@@ -53,13 +54,6 @@ pub trait ConeTracing: Sync {
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
-    /// The steps of a cone of `aperture`.
-    fn schedule<'a>(
-        &self,
-        p: &FrameParams,
-        aperture: i32,
-        opacity_scale: &'a [u32],
-    ) -> ConeSchedule<'a>;
 }
 
 /// The grid as `cone.wgsl` reads it: every texel through a bounds check (zero outside).
@@ -141,21 +135,6 @@ impl ConeTracing for TwinGrid<'_> {
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_unit(dir, t))
     }
-
-    /// No table: each step is computed as it comes, as in WGSL.
-    fn schedule<'a>(
-        &self,
-        p: &FrameParams,
-        aperture: i32,
-        opacity_scale: &'a [u32],
-    ) -> ConeSchedule<'a> {
-        ConeSchedule {
-            aperture,
-            cone_step: p.cone_step,
-            steps: Vec::new(),
-            opacity_scale,
-        }
-    }
 }
 
 /// The directional values a cone reads and their weights.
@@ -209,20 +188,10 @@ fn in_volume(p: &FrameParams, q: [i32; 3]) -> bool {
     q.iter().all(|&c| c >= 0 && c < max)
 }
 
-/// The step at distance `t` (`Q12` voxels) of a cone of aperture `aperture`: the mip level
-/// it samples (`Q8`) and the distance of the next step.
-#[inline(always)]
-fn step_at(aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
-    let diameter = mul_shr(aperture, t, 12).max(ONE);
-    let next = t + mul_shr(diameter, cone_step, 12).max(ONE / 2);
-    (log2_q8(diameter), next)
-}
-
-/// The steps of one aperture, `(level, next t)` from `t = 0`: in the fast path, a table as
-/// far as any cone can go (a cone starts inside the volume and leaves it before `t = 2N`
-/// voxels, its direction being a unit vector within 2^-11); beyond the table (a zero
-/// direction), and always in the twin, each step is computed as it comes. Beside them, the
-/// frame's opacity correction for the step length (`Prepared::opacity_scale`).
+/// The steps of one aperture, `(level, next t)` from `t = 0` (`step_table`, the table
+/// `cone.wgsl` reads too); beyond the table (a zero direction) each step is computed as it
+/// comes. Beside them, the frame's opacity correction for the step length
+/// (`Prepared::opacity_scale`).
 pub struct ConeSchedule<'a> {
     aperture: i32,
     cone_step: i32,
@@ -232,18 +201,10 @@ pub struct ConeSchedule<'a> {
 
 impl<'a> ConeSchedule<'a> {
     pub fn new(p: &FrameParams, aperture: i32, opacity_scale: &'a [u32]) -> Self {
-        let limit = (2 * p.resolution as i32) << 12;
-        let mut steps = Vec::new();
-        let mut t = 0;
-        while t < limit {
-            let step = step_at(aperture, p.cone_step, t);
-            steps.push(step);
-            t = step.1;
-        }
         ConeSchedule {
             aperture,
             cone_step: p.cone_step,
-            steps,
+            steps: step_table(p, aperture),
             opacity_scale,
         }
     }
@@ -457,7 +418,7 @@ mod tests {
             };
             let scale = opacity_scale(cone_step);
             let fast = TracedGrid::new(&grid);
-            let cone = fast.schedule(&p, 0, &scale);
+            let cone = ConeSchedule::new(&p, 0, &scale);
             let origin = [4 << 12, 16 << 12, 16 << 12];
             let acc = trace_cone(
                 &fast,

@@ -147,7 +147,7 @@ fn radiance_by<G: ConeTracing>(prep: &Prepared, coverage: &Coverage, last: Optio
     let p = &prep.params;
     let last = last.map(|grid| LastBounce {
         grid,
-        cone: grid.schedule(p, p.diffuse_aperture, &prep.opacity_scale),
+        cone: ConeSchedule::new(p, p.diffuse_aperture, &prep.opacity_scale),
     });
     let voxels = (p.resolution as usize).pow(3);
     let sums: [Vec<AtomicU32>; 3] = [

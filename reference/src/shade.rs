@@ -59,16 +59,16 @@ pub struct Cones<'a> {
 }
 
 impl<'a> Cones<'a> {
-    pub fn new(prep: &'a Prepared, grid: &impl ConeTracing) -> Self {
+    pub fn new(prep: &'a Prepared) -> Self {
         let p = &prep.params;
         let scale = &prep.opacity_scale;
         Cones {
-            diffuse: grid.schedule(p, p.diffuse_aperture, scale),
-            shadow: grid.schedule(p, p.shadow_aperture, scale),
+            diffuse: ConeSchedule::new(p, p.diffuse_aperture, scale),
+            shadow: ConeSchedule::new(p, p.shadow_aperture, scale),
             specular: prep
                 .materials
                 .iter()
-                .map(|m| grid.schedule(p, m.specular_aperture, scale))
+                .map(|m| ConeSchedule::new(p, m.specular_aperture, scale))
                 .collect(),
         }
     }
@@ -214,7 +214,7 @@ pub fn shade_sample_twin(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, sums: &
 }
 
 fn shade_with<G: ConeTracing>(prep: &Prepared, grid: &G, g: &GBuffer, sums: &mut [[i32; 3]]) {
-    let cones = Cones::new(prep, grid);
+    let cones = Cones::new(prep);
     sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
         let color = shade_pixel(prep, &cones, grid, g, px);
         for c in 0..3 {

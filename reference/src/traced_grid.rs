@@ -4,10 +4,9 @@
 //! vectorize. The tests in `cone.rs` hold it byte-equal to the twin, [`crate::cone::TwinGrid`].
 
 use conetrace_shared::fixed::{add3, scale_wide, ONE};
-use conetrace_shared::types::FrameParams;
 use rayon::prelude::*;
 
-use crate::cone::{lerp8, ConeSchedule, ConeTracing, Facing};
+use crate::cone::{lerp8, ConeTracing, Facing};
 use crate::grid::{four_rows, voxel_index, VoxelGrid};
 
 /// The 16-bit channels of four `RGBA16` voxels, in order.
@@ -151,15 +150,6 @@ impl ConeTracing for TracedGrid {
     #[inline(always)]
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_wide(dir, t))
-    }
-
-    fn schedule<'a>(
-        &self,
-        p: &FrameParams,
-        aperture: i32,
-        opacity_scale: &'a [u32],
-    ) -> ConeSchedule<'a> {
-        ConeSchedule::new(p, aperture, opacity_scale)
     }
 }
 

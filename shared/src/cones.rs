@@ -1,8 +1,9 @@
 //! Cone tables: the diffuse cones' directions in the local frame of a surface and their
-//! weights, and the opacity correction for the step length.
+//! weights, the steps of a cone of each aperture, and the opacity correction for the step
+//! length.
 
-use crate::fixed::{to_q12, ONE};
-use crate::types::DIFFUSE_CONES;
+use crate::fixed::{log2_q8, mul_shr, to_q12, ONE};
+use crate::types::{FrameParams, KernelMaterial, DIFFUSE_CONES};
 
 /// The 9 diffuse cones: one along the normal and 8 at `tilt` from it, 45° apart in azimuth.
 /// Weights are proportional to the cosine of each cone's angle to the normal, normalized.
@@ -23,6 +24,46 @@ pub fn diffuse_cones(tilt_deg: f32) -> ([[i32; 3]; DIFFUSE_CONES], [i32; DIFFUSE
     // The central cone takes the rounding remainder, so the weights sum to exactly 1.0.
     weights[0] = ONE - weights[1..].iter().sum::<i32>();
     (dirs, weights)
+}
+
+/// The step at distance `t` (`Q12` voxels) of a cone of aperture `aperture`: the mip level
+/// it samples (`Q8`) and the distance of the next step.
+#[inline(always)]
+pub fn step_at(aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
+    let diameter = mul_shr(aperture, t, 12).max(ONE);
+    let next = t + mul_shr(diameter, cone_step, 12).max(ONE / 2);
+    (log2_q8(diameter), next)
+}
+
+/// The steps of a cone of `aperture`, `(level, next t)` from `t = 0`, as far as any cone can
+/// go: a cone starts inside the volume and leaves it before `t = 2N` voxels (its direction is a
+/// unit vector within 2^-11). A kernel reads step `k` from here instead of computing a `log2`
+/// and two wide multiplies per step; past the table (a zero direction) it computes them.
+pub fn step_table(p: &FrameParams, aperture: i32) -> Vec<(i32, i32)> {
+    let limit = (2 * p.resolution as i32) << 12;
+    let mut steps = Vec::new();
+    let mut t = 0;
+    while t < limit {
+        let step = step_at(aperture, p.cone_step, t);
+        steps.push(step);
+        t = step.1;
+    }
+    steps
+}
+
+/// The step tables a frame's kernels read, by index: the diffuse cones', the shadow cones',
+/// then each material's specular (and refraction) cone's.
+pub const DIFFUSE_STEPS: u32 = 0;
+pub const SHADOW_STEPS: u32 = 1;
+pub const SPECULAR_STEPS: u32 = 2;
+
+/// The apertures of the step tables, in that order.
+pub fn step_table_apertures(p: &FrameParams, materials: &[KernelMaterial]) -> Vec<i32> {
+    let specular = materials.iter().map(|m| m.specular_aperture);
+    [p.diffuse_aperture, p.shadow_aperture]
+        .into_iter()
+        .chain(specular)
+        .collect()
 }
 
 /// Entries of the opacity correction table: one per `Q12` alpha in `0..=1.0`.
