@@ -163,44 +163,34 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     };
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 2);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
-    // Four samples per pixel: the visibility and shade passes four times, still one
-    // submission and nothing made once the shape is known; the same bytes as the CPU's.
-    let four = small(
-        "cornell",
-        64,
-        36,
-        &Settings {
-            samples_per_pixel: 4,
-            ..settings.clone()
-        },
-    );
-    gpu.render(&four, Readback::default()).unwrap();
-    let again = gpu.render(&four, Readback::default()).unwrap();
-    let c = again.counters;
-    assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    assert_eq!(c.dispatches, 4 + four.params.levels - 1 + 4 * 5, "{c:?}");
-    assert_eq!(again.image, render(&four).image);
-    // Two bounces: injection and the mips twice, each later bounce's sums cleared by the
-    // resolve before; still one submission.
-    let two = small(
-        "cornell",
-        64,
-        36,
-        &Settings {
-            bounces: 2,
-            ..settings.clone()
-        },
-    );
-    gpu.render(&two, Readback::default()).unwrap();
-    let again = gpu.render(&two, Readback::default()).unwrap();
-    let c = again.counters;
-    assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    assert_eq!(
-        c.dispatches,
-        2 + 2 * (2 + two.params.levels - 1) + 5,
-        "{c:?}"
-    );
-    assert_eq!(again.image, render(&two).image);
+    // Four samples per pixel: the visibility and shade passes four times; two bounces:
+    // injection and the mips twice, each later bounce's sums cleared by the resolve before.
+    // Still one submission and nothing made once the shape is known; the CPU's bytes.
+    let levels = prep.params.levels;
+    for (more, dispatches) in [
+        (
+            Settings {
+                samples_per_pixel: 4,
+                ..settings.clone()
+            },
+            4 + levels - 1 + 4 * 5,
+        ),
+        (
+            Settings {
+                bounces: 2,
+                ..settings.clone()
+            },
+            2 + 2 * (2 + levels - 1) + 5,
+        ),
+    ] {
+        let prep = small("cornell", 64, 36, &more);
+        gpu.render(&prep, Readback::default()).unwrap();
+        let again = gpu.render(&prep, Readback::default()).unwrap();
+        let c = again.counters;
+        assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
+        assert_eq!(c.dispatches, dispatches, "{c:?}");
+        assert_eq!(again.image, render(&prep).image);
+    }
     // Another shape (another image size) makes its own objects.
     let other = small("cornell", 48, 27, &settings);
     assert!(

@@ -266,6 +266,15 @@ fn supersampling_is_the_mean_of_its_sample_points() {
     }
 }
 
+/// The mean over the image of the sum of a pixel's three 8-bit channels.
+fn mean_brightness(frame: &Frame) -> f64 {
+    let px = frame.image.len();
+    (0..px)
+        .map(|i| rgb(frame, i).iter().sum::<f64>())
+        .sum::<f64>()
+        / px as f64
+}
+
 /// Supersampling smooths silhouettes without moving the brightness: the image's total
 /// variation (the sum of 8-bit steps between neighbours, which every stair-stepped edge
 /// adds to) falls with 4 and again with 16 samples, and the mean stays within 1%.
@@ -287,8 +296,7 @@ fn supersampling_smooths_edges_and_keeps_the_brightness() {
                 variation += (luma(px + 1) - luma(px)).abs() + (luma(px + w) - luma(px)).abs();
             }
         }
-        let mean = (0..w * h).map(luma).sum::<f64>() / (w * h) as f64;
-        (variation, mean)
+        (variation, mean_brightness(&frame))
     };
     let (tv1, mean1) = measure(1);
     let (tv4, mean4) = measure(4);
@@ -310,12 +318,7 @@ fn more_bounces_add_less_and_less_light() {
             bounces,
             ..Settings::default()
         };
-        let frame = render(&small("cornell", 80, 45, &settings));
-        let px = frame.image.len();
-        (0..px)
-            .map(|i| rgb(&frame, i).iter().sum::<f64>())
-            .sum::<f64>()
-            / px as f64
+        mean_brightness(&render(&small("cornell", 80, 45, &settings)))
     };
     let (one, two, three) = (mean(1), mean(2), mean(3));
     eprintln!("mean brightness: 1 bounce {one:.2}, 2 {two:.2}, 3 {three:.2}");

@@ -4,10 +4,6 @@
 // averaged into the RGBA16 grid, two words per voxel (`resolve_voxel`). The entry points are
 // fragments.wgsl's. The host runs the stage once per bounce, each with its own `bounce`.
 
-struct BounceJob {
-    index: u32,
-}
-
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
 @group(0) @binding(2) var<storage, read> materials: array<KernelMaterial>;
@@ -21,7 +17,7 @@ struct BounceJob {
 @group(0) @binding(10) var<storage, read_write> grid_ba: array<u32>;
 @group(0) @binding(11) var<storage, read> job_starts: array<u32>;
 @group(0) @binding(12) var<storage, read> opacity_scale: array<u32>;
-@group(0) @binding(13) var<uniform> bounce: BounceJob;
+@group(0) @binding(13) var<uniform> bounce: JobIndex;
 @group(0) @binding(14) var<storage, read> cone_steps: array<vec2<i32>>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {

@@ -3,14 +3,10 @@
 // Anisotropic: six directional values per parent, each the mean of four columns composited
 // front to back.
 
-struct MipJob {
-    child_level: u32,
-}
-
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read_write> grid_rg: array<u32>;
 @group(0) @binding(2) var<storage, read_write> grid_ba: array<u32>;
-@group(0) @binding(3) var<uniform> job: MipJob;
+@group(0) @binding(3) var<uniform> job: JobIndex;
 
 fn channels(i: u32) -> vec4<u32> {
     let rg = grid_rg[i];
@@ -72,7 +68,7 @@ fn face_of_parent(child: u32, child_side: u32, child_faces: u32, base: vec3<u32>
 fn build_mip(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
              @builtin(local_invocation_index) local: u32) {
     let i = job_index(wg, groups, local);
-    let child_side = params.resolution >> job.child_level;
+    let child_side = params.resolution >> job.index;
     let side = child_side / 2u;
     if (i >= side * side * side) {
         return;
@@ -80,11 +76,11 @@ fn build_mip(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) grou
     let x = i % side;
     let y = (i / side) % side;
     let z = i / (side * side);
-    let child = params.level_offsets[job.child_level];
-    let parent = params.level_offsets[job.child_level + 1u];
+    let child = params.level_offsets[job.index];
+    let parent = params.level_offsets[job.index + 1u];
     if (has_flag(FLAG_ANISOTROPIC)) {
         var child_faces = FACES;
-        if (job.child_level == 0u) {
+        if (job.index == 0u) {
             child_faces = 1u;
         }
         for (var face = 0u; face < FACES; face++) {

@@ -31,6 +31,12 @@ struct FrameParams {
     samples_per_pixel: u32,
 }
 
+// Which copy of a pass runs, a uniform: the child level of a mips pass (`job`), the bounce of
+// an inject pass (`bounce`).
+struct JobIndex {
+    index: u32,
+}
+
 // One sample of the frame's pixels (shared/src/samples.rs), a uniform of the visibility and
 // shade passes: its point in the pixel (subpixel units from the pixel's corner) and its index.
 struct PixelSample {

@@ -7,7 +7,7 @@ use conetrace_shared::samples::sample_points;
 use conetrace_shared::{Prepared, Stage};
 
 use crate::error::GpuError;
-use crate::layout::{GpuBounceJob, GpuMipJob, GpuPixelSample};
+use crate::layout::{GpuJobIndex, GpuPixelSample};
 use crate::plan::{Plan, Shape};
 use crate::shaders::Binding;
 
@@ -95,15 +95,18 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             (name, buffer)
         })
         .collect();
-    let mip_jobs = (0..shape.mip_passes as u32)
-        .map(|child_level| {
-            let job = GpuMipJob {
-                child_level,
-                _pad: [0; 3],
-            };
-            uniform(device, queue, "mip job", &job)
-        })
-        .collect();
+    let indices = |label, count: usize| {
+        (0..count as u32)
+            .map(|index| {
+                let job = GpuJobIndex {
+                    index,
+                    _pad: [0; 3],
+                };
+                uniform(device, queue, label, &job)
+            })
+            .collect()
+    };
+    let mip_jobs = indices("mip job", shape.mip_passes);
     let points = sample_points(shape.samples as u32);
     let pixel_samples = (0..)
         .zip(points)
@@ -116,18 +119,9 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             uniform(device, queue, "pixel sample", &sample)
         })
         .collect();
-    let bounce_jobs = (0..shape.bounces as u32)
-        .map(|index| {
-            let job = GpuBounceJob {
-                index,
-                _pad: [0; 3],
-            };
-            uniform(device, queue, "bounce job", &job)
-        })
-        .collect();
-    let uniforms = (shape.mip_passes * size_of::<GpuMipJob>()
-        + shape.samples * size_of::<GpuPixelSample>()
-        + shape.bounces * size_of::<GpuBounceJob>()) as u64;
+    let bounce_jobs = indices("bounce job", shape.bounces);
+    let uniforms = ((shape.mip_passes + shape.bounces) * size_of::<GpuJobIndex>()
+        + shape.samples * size_of::<GpuPixelSample>()) as u64;
     let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>() + uniforms;
     let buffers = FrameBuffers {
         shape: shape.clone(),

@@ -204,19 +204,11 @@ pub struct GpuPixel {
     pub triangle: u32,
 }
 
-/// `MipJob`, a uniform: which level the mips pass reads. Uniform bindings are padded to
-/// 16 bytes.
+/// `JobIndex`, a uniform: which copy of a pass runs (a mips pass's child level, an inject
+/// pass's bounce). Uniform bindings are padded to 16 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuMipJob {
-    pub child_level: u32,
-    pub _pad: [u32; 3],
-}
-
-/// `BounceJob`, a uniform: which bounce the inject stage's passes work on.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuBounceJob {
+pub struct GpuJobIndex {
     pub index: u32,
     pub _pad: [u32; 3],
 }
@@ -257,7 +249,7 @@ mod tests {
     }
 
     /// Every struct's size and every field's name, order and offset, as naga lays out the
-    /// WGSL (`gpu/shader/types.wgsl`, `mips.wgsl`).
+    /// WGSL (`gpu/shader/types.wgsl`).
     #[test]
     fn layouts_match_naga() {
         let ours = [
@@ -337,9 +329,8 @@ mod tests {
                     triangle
                 }
             ),
-            layout!("MipJob", GpuMipJob { child_level }),
+            layout!("JobIndex", GpuJobIndex { index }),
             layout!("PixelSample", GpuPixelSample { point, index }),
-            layout!("BounceJob", GpuBounceJob { index }),
         ];
         let mut seen = Vec::new();
         for stage in Stage::ALL {
@@ -359,7 +350,7 @@ mod tests {
                     .collect();
                 assert_eq!(&naga_fields, fields, "{name} in the {stage} module");
                 // Uniforms bind whole 16-byte blocks; storage structs are exactly the span.
-                let expected = if ["MipJob", "PixelSample", "BounceJob"].contains(name) {
+                let expected = if ["JobIndex", "PixelSample"].contains(name) {
                     16
                 } else {
                     *span as usize
