@@ -679,3 +679,59 @@ fn sobol_samples_have_less_error() {
     }
     assert_eq!(at(4, Sampler::Sobol, 3), at(4, Sampler::Sobol, 3));
 }
+
+/// `--bounces` on `compare` and `sweep` sets VCT's bounces and the truth they render alike;
+/// a truth file of other bounces than VCT's is compared with a warning that says so.
+#[test]
+fn compare_and_sweep_give_the_truth_the_vct_bounces() {
+    let dir = common::scratch_dir("truth-bounces");
+    let size = [
+        "--width",
+        "24",
+        "--height",
+        "14",
+        "--voxels",
+        "16",
+        "--backend",
+        "cpu",
+    ];
+    let run = |args: &[&str]| common::conetrace_in(&dir, &[args, &size].concat());
+    let out = run(&[
+        "sweep",
+        "--spp",
+        "2",
+        "--bounces",
+        "2",
+        "--resolutions",
+        "16",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(dir.join("sweep/sweep.md")).unwrap();
+    assert!(md.contains("(2 spp, 2 bounces)"), "{md}");
+    let out = run(&[
+        "truth",
+        "--spp",
+        "2",
+        "--bounces",
+        "3",
+        "--out",
+        "t.exr",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run(&["compare", "--truth", "t.exr", "--bounces", "2"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("traces 3 bounces, VCT 2"), "{stderr}");
+    let html = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
+    assert!(html.contains("3 bounces"), "{html}");
+}

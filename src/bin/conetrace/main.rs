@@ -1,8 +1,9 @@
-//! The `conetrace` command line: argument parsing ([`args`]) and printing ([`commands`]) over
-//! the library's functions.
+//! The `conetrace` command line: argument parsing ([`args`]) and printing ([`commands`],
+//! [`truth_commands`]) over the library's functions.
 
 mod args;
 mod commands;
+mod truth_commands;
 
 use anyhow::{bail, Result};
 use clap::Parser;
@@ -55,14 +56,14 @@ fn run(cli: Cli) -> Result<()> {
             out,
             slices,
             slice,
-        } => commands::truth(frame, t, out, (slices, slice)),
-        Command::Merge { parts, out, gamma } => commands::merge(parts, out, gamma),
-        Command::Compare { against, out_dir } => commands::compare(against, out_dir),
+        } => truth_commands::truth(frame, t, out, (slices, slice)),
+        Command::Merge { parts, out, gamma } => truth_commands::merge(parts, out, gamma),
+        Command::Compare { against, out_dir } => truth_commands::compare(against, out_dir),
         Command::Sweep {
             against,
             resolutions,
             out_dir,
-        } => commands::sweep(against, resolutions, out_dir),
+        } => truth_commands::sweep(against, resolutions, out_dir),
         Command::Export { scene, out } => commands::export(scene, out),
         Command::Bench {
             scene,
