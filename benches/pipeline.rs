@@ -85,7 +85,9 @@ fn cpu_stages(c: &mut Criterion) {
             anisotropic,
             levels,
         };
-        let gbuffer = visibility::rasterize(&prep.raster_triangles, &prep.params, PIXEL_CENTRE);
+        let front = (visibility::Layer::Front, &prep.materials[..]);
+        let gbuffer =
+            visibility::rasterize(&prep.raster_triangles, &prep.params, PIXEL_CENTRE, front);
         group.bench_function(BenchmarkId::new(Stage::Voxelize.name(), &id), |b| {
             b.iter(|| voxelize::coverage_pass(&prep))
         });
@@ -96,10 +98,12 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| mips::build_mips(level0.clone(), r, anisotropic))
         });
         group.bench_function(BenchmarkId::new(Stage::Visibility.name(), &id), |b| {
-            b.iter(|| visibility::rasterize(&prep.raster_triangles, &prep.params, PIXEL_CENTRE))
+            b.iter(|| {
+                visibility::rasterize(&prep.raster_triangles, &prep.params, PIXEL_CENTRE, front)
+            })
         });
         group.bench_function(BenchmarkId::new(Stage::Shade.name(), &id), |b| {
-            b.iter(|| shade::shade_image(&prep, &grid, &gbuffer))
+            b.iter(|| shade::shade_image(&prep, &grid, &gbuffer, None))
         });
         group.bench_function(BenchmarkId::new("frame", &id), |b| b.iter(|| render(&prep)));
     }

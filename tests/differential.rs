@@ -164,11 +164,13 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 2);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
     // Four samples per pixel: the visibility and shade passes four times; two bounces:
-    // injection and the mips twice, each later bounce's sums cleared by the resolve before.
-    // Still one submission and nothing made once the shape is known; the CPU's bytes.
+    // injection and the mips twice, each later bounce's sums cleared by the resolve before;
+    // glass: the back layer's four passes. Still one submission and nothing made once the
+    // shape is known; the CPU's bytes.
     let levels = prep.params.levels;
-    for (more, dispatches) in [
+    for (scene, more, dispatches) in [
         (
+            "cornell",
             Settings {
                 samples_per_pixel: 4,
                 ..settings.clone()
@@ -176,14 +178,16 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
             4 + levels - 1 + 4 * 5,
         ),
         (
+            "cornell",
             Settings {
                 bounces: 2,
                 ..settings.clone()
             },
             2 + 2 * (2 + levels - 1) + 5,
         ),
+        ("glass", settings.clone(), 4 + levels - 1 + 5 + 4),
     ] {
-        let prep = small("cornell", 64, 36, &more);
+        let prep = small(scene, 64, 36, &more);
         gpu.render(&prep, Readback::default()).unwrap();
         let again = gpu.render(&prep, Readback::default()).unwrap();
         let c = again.counters;

@@ -82,7 +82,7 @@ fn the_reference_output_is_unchanged() {
         (
             "glass",
             VoxelizeMode::Surface,
-            [0xa4b13be3ec8ca67e, 0x1073e82d6be948a, 0x642d0472f18c5817],
+            [0x417493e30a0e6b91, 0x1073e82d6be948a, 0x642d0472f18c5817],
         ),
         (
             "emissive",

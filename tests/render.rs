@@ -230,9 +230,10 @@ fn supersampling_is_the_mean_of_its_sample_points() {
         let mut sums = vec![[0i64; 3]; pixels];
         let mut triangles = Vec::new();
         for point in sample_points(samples_per_pixel) {
-            let g = visibility::rasterize(&prep.raster_triangles, &prep.params, point);
+            let front = (visibility::Layer::Front, &prep.materials[..]);
+            let g = visibility::rasterize(&prep.raster_triangles, &prep.params, point, front);
             let mut one = vec![[0; 3]; pixels];
-            shade::shade_sample(&prep, &grid, &g, &mut one);
+            shade::shade_sample(&prep, &grid, &g, None, &mut one);
             for (sum, c) in sums.iter_mut().zip(&one) {
                 for k in 0..3 {
                     sum[k] += c[k] as i64;

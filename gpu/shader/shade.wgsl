@@ -12,6 +12,7 @@
 @group(0) @binding(9) var<storage, read_write> sample_sums: array<i32>;
 @group(0) @binding(10) var<uniform> pixel_sample: PixelSample;
 @group(0) @binding(11) var<storage, read> cone_steps: array<vec2<i32>>;
+@group(0) @binding(12) var<storage, read> back_pixels: array<GPixel>;
 
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);
@@ -28,6 +29,34 @@ fn refract_dir(v: vec3<i32>, n: vec3<i32>, eta: i32) -> vec3<i32> {
     let cos_t = i32(isqrt(u32(k) << 12u));
     let a = mul12(eta, cos_i) - cos_t;
     return normalize3(vec3<i32>(mul12(eta, v.x) + mul12(a, n.x), mul12(eta, v.y) + mul12(a, n.y), mul12(eta, v.z) + mul12(a, n.z)));
+}
+
+// The start and direction of a refraction cone (the CPU's `refraction_exit`): out through
+// the back layer's surface (resolve_back_pixels keeps only one behind the front surface).
+struct Exit {
+    origin: vec3<i32>,
+    dir: vec3<i32>,
+}
+
+fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, offset: vec3<i32>, inside: vec3<i32>, px: u32) -> Exit {
+    let b = back_pixels[px];
+    if (b.triangle == NO_TRIANGLE) {
+        return Exit(pos - offset, inside);
+    }
+    let nb = b.normal;
+    let thickness = length3(b.position - pos);
+    let exit = pos + vec3<i32>(mul12(inside.x, thickness), mul12(inside.y, thickness), mul12(inside.z, thickness));
+    let cos_i = -dot12(nb, inside);
+    let total_reflection = mul12(mul12(m.eta_exit, m.eta_exit), ONE - mul12(cos_i, cos_i)) > ONE;
+    var out: vec3<i32>;
+    if (total_reflection) {
+        let d = 2 * dot12(view, inside);
+        out = normalize3(vec3<i32>(mul12(d, inside.x) - view.x, mul12(d, inside.y) - view.y, mul12(d, inside.z) - view.z));
+    } else {
+        out = refract_dir(inside, nb, m.eta_exit);
+    }
+    let start = vec3<i32>(mul12(nb.x, params.cone_start), mul12(nb.y, params.cone_start), mul12(nb.z, params.cone_start));
+    return Exit(exit - start, out);
 }
 
 fn any_positive(c: vec3<i32>) -> bool {
@@ -78,8 +107,8 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     }
     color += m.emission;
     if (has_flag(FLAG_REFRACTION) && m.transparency > 0) {
-        let inside_p = pos - offset;
-        let r = trace_cone(inside_p, refract_dir(view, n, m.eta), m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n);
+        let exit = refraction_exit(m, view, pos, offset, refract_dir(view, n, m.eta), px);
+        let r = trace_cone(exit.origin, exit.dir, m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n);
         for (var c = 0u; c < 3u; c++) {
             color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
         }

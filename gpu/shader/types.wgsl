@@ -72,6 +72,7 @@ struct KernelMaterial {
     eta: i32,
     specular_exponent: u32,
     specular_aperture: i32,
+    eta_exit: i32,
 }
 
 struct KernelLight {

@@ -10,6 +10,10 @@
 @group(0) @binding(4) var<storage, read_write> pixels: array<GPixel>;
 @group(0) @binding(5) var<storage, read> job_starts: array<u32>;
 @group(0) @binding(6) var<uniform> pixel_sample: PixelSample;
+@group(0) @binding(7) var<storage, read> materials: array<KernelMaterial>;
+@group(0) @binding(8) var<storage, read_write> back_depth: array<atomic<u32>>;
+@group(0) @binding(9) var<storage, read_write> back_winner: array<atomic<u32>>;
+@group(0) @binding(10) var<storage, read_write> back_pixels: array<GPixel>;
 
 fn edge(a: vec2<i32>, b: vec2<i32>, p: vec2<i32>) -> i32 {
     return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
@@ -65,6 +69,8 @@ fn perspective_weights(t: RasterTriangle, b: vec3<i32>) -> vec3<i32> {
 }
 
 override WINNER_PASS: bool = false;
+// The back layer (`Layer::Back`): the farthest surface of the transparent triangles.
+override BACK_LAYER: bool = false;
 
 // One job of the CPU's `for_each_covered`: one row `y` of a triangle's bounding box.
 fn raster_job(job: u32) {
@@ -74,6 +80,9 @@ fn raster_job(job: u32) {
     let j = find_job(job);
     let tri = j.x;
     let t = raster_triangles[tri];
+    if (BACK_LAYER && materials[t.material].transparency <= 0) {
+        return;
+    }
     let bounds = pixel_bounds(t);
     let y = bounds.z + i32(j.y);
     for (var x = bounds.x; x <= bounds.y; x++) {
@@ -81,7 +90,13 @@ fn raster_job(job: u32) {
         if (cov.covered) {
             let px = u32(y) * params.width + u32(x);
             let z = pixel_depth(t, cov.b);
-            if (!WINNER_PASS) {
+            if (BACK_LAYER) {
+                if (!WINNER_PASS) {
+                    atomicMax(&back_depth[px], z);
+                } else if (z == atomicLoad(&back_depth[px])) {
+                    atomicMin(&back_winner[px], tri);
+                }
+            } else if (!WINNER_PASS) {
                 atomicMin(&depth[px], z);
             } else if (z == atomicLoad(&depth[px])) {
                 atomicMin(&winner[px], tri);
@@ -101,6 +116,18 @@ fn clear_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
     }
     atomicStore(&depth[px], 0xffffffffu);
     atomicStore(&winner[px], NO_TRIANGLE);
+}
+
+// The back layer starts empty: the nearest depth and no triangle.
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn clear_back_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                     @builtin(local_invocation_index) local: u32) {
+    let px = job_index(wg, groups, local);
+    if (px >= params.width * params.height) {
+        return;
+    }
+    atomicStore(&back_depth[px], 0u);
+    atomicStore(&back_winner[px], NO_TRIANGLE);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -142,5 +169,15 @@ fn resolve_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups)
     if (px >= params.width * params.height) {
         return;
     }
-    pixels[px] = resolve_pixel(atomicLoad(&winner[px]), px);
+    if (!BACK_LAYER) {
+        pixels[px] = resolve_pixel(atomicLoad(&winner[px]), px);
+        return;
+    }
+    // A back surface counts only behind the pixel's front one (the CPU's `refraction_exit`
+    // asks the same of the depths).
+    var tri = atomicLoad(&back_winner[px]);
+    if (atomicLoad(&back_depth[px]) <= atomicLoad(&depth[px])) {
+        tri = NO_TRIANGLE;
+    }
+    back_pixels[px] = resolve_pixel(tri, px);
 }

@@ -157,6 +157,8 @@ pub struct GpuMaterial {
     pub eta: i32,
     pub specular_exponent: u32,
     pub specular_aperture: i32,
+    pub eta_exit: i32,
+    pub _pad: [u32; 3],
 }
 
 impl From<&KernelMaterial> for GpuMaterial {
@@ -172,6 +174,8 @@ impl From<&KernelMaterial> for GpuMaterial {
             eta: m.eta,
             specular_exponent: m.specular_exponent,
             specular_aperture: m.specular_aperture,
+            eta_exit: m.eta_exit,
+            _pad: [0; 3],
         }
     }
 }
@@ -317,6 +321,7 @@ mod tests {
                     eta,
                     specular_exponent,
                     specular_aperture,
+                    eta_exit,
                 }
             ),
             layout!("KernelLight", GpuLight { position, color }),

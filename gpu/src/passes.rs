@@ -53,6 +53,8 @@ pub struct PassSpec {
     pub entry: &'static str,
     pub constants: &'static [(&'static str, f64)],
     pub work: Work,
+    /// Runs only in a frame with a back layer (transparent materials, refraction on).
+    pub back_layer: bool,
 }
 
 const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work) -> PassSpec {
@@ -62,12 +64,30 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
         entry,
         constants: &[],
         work,
+        back_layer: false,
+    }
+}
+
+/// A pass of the back layer's rasterization (`visibility.wgsl` with `BACK_LAYER`).
+const fn back(
+    label: &'static str,
+    entry: &'static str,
+    constants: &'static [(&'static str, f64)],
+    work: Work,
+) -> PassSpec {
+    PassSpec {
+        stage: Stage::Visibility,
+        label,
+        entry,
+        constants,
+        work,
+        back_layer: true,
     }
 }
 
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point.
-pub const PASSES: [PassSpec; 10] = [
+pub const PASSES: [PassSpec; 14] = [
     // The voxelize and inject stages share their entry points (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -106,6 +126,7 @@ pub const PASSES: [PassSpec; 10] = [
         entry: "raster_pass",
         constants: &[("WINNER_PASS", 0.0)],
         work: Work::PixelRows,
+        back_layer: false,
     },
     PassSpec {
         stage: Stage::Visibility,
@@ -113,11 +134,31 @@ pub const PASSES: [PassSpec; 10] = [
         entry: "raster_pass",
         constants: &[("WINNER_PASS", 1.0)],
         work: Work::PixelRows,
+        back_layer: false,
     },
     pass(
         Stage::Visibility,
         "resolve_pixels",
         "resolve_pixels",
+        Work::Pixels,
+    ),
+    back("clear_back_pixels", "clear_back_pixels", &[], Work::Pixels),
+    back(
+        "raster_back_depth",
+        "raster_pass",
+        &[("WINNER_PASS", 0.0), ("BACK_LAYER", 1.0)],
+        Work::PixelRows,
+    ),
+    back(
+        "raster_back_winner",
+        "raster_pass",
+        &[("WINNER_PASS", 1.0), ("BACK_LAYER", 1.0)],
+        Work::PixelRows,
+    ),
+    back(
+        "resolve_back_pixels",
+        "resolve_pixels",
+        &[("BACK_LAYER", 1.0)],
         Work::Pixels,
     ),
     pass(Stage::Shade, "shade_pass", "shade_pass", Work::Pixels),

@@ -22,6 +22,8 @@ pub struct Plan {
     pub samples: u32,
     /// Bounces of indirect light.
     pub bounces: u32,
+    /// Whether the frame rasterizes the back layer (`conetrace_reference::has_back_layer`).
+    pub back_layer: bool,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
     pub params: GpuFrameParams,
@@ -127,6 +129,13 @@ impl Plan {
                 ("depth", self.pixels * 4),
                 ("winner", self.pixels * 4),
                 ("pixels", self.pixels * size_of::<GpuPixel>() as u64),
+                // The back layer's, when the frame has one (a binding is never empty).
+                ("back_depth", self.layer_bytes(4)),
+                ("back_winner", self.layer_bytes(4)),
+                (
+                    "back_pixels",
+                    self.layer_bytes(size_of::<GpuPixel>() as u64),
+                ),
                 ("image", self.pixels * 4),
                 // Three sums per pixel when there are samples to sum (a binding is never empty).
                 (
@@ -148,6 +157,16 @@ impl Plan {
             shape.sizes.push(("still_alpha_sums", voxels));
         }
         shape
+    }
+
+    /// Bytes of a back-layer buffer of `each` bytes per pixel: one pixel's (at least 16)
+    /// without a back layer.
+    fn layer_bytes(&self, each: u64) -> u64 {
+        if self.back_layer {
+            self.pixels * each
+        } else {
+            each.max(16)
+        }
     }
 
     pub fn groups(&self, work: Work) -> Vec<(u32, u32)> {
@@ -243,6 +262,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         pixels,
         samples: p.samples_per_pixel,
         bounces: p.bounces,
+        back_layer: p.has(flags::REFRACTION) && prep.materials.iter().any(|m| m.transparency > 0),
         level_offsets,
         grid_words,
         params,
@@ -290,7 +310,8 @@ fn describe(name: &str) -> &str {
         | "still_alpha_sums" => "voxel count buffer (one u32 per voxel)",
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "pixels" => "G-buffer",
-        "depth" | "winner" => "G-buffer depth buffer",
+        "depth" | "winner" | "back_depth" | "back_winner" => "G-buffer depth buffer",
+        "back_pixels" => "G-buffer of the back layer",
         "image" => "image buffer",
         "sample_sums" => "supersampling buffer (three sums per pixel)",
         "materials" => "material buffer",

@@ -18,7 +18,7 @@ use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, SUMS};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::layout::GpuPixel;
-use crate::passes::{Repeat, Work, PASSES};
+use crate::passes::{PassSpec, Repeat, Work, PASSES};
 use crate::plan::{plan, Coverage, Plan};
 use crate::shaders::{self, Access, Binding};
 
@@ -339,8 +339,10 @@ impl GpuRenderer {
         for (repeat, count) in rounds {
             for round in 0..count {
                 let passes = PASSES.iter().zip(&self.pipelines);
-                for (spec, pipeline) in passes.filter(|(spec, _)| Repeat::of(spec.stage) == repeat)
-                {
+                let runs = |spec: &PassSpec| {
+                    Repeat::of(spec.stage) == repeat && (plan.back_layer || !spec.back_layer)
+                };
+                for (spec, pipeline) in passes.filter(|(spec, _)| runs(spec)) {
                     for (level, groups) in plan.groups(spec.work).into_iter().enumerate() {
                         let copy = if spec.work == Work::MipParents {
                             level

@@ -29,9 +29,10 @@ use std::time::Instant;
 use conetrace_shared::samples::sample_points;
 use conetrace_shared::types::{flags, FrameParams, RasterTriangle};
 use conetrace_shared::{Prepared, Stage, StageTimes};
+use visibility::LayerOf;
 
 pub use grid::VoxelGrid;
-pub use visibility::GBuffer;
+pub use visibility::{GBuffer, Layer};
 pub use voxelize::StaticCoverage;
 
 /// A rendered frame with its intermediate products.
@@ -52,13 +53,18 @@ pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
     grid_by(prep, None, timings, Path::FAST)
 }
 
+/// A rasterization of one layer at one sample point.
+type Rasterizer = fn(&[RasterTriangle], &FrameParams, [i32; 2], LayerOf<'_>) -> GBuffer;
+/// The shading of one sample point into the pixels' sums.
+type SampleShader = fn(&Prepared, &VoxelGrid, &GBuffer, Option<&GBuffer>, &mut [[i32; 3]]);
+
 /// The stage functions a frame runs: the fast paths or the WGSL kernels' plain twins.
 #[derive(Clone, Copy)]
 struct Path {
     inject: fn(&Prepared, &voxelize::Coverage, Option<&VoxelGrid>) -> Vec<u64>,
     mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
-    rasterize: fn(&[RasterTriangle], &FrameParams, [i32; 2]) -> GBuffer,
-    shade: fn(&Prepared, &VoxelGrid, &GBuffer, &mut [[i32; 3]]),
+    rasterize: Rasterizer,
+    shade: SampleShader,
 }
 
 impl Path {
@@ -126,6 +132,12 @@ pub fn render_moving(prep: &Prepared, still: &StaticCoverage) -> Frame {
     render_by(prep, Some(still), Path::FAST)
 }
 
+/// Whether a frame rasterizes the back layer (`visibility::Layer::Back`): when it refracts
+/// and some material is transparent.
+pub fn has_back_layer(prep: &Prepared) -> bool {
+    prep.params.has(flags::REFRACTION) && prep.materials.iter().any(|m| m.transparency > 0)
+}
+
 fn render_by(prep: &Prepared, still: Option<&StaticCoverage>, path: Path) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
@@ -134,11 +146,18 @@ fn render_by(prep: &Prepared, still: Option<&StaticCoverage>, path: Path) -> Fra
     // Visibility and shading once per sample point, into one sum per pixel.
     let mut sums = vec![[0; 3]; (p.width * p.height) as usize];
     let mut gbuffer = None;
+    let materials = &prep.materials[..];
     for point in sample_points(p.samples_per_pixel) {
-        let g = timings.time(Stage::Visibility, || {
-            (path.rasterize)(&prep.raster_triangles, p, point)
+        let (g, back) = timings.time(Stage::Visibility, || {
+            let layer = |l| (path.rasterize)(&prep.raster_triangles, p, point, (l, materials));
+            (
+                layer(Layer::Front),
+                has_back_layer(prep).then(|| layer(Layer::Back)),
+            )
         });
-        timings.time(Stage::Shade, || (path.shade)(prep, &grid, &g, &mut sums));
+        timings.time(Stage::Shade, || {
+            (path.shade)(prep, &grid, &g, back.as_ref(), &mut sums)
+        });
         gbuffer = Some(g);
     }
     let gbuffer = gbuffer.expect("every frame has a sample");

@@ -13,11 +13,11 @@
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{
-    add3, dot12, isqrt, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
+    add3, dot12, isqrt, length3, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
 };
 use conetrace_shared::gamma::quantize;
 use conetrace_shared::samples::{resolve, SAMPLE_MAX};
-use conetrace_shared::types::{flags, KernelMaterial};
+use conetrace_shared::types::{flags, FrameParams, KernelMaterial};
 use conetrace_shared::Prepared;
 
 use crate::cone::{diffuse_cones, trace_cone, ConeKind, ConeSchedule, ConeTracing, TwinGrid};
@@ -78,12 +78,52 @@ fn any_positive(c: [i32; 3]) -> bool {
     c[0] > 0 || c[1] > 0 || c[2] > 0
 }
 
-/// Linear `Q12` radiance of one pixel.
+/// Where a cone refracted into a transparent pixel's object leaves it: out through the back
+/// layer's surface at the same pixel (its normal faces the camera, so against the ray inside),
+/// refracted again with `eta_exit`, starting `cone_start` beyond it; or, where the pixel has
+/// no back surface behind its front one, straight on from inside the front surface.
+fn refraction_exit(
+    p: &FrameParams,
+    m: &KernelMaterial,
+    view: [i32; 3],
+    inside: [i32; 3],
+    (g, px): (&GBuffer, usize),
+    back: Option<&GBuffer>,
+) -> ([i32; 3], [i32; 3]) {
+    let pos = g.position[px];
+    match back {
+        Some(b) if b.triangle[px] != NO_TRIANGLE && b.depth[px] > g.depth[px] => {
+            let nb = b.normal[px];
+            // The exit lies as far along the refracted ray as the back face behind the pixel.
+            let thickness = length3(sub3(b.position[px], pos));
+            let exit = add3(pos, inside.map(|c| mul12(c, thickness)));
+            let cos_i = -dot12(nb, inside);
+            let total_reflection =
+                mul12(mul12(m.eta_exit, m.eta_exit), ONE - mul12(cos_i, cos_i)) > ONE;
+            let out = if total_reflection {
+                let d = 2 * dot12(view, inside);
+                normalize3([0, 1, 2].map(|c| mul12(d, inside[c]) - view[c]))
+            } else {
+                refract_dir(inside, nb, m.eta_exit)
+            };
+            let start = nb.map(|c| mul12(c, p.cone_start));
+            (sub3(exit, start), out)
+        }
+        _ => (
+            sub3(pos, g.normal[px].map(|c| mul12(c, p.cone_start))),
+            inside,
+        ),
+    }
+}
+
+/// Linear `Q12` radiance of one pixel; `back` is the back layer, in a frame with transparent
+/// materials.
 pub fn shade_pixel<G: ConeTracing>(
     prep: &Prepared,
     cones: &Cones<'_>,
     grid: &G,
     g: &GBuffer,
+    back: Option<&GBuffer>,
     px: usize,
 ) -> [i32; 3] {
     let p = &prep.params;
@@ -149,12 +189,13 @@ pub fn shade_pixel<G: ConeTracing>(
         color[c] += m.emission[c];
     }
     if p.has(flags::REFRACTION) && m.transparency > 0 {
-        let inside = sub3(pos, offset);
+        let into = refract_dir(view, n, m.eta);
+        let (origin, dir) = refraction_exit(p, m, view, into, (g, px), back);
         let r = trace_cone(
             grid,
             p,
-            inside,
-            refract_dir(view, n, m.eta),
+            origin,
+            dir,
             specular_cone,
             p.cone_max_distance,
             ConeKind::Radiance,
@@ -193,30 +234,53 @@ pub fn shade_pixel<G: ConeTracing>(
     color
 }
 
-/// The display RGBA8 image of a frame of one sample per pixel from its G-buffer, by the fast
-/// path.
-pub fn shade_image(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer) -> Vec<u32> {
+/// The display RGBA8 image of a frame of one sample per pixel from its G-buffer (and back
+/// layer), by the fast path.
+pub fn shade_image(
+    prep: &Prepared,
+    grid: &VoxelGrid,
+    g: &GBuffer,
+    back: Option<&GBuffer>,
+) -> Vec<u32> {
     let mut sums = vec![[0; 3]; g.depth.len()];
-    shade_sample(prep, grid, g, &mut sums);
+    shade_sample(prep, grid, g, back, &mut sums);
     resolve_samples(prep, &sums)
 }
 
-/// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` is),
-/// clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by pixel in parallel, by the fast
-/// path.
-pub fn shade_sample(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, sums: &mut [[i32; 3]]) {
-    shade_with(prep, &TracedGrid::new(grid), g, sums)
+/// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` and back
+/// layer `back` are), clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by pixel in
+/// parallel, by the fast path.
+pub fn shade_sample(
+    prep: &Prepared,
+    grid: &VoxelGrid,
+    g: &GBuffer,
+    back: Option<&GBuffer>,
+    sums: &mut [[i32; 3]],
+) {
+    shade_with(prep, &TracedGrid::new(grid), g, back, sums)
 }
 
 /// The same sums with the cones traced as `cone.wgsl` traces them.
-pub fn shade_sample_twin(prep: &Prepared, grid: &VoxelGrid, g: &GBuffer, sums: &mut [[i32; 3]]) {
-    shade_with(prep, &TwinGrid { grid }, g, sums)
+pub fn shade_sample_twin(
+    prep: &Prepared,
+    grid: &VoxelGrid,
+    g: &GBuffer,
+    back: Option<&GBuffer>,
+    sums: &mut [[i32; 3]],
+) {
+    shade_with(prep, &TwinGrid { grid }, g, back, sums)
 }
 
-fn shade_with<G: ConeTracing>(prep: &Prepared, grid: &G, g: &GBuffer, sums: &mut [[i32; 3]]) {
+fn shade_with<G: ConeTracing>(
+    prep: &Prepared,
+    grid: &G,
+    g: &GBuffer,
+    back: Option<&GBuffer>,
+    sums: &mut [[i32; 3]],
+) {
     let cones = Cones::new(prep);
     sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
-        let color = shade_pixel(prep, &cones, grid, g, px);
+        let color = shade_pixel(prep, &cones, grid, g, back, px);
         for c in 0..3 {
             sum[c] += color[c].clamp(0, SAMPLE_MAX);
         }

@@ -13,6 +13,10 @@
 //!
 //! [`rasterize_twin`] transcribes `visibility.wgsl`; the fast path [`rasterize`] does passes 1
 //! and 2 as one with a 64-bit atomic, and the tests hold the two byte-equal.
+//!
+//! A frame with transparent materials rasterizes a second layer too ([`Layer::Back`]): the
+//! *farthest* surface of its transparent triangles at each pixel (maximum depth, ties to the
+//! lower index), where a ray refracted into the object leaves it again.
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
@@ -20,7 +24,9 @@ use rayon::prelude::*;
 
 use conetrace_shared::bounds::pixel_bounds;
 use conetrace_shared::fixed::{bit_length, dot12, mul_shr, normalize3, sub3, ONE_Q15};
-use conetrace_shared::types::{FrameParams, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS};
+use conetrace_shared::types::{
+    FrameParams, KernelMaterial, RasterTriangle, DEPTH_BITS, SUBPIXEL_BITS,
+};
 
 pub use conetrace_shared::frame::{GBuffer, NO_TRIANGLE};
 
@@ -82,15 +88,39 @@ pub fn perspective_weights(t: &RasterTriangle, b: [i32; 3]) -> [i32; 3] {
     [pc[0] / sum, pc[1] / sum, pc[2] / sum]
 }
 
+/// A layer with the materials that say which triangles it keeps.
+pub type LayerOf<'a> = (Layer, &'a [KernelMaterial]);
+
+/// Which surface of each pixel a rasterization keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layer {
+    /// The nearest surface of every triangle: the G-buffer.
+    Front,
+    /// The farthest surface of the transparent triangles (material `transparency > 0`): the
+    /// back layer, empty (depth 0, [`NO_TRIANGLE`]) where there is none.
+    Back,
+}
+
+impl Layer {
+    /// Whether the layer rasterizes triangle `t`.
+    pub fn keeps(self, t: &RasterTriangle, materials: &[KernelMaterial]) -> bool {
+        self == Layer::Front || materials[t.material as usize].transparency > 0
+    }
+}
+
 /// Runs `f(triangle index, pixel index, barycentrics)` for every pixel whose sample `point`
-/// is covered.
+/// is covered by a triangle of `layer`.
 fn for_each_covered(
     triangles: &[RasterTriangle],
     p: &FrameParams,
     point: [i32; 2],
+    layer: LayerOf<'_>,
     f: impl Fn(u32, usize, [i32; 3]) + Sync,
 ) {
     triangles.par_iter().enumerate().for_each(|(i, t)| {
+        if !layer.0.keeps(t, layer.1) {
+            return;
+        }
         let (x0, x1, y0, y1) = pixel_bounds(t, p);
         (y0..=y1).into_par_iter().for_each(|y| {
             for x in x0..=x1 {
@@ -102,17 +132,28 @@ fn for_each_covered(
     });
 }
 
-/// Twin of the three passes of `visibility.wgsl`: the minimum depth per pixel, then the
-/// minimum triangle index among the triangles at exactly that depth, then the attributes; at
-/// sample `point` of every pixel.
-pub fn rasterize_twin(triangles: &[RasterTriangle], p: &FrameParams, point: [i32; 2]) -> GBuffer {
+/// Twin of the three passes of `visibility.wgsl`: the minimum depth per pixel (the maximum
+/// in the back layer), then the minimum triangle index among the triangles at exactly that
+/// depth, then the attributes; at sample `point` of every pixel.
+pub fn rasterize_twin(
+    triangles: &[RasterTriangle],
+    p: &FrameParams,
+    point: [i32; 2],
+    layer: LayerOf<'_>,
+) -> GBuffer {
     let pixels = (p.width * p.height) as usize;
-    let depth = atomic_filled(pixels, u32::MAX);
-    for_each_covered(triangles, p, point, |i, px, b| {
-        depth[px].fetch_min(pixel_depth(&triangles[i as usize], b), Ordering::Relaxed);
+    let back = layer.0 == Layer::Back;
+    let depth = atomic_filled(pixels, if back { 0 } else { u32::MAX });
+    for_each_covered(triangles, p, point, layer, |i, px, b| {
+        let z = pixel_depth(&triangles[i as usize], b);
+        if back {
+            depth[px].fetch_max(z, Ordering::Relaxed);
+        } else {
+            depth[px].fetch_min(z, Ordering::Relaxed);
+        }
     });
     let winner = atomic_filled(pixels, NO_TRIANGLE);
-    for_each_covered(triangles, p, point, |i, px, b| {
+    for_each_covered(triangles, p, point, layer, |i, px, b| {
         if pixel_depth(&triangles[i as usize], b) == depth[px].load(Ordering::Relaxed) {
             winner[px].fetch_min(i, Ordering::Relaxed);
         }
@@ -157,23 +198,39 @@ fn gbuffer(
 /// covered pixel takes the minimum of `depth << 32 | triangle`, which is the minimum depth and
 /// then the lowest triangle index at that depth, the pair the WGSL twin finds in two passes
 /// (WGSL has no 64-bit atomics). An uncovered pixel keeps `u64::MAX`: depth `u32::MAX` and
-/// `NO_TRIANGLE`, as there.
-pub fn rasterize(triangles: &[RasterTriangle], p: &FrameParams, point: [i32; 2]) -> GBuffer {
+/// `NO_TRIANGLE`, as there. The back layer takes the maximum of `depth << 32 | !triangle`
+/// (the maximum depth, then the lowest index), and an uncovered pixel keeps 0.
+pub fn rasterize(
+    triangles: &[RasterTriangle],
+    p: &FrameParams,
+    point: [i32; 2],
+    layer: LayerOf<'_>,
+) -> GBuffer {
     const _: () = assert!(NO_TRIANGLE == u32::MAX, "an uncovered pixel's low word");
     let pixels = (p.width * p.height) as usize;
-    let nearest: Vec<AtomicU64> = (0..pixels)
+    let back = layer.0 == Layer::Back;
+    let empty = if back { 0 } else { u64::MAX };
+    let kept: Vec<AtomicU64> = (0..pixels)
         .into_par_iter()
-        .map(|_| AtomicU64::new(u64::MAX))
+        .map(|_| AtomicU64::new(empty))
         .collect();
-    for_each_covered(triangles, p, point, |i, px, b| {
-        let depth = pixel_depth(&triangles[i as usize], b);
-        nearest[px].fetch_min(((depth as u64) << 32) | i as u64, Ordering::Relaxed);
+    for_each_covered(triangles, p, point, layer, |i, px, b| {
+        let depth = (pixel_depth(&triangles[i as usize], b) as u64) << 32;
+        if back {
+            kept[px].fetch_max(depth | !i as u64, Ordering::Relaxed);
+        } else {
+            kept[px].fetch_min(depth | i as u64, Ordering::Relaxed);
+        }
     });
-    let (depth, triangle): (Vec<u32>, Vec<u32>) = nearest
+    let (depth, triangle): (Vec<u32>, Vec<u32>) = kept
         .into_par_iter()
         .map(|n| {
             let n = n.into_inner();
-            ((n >> 32) as u32, n as u32)
+            match (back, n) {
+                (true, 0) => (0, NO_TRIANGLE),
+                (true, _) => ((n >> 32) as u32, !(n as u32)),
+                (false, _) => ((n >> 32) as u32, n as u32),
+            }
         })
         .unzip();
     gbuffer(triangles, p, point, depth, triangle)
@@ -216,6 +273,8 @@ mod tests {
     use conetrace_shared::samples::PIXEL_CENTRE as CENTRE;
     use conetrace_shared::VoxelizeMode;
 
+    const FRONT: LayerOf<'static> = (Layer::Front, &[]);
+
     /// A triangle over the top-left half of the image at constant depth `depth` (`Q24`).
     fn flat(p: &FrameParams, depth: i32) -> RasterTriangle {
         let (w, h) = (
@@ -237,7 +296,7 @@ mod tests {
         let p = params(16, VoxelizeMode::Surface);
         let px = (3 * p.width + 5) as usize;
         let winner = |tris: &[RasterTriangle]| {
-            let g = rasterize(tris, &p, CENTRE);
+            let g = rasterize(tris, &p, CENTRE, FRONT);
             (g.triangle[px], g.depth[px])
         };
         let (near, far) = (flat(&p, 1000), flat(&p, 2000));
@@ -246,13 +305,49 @@ mod tests {
         assert_eq!(winner(&[far, near]), (1, nearest));
         assert_eq!(winner(&[near, far]), (0, nearest));
         assert_eq!(winner(&[far, near, near]), (1, nearest));
-        let g = rasterize(&[], &p, CENTRE);
+        let g = rasterize(&[], &p, CENTRE, FRONT);
         assert_eq!((g.triangle[px], g.depth[px]), (NO_TRIANGLE, u32::MAX));
         for tris in [vec![far, near, near], vec![near, far], vec![]] {
             assert_eq!(
-                rasterize(&tris, &p, CENTRE),
-                rasterize_twin(&tris, &p, CENTRE)
+                rasterize(&tris, &p, CENTRE, FRONT),
+                rasterize_twin(&tris, &p, CENTRE, FRONT)
             );
         }
+    }
+
+    /// The back layer keeps the farthest transparent surface (ties to the lower index) and
+    /// skips opaque triangles; the fast path and the twin agree.
+    #[test]
+    fn the_back_layer_keeps_the_farthest_transparent_surface() {
+        let p = params(16, VoxelizeMode::Surface);
+        let px = (3 * p.width + 5) as usize;
+        let cornell = conetrace_shared::builtin_scene("cornell").unwrap();
+        let white = conetrace_shared::prepare(&cornell, &Default::default())
+            .unwrap()
+            .materials[0];
+        let materials = |transparency| KernelMaterial {
+            transparency,
+            ..white
+        };
+        let mats = [materials(0), materials(ONE_Q15 / 8)];
+        let glass = |depth| RasterTriangle {
+            material: 1,
+            ..flat(&p, depth)
+        };
+        let back = (Layer::Back, &mats[..]);
+        let layer = |tris: &[RasterTriangle]| {
+            let g = rasterize(tris, &p, CENTRE, back);
+            assert_eq!(g, rasterize_twin(tris, &p, CENTRE, back));
+            (g.triangle[px], g.depth[px])
+        };
+        let (near, far) = (glass(1000), glass(2000));
+        assert_eq!(layer(&[near, far]).0, 1);
+        assert_eq!(layer(&[far, near, far]).0, 0);
+        assert_eq!(
+            layer(&[flat(&p, 3000), near]).0,
+            1,
+            "an opaque triangle is no back face"
+        );
+        assert_eq!(layer(&[flat(&p, 3000)]), (NO_TRIANGLE, 0));
     }
 }

@@ -151,8 +151,10 @@ pub struct KernelMaterial {
     pub transparency: i32,
     /// Voxel alpha, `round(255 · (1 - transparency))`.
     pub opacity8: u32,
-    /// `1 / refractive_index`, `Q12`.
+    /// `1 / refractive_index`, `Q12`: the refraction into the object …
     pub eta: i32,
+    /// … and `refractive_index`, `Q12`: the refraction out of it, at its back face.
+    pub eta_exit: i32,
     /// Blinn-Phong exponent, see [`crate::material::specular_exponent`].
     pub specular_exponent: u32,
     /// Specular and refraction cone diameter per unit distance, `Q12`.
