@@ -5,7 +5,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::scratch_dir;
+use common::{conetrace_in, scratch_dir};
 use conetrace::load_scene;
 use conetrace::shared::fixed::channel16;
 use conetrace::shared::{builtin_scene, prepare, Settings};
@@ -502,7 +502,7 @@ fn bad_keyframes_name_file_line_and_field() {
         let scene = dir.join("scene.toml");
         // Through `animate`, as a user meets it: before any frame is rendered.
         let frames = dir.join("frames");
-        let out = common::conetrace_in(
+        let out = conetrace_in(
             &dir,
             &[
                 "animate",
@@ -524,4 +524,36 @@ fn bad_keyframes_name_file_line_and_field() {
         }
         assert!(!dir.join("frames").exists(), "{name}: wrote frames");
     }
+}
+
+/// A room built from an outward-facing cube around the camera renders, with a warning that
+/// names the mesh and says why its voxels stay dark; the built-in rooms give none.
+#[test]
+fn an_outward_room_around_the_camera_is_warned_about() {
+    let dir = scratch_dir("outward-room");
+    std::fs::write(
+        dir.join("room.toml"),
+        "[camera]\neye = [0.0, 0.0, 0.9]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[lights]]\nposition = [0.0, 0.8, 0.0]\n\
+         [[objects]]\nshape = \"cube\"\nscale = 2.0\n",
+    )
+    .unwrap();
+    let small = [
+        "--width", "32", "--height", "18", "--voxels", "16", "--out", "x.png",
+    ];
+    let out = conetrace_in(
+        &dir,
+        &[&["render", "--scene", "room.toml"][..], &small].concat(),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("mesh `cube` surrounds the camera with its normals facing out"),
+        "{stderr}"
+    );
+    let out = conetrace_in(
+        &dir,
+        &[&["render", "--scene", "cornell"][..], &small].concat(),
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
 }

@@ -25,6 +25,7 @@ pub mod frame;
 
 // Host preparation, in the order `prepare` runs it.
 pub mod prepare;
+pub mod facing;
 pub mod camera;
 pub mod clip;
 pub mod snap;
