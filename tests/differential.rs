@@ -491,10 +491,13 @@ fn gpu_animated_frames_match() {
     use conetrace::animate::{FrameRenderer, Frames};
     use conetrace::overrides::Overrides;
     let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/animation.toml");
+    // Two bounces and four samples: each bounce's injection on top of the kept still sums.
     let overrides = Overrides {
         width: Some(64),
         height: Some(36),
         voxels: Some(32),
+        bounces: Some(2),
+        samples_per_pixel: Some(4),
         ..Overrides::default()
     };
     let frames = Frames::new(example.to_str().unwrap(), &overrides, Some(3), None).unwrap();
