@@ -233,7 +233,7 @@ fn supersampling_is_the_mean_of_its_sample_points() {
             let front = (visibility::Layer::Front, &prep.materials[..]);
             let g = visibility::rasterize(&prep.raster_triangles, &prep.params, point, front);
             let mut one = vec![[0; 3]; pixels];
-            shade::shade_sample(&prep, &grid, &g, None, &mut one);
+            shade::Shader::fast(&prep, &grid).add_sample(&g, None, &mut one);
             for (sum, c) in sums.iter_mut().zip(&one) {
                 for k in 0..3 {
                     sum[k] += c[k] as i64;

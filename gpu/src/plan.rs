@@ -22,7 +22,7 @@ pub struct Plan {
     pub samples: u32,
     /// Bounces of indirect light.
     pub bounces: u32,
-    /// Whether the frame rasterizes the back layer (`conetrace_reference::has_back_layer`).
+    /// Whether the frame rasterizes the back layer (`Prepared::has_back_layer`).
     pub back_layer: bool,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
@@ -262,7 +262,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         pixels,
         samples: p.samples_per_pixel,
         bounces: p.bounces,
-        back_layer: p.has(flags::REFRACTION) && prep.materials.iter().any(|m| m.transparency > 0),
+        back_layer: prep.has_back_layer(),
         level_offsets,
         grid_words,
         params,

@@ -55,8 +55,8 @@ pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
 
 /// A rasterization of one layer at one sample point.
 type Rasterizer = fn(&[RasterTriangle], &FrameParams, [i32; 2], LayerOf<'_>) -> GBuffer;
-/// The shading of one sample point into the pixels' sums.
-type SampleShader = fn(&Prepared, &VoxelGrid, &GBuffer, Option<&GBuffer>, &mut [[i32; 3]]);
+/// The shading of a frame's grid, made once and used for every sample point.
+type MakeShader = for<'a> fn(&'a Prepared, &'a VoxelGrid) -> shade::Shader<'a>;
 
 /// The stage functions a frame runs: the fast paths or the WGSL kernels' plain twins.
 #[derive(Clone, Copy)]
@@ -64,7 +64,7 @@ struct Path {
     inject: fn(&Prepared, &voxelize::Coverage, Option<&VoxelGrid>) -> Vec<u64>,
     mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
     rasterize: Rasterizer,
-    shade: SampleShader,
+    shader: MakeShader,
 }
 
 impl Path {
@@ -72,13 +72,13 @@ impl Path {
         inject: inject::radiance_pass,
         mips: mips::build_mips,
         rasterize: visibility::rasterize,
-        shade: shade::shade_sample,
+        shader: shade::Shader::fast,
     };
     const TWIN: Path = Path {
         inject: inject::radiance_pass_twin,
         mips: mips::build_mips_twin,
         rasterize: visibility::rasterize_twin,
-        shade: shade::shade_sample_twin,
+        shader: shade::Shader::twin,
     };
 }
 
@@ -132,12 +132,6 @@ pub fn render_moving(prep: &Prepared, still: &StaticCoverage) -> Frame {
     render_by(prep, Some(still), Path::FAST)
 }
 
-/// Whether a frame rasterizes the back layer (`visibility::Layer::Back`): when it refracts
-/// and some material is transparent.
-pub fn has_back_layer(prep: &Prepared) -> bool {
-    prep.params.has(flags::REFRACTION) && prep.materials.iter().any(|m| m.transparency > 0)
-}
-
 fn render_by(prep: &Prepared, still: Option<&StaticCoverage>, path: Path) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
@@ -147,16 +141,15 @@ fn render_by(prep: &Prepared, still: Option<&StaticCoverage>, path: Path) -> Fra
     let mut sums = vec![[0; 3]; (p.width * p.height) as usize];
     let mut gbuffer = None;
     let materials = &prep.materials[..];
+    let back_layer = prep.has_back_layer();
+    let shader = timings.time(Stage::Shade, || (path.shader)(prep, &grid));
     for point in sample_points(p.samples_per_pixel) {
         let (g, back) = timings.time(Stage::Visibility, || {
             let layer = |l| (path.rasterize)(&prep.raster_triangles, p, point, (l, materials));
-            (
-                layer(Layer::Front),
-                has_back_layer(prep).then(|| layer(Layer::Back)),
-            )
+            (layer(Layer::Front), back_layer.then(|| layer(Layer::Back)))
         });
         timings.time(Stage::Shade, || {
-            (path.shade)(prep, &grid, &g, back.as_ref(), &mut sums)
+            shader.add_sample(&g, back.as_ref(), &mut sums)
         });
         gbuffer = Some(g);
     }

@@ -6,9 +6,9 @@
 //! (The order follows the report's shader.) Each term has its toggle in `Settings`.
 //!
 //! A frame of several samples per pixel shades each sample's G-buffer in turn into a sum per
-//! pixel ([`shade_sample`]) and encodes their mean ([`resolve_samples`]).
-//! The cones are traced through either reader of [`crate::cone`]: [`shade_sample_twin`] the
-//! WGSL twin's, [`shade_sample`] the fast path's; the per-pixel code is the same.
+//! pixel ([`Shader::add_sample`]) and encodes their mean ([`resolve_samples`]).
+//! The cones are traced through either reader of [`crate::cone`]: [`Shader::twin`] the WGSL
+//! twin's, [`Shader::fast`] the fast path's; the per-pixel code is the same.
 
 use rayon::prelude::*;
 
@@ -243,48 +243,68 @@ pub fn shade_image(
     back: Option<&GBuffer>,
 ) -> Vec<u32> {
     let mut sums = vec![[0; 3]; g.depth.len()];
-    shade_sample(prep, grid, g, back, &mut sums);
+    Shader::fast(prep, grid).add_sample(g, back, &mut sums);
     resolve_samples(prep, &sums)
 }
 
-/// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` and back
-/// layer `back` are), clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by pixel in
-/// parallel, by the fast path.
-pub fn shade_sample(
-    prep: &Prepared,
-    grid: &VoxelGrid,
-    g: &GBuffer,
-    back: Option<&GBuffer>,
-    sums: &mut [[i32; 3]],
-) {
-    shade_with(prep, &TracedGrid::new(grid), g, back, sums)
+/// The grid as one of the cone tracer's readers sees it.
+enum Reader<'a> {
+    Fast(TracedGrid),
+    Twin(TwinGrid<'a>),
 }
 
-/// The same sums with the cones traced as `cone.wgsl` traces them.
-pub fn shade_sample_twin(
-    prep: &Prepared,
-    grid: &VoxelGrid,
-    g: &GBuffer,
-    back: Option<&GBuffer>,
-    sums: &mut [[i32; 3]],
-) {
-    shade_with(prep, &TwinGrid { grid }, g, back, sums)
+/// What shading a frame reads, made once per frame and used for each of its sample points:
+/// the grid through a cone reader (the fast path's zero-bordered copy is a copy of every
+/// level) and the cones' step schedules.
+pub struct Shader<'a> {
+    prep: &'a Prepared,
+    reader: Reader<'a>,
+    cones: Cones<'a>,
 }
 
-fn shade_with<G: ConeTracing>(
-    prep: &Prepared,
-    grid: &G,
-    g: &GBuffer,
-    back: Option<&GBuffer>,
-    sums: &mut [[i32; 3]],
-) {
-    let cones = Cones::new(prep);
-    sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
-        let color = shade_pixel(prep, &cones, grid, g, back, px);
-        for c in 0..3 {
-            sum[c] += color[c].clamp(0, SAMPLE_MAX);
+impl Shader<'_> {
+    /// Shading by the fast path.
+    pub fn fast<'a>(prep: &'a Prepared, grid: &'a VoxelGrid) -> Shader<'a> {
+        Shader {
+            prep,
+            reader: Reader::Fast(TracedGrid::new(grid)),
+            cones: Cones::new(prep),
         }
-    });
+    }
+
+    /// Shading with the cones traced as `cone.wgsl` traces them.
+    pub fn twin<'a>(prep: &'a Prepared, grid: &'a VoxelGrid) -> Shader<'a> {
+        Shader {
+            prep,
+            reader: Reader::Twin(TwinGrid { grid }),
+            cones: Cones::new(prep),
+        }
+    }
+
+    /// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` and
+    /// back layer `back` are), clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by
+    /// pixel in parallel.
+    pub fn add_sample(&self, g: &GBuffer, back: Option<&GBuffer>, sums: &mut [[i32; 3]]) {
+        match &self.reader {
+            Reader::Fast(grid) => self.add_with(grid, g, back, sums),
+            Reader::Twin(grid) => self.add_with(grid, g, back, sums),
+        }
+    }
+
+    fn add_with<G: ConeTracing>(
+        &self,
+        grid: &G,
+        g: &GBuffer,
+        back: Option<&GBuffer>,
+        sums: &mut [[i32; 3]],
+    ) {
+        sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
+            let color = shade_pixel(self.prep, &self.cones, grid, g, back, px);
+            for c in 0..3 {
+                sum[c] += color[c].clamp(0, SAMPLE_MAX);
+            }
+        });
+    }
 }
 
 /// The display RGBA8 image from the sums of every pixel's `samples_per_pixel` samples: their

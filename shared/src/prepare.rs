@@ -50,6 +50,15 @@ pub struct Prepared {
     pub stats: PrepareStats,
 }
 
+impl Prepared {
+    /// Whether the frame rasterizes a back layer (the farthest transparent surface of each
+    /// pixel, where refraction leaves an object): when it refracts and some material is
+    /// transparent. Both backends ask here.
+    pub fn has_back_layer(&self) -> bool {
+        self.params.has(flags::REFRACTION) && self.materials.iter().any(|m| m.transparency > 0)
+    }
+}
+
 /// Prepares a validated scene for the kernels.
 pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneError> {
     settings.validate()?;
