@@ -19,16 +19,31 @@ fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     return normalize3(vec3<i32>(v.x - mul12(d, n.x), v.y - mul12(d, n.y), v.z - mul12(d, n.z)));
 }
 
-fn refract_dir(v: vec3<i32>, n: vec3<i32>, eta: i32) -> vec3<i32> {
+// Rust's `Option` of `snell`: the refracted direction when `refracts` (no total internal
+// reflection).
+struct Snell {
+    refracts: bool,
+    dir: vec3<i32>,
+}
+
+fn snell(v: vec3<i32>, n: vec3<i32>, eta: i32) -> Snell {
     let cos_i = -dot12(n, v);
     let sin2_t = mul12(mul12(eta, eta), ONE - mul12(cos_i, cos_i));
     let k = ONE - sin2_t;
     if (k < 0) {
-        return reflect_dir(v, n);
+        return Snell(false, vec3<i32>(0));
     }
     let cos_t = i32(isqrt(u32(k) << 12u));
     let a = mul12(eta, cos_i) - cos_t;
-    return normalize3(vec3<i32>(mul12(eta, v.x) + mul12(a, n.x), mul12(eta, v.y) + mul12(a, n.y), mul12(eta, v.z) + mul12(a, n.z)));
+    return Snell(true, normalize3(vec3<i32>(mul12(eta, v.x) + mul12(a, n.x), mul12(eta, v.y) + mul12(a, n.y), mul12(eta, v.z) + mul12(a, n.z))));
+}
+
+fn refract_dir(v: vec3<i32>, n: vec3<i32>, eta: i32) -> vec3<i32> {
+    let s = snell(v, n, eta);
+    if (!s.refracts) {
+        return reflect_dir(v, n);
+    }
+    return s.dir;
 }
 
 // The start and direction of a refraction cone (the CPU's `refraction_exit`): out through
@@ -46,14 +61,11 @@ fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, offset: v
     let nb = b.normal;
     let thickness = length3(b.position - pos);
     let exit = pos + vec3<i32>(mul12(inside.x, thickness), mul12(inside.y, thickness), mul12(inside.z, thickness));
-    let cos_i = -dot12(nb, inside);
-    let total_reflection = mul12(mul12(m.eta_exit, m.eta_exit), ONE - mul12(cos_i, cos_i)) > ONE;
-    var out: vec3<i32>;
-    if (total_reflection) {
+    let s = snell(inside, nb, m.eta_exit);
+    var out = s.dir;
+    if (!s.refracts) {
         let d = 2 * dot12(view, inside);
         out = normalize3(vec3<i32>(mul12(d, inside.x) - view.x, mul12(d, inside.y) - view.y, mul12(d, inside.z) - view.z));
-    } else {
-        out = refract_dir(inside, nb, m.eta_exit);
     }
     let start = vec3<i32>(mul12(nb.x, params.cone_start), mul12(nb.y, params.cone_start), mul12(nb.z, params.cone_start));
     return Exit(exit - start, out);

@@ -37,17 +37,24 @@ pub fn reflect_dir(v: [i32; 3], n: [i32; 3]) -> [i32; 3] {
 }
 
 /// Snell's law for the incident unit vector `v`, unit normal `n` facing against `v`, and
-/// `eta = n1/n2` (`Q12`); total internal reflection returns the mirror direction.
-pub fn refract_dir(v: [i32; 3], n: [i32; 3], eta: i32) -> [i32; 3] {
+/// `eta = n1/n2` (`Q12`): the refracted direction, or `None` on total internal reflection.
+pub fn snell(v: [i32; 3], n: [i32; 3], eta: i32) -> Option<[i32; 3]> {
     let cos_i = -dot12(n, v);
     let sin2_t = mul12(mul12(eta, eta), ONE - mul12(cos_i, cos_i));
     let k = ONE - sin2_t;
     if k < 0 {
-        return reflect_dir(v, n);
+        return None;
     }
     let cos_t = isqrt((k as u32) << 12) as i32;
     let a = mul12(eta, cos_i) - cos_t;
-    normalize3([0, 1, 2].map(|c| mul12(eta, v[c]) + mul12(a, n[c])))
+    Some(normalize3(
+        [0, 1, 2].map(|c| mul12(eta, v[c]) + mul12(a, n[c])),
+    ))
+}
+
+/// [`snell`]'s direction; total internal reflection returns the mirror direction.
+pub fn refract_dir(v: [i32; 3], n: [i32; 3], eta: i32) -> [i32; 3] {
+    snell(v, n, eta).unwrap_or_else(|| reflect_dir(v, n))
 }
 
 /// The step schedules of the frame's cone apertures: diffuse, shadow, and each material's
@@ -97,15 +104,10 @@ fn refraction_exit(
             // The exit lies as far along the refracted ray as the back face behind the pixel.
             let thickness = length3(sub3(b.position[px], pos));
             let exit = add3(pos, inside.map(|c| mul12(c, thickness)));
-            let cos_i = -dot12(nb, inside);
-            let total_reflection =
-                mul12(mul12(m.eta_exit, m.eta_exit), ONE - mul12(cos_i, cos_i)) > ONE;
-            let out = if total_reflection {
+            let out = snell(inside, nb, m.eta_exit).unwrap_or_else(|| {
                 let d = 2 * dot12(view, inside);
                 normalize3([0, 1, 2].map(|c| mul12(d, inside[c]) - view[c]))
-            } else {
-                refract_dir(inside, nb, m.eta_exit)
-            };
+            });
             let start = nb.map(|c| mul12(c, p.cone_start));
             (sub3(exit, start), out)
         }
