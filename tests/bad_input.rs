@@ -5,7 +5,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{conetrace_in, scratch_dir};
+use common::{conetrace_in, conetrace_ok, scratch_dir};
 use conetrace::load_scene;
 use conetrace::shared::fixed::channel16;
 use conetrace::shared::{builtin_scene, prepare, Settings};
@@ -400,19 +400,12 @@ fn a_volume_table_is_used() {
 #[test]
 fn voxels_npy_is_the_level_zero_grid() {
     let dir = scratch_dir("npy");
-    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
-        .args([
+    let stdout = conetrace_ok(
+        &dir,
+        &[
             "voxels", "--voxels", "16", "--levels", "0", "--npy", "g.npy", "--quiet",
-        ])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         stdout.contains("min corner") && stdout.contains("size"),
         "{stdout}"

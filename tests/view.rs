@@ -48,20 +48,11 @@ fn gpu_view_screenshot_is_the_render() {
         assert!(out.status.success(), "{scene}: view failed:\n{stderr}");
         assert!(!stderr.contains("cannot be read back"), "{stderr}");
         assert!(stderr.contains("fps"), "the title line: {stderr}");
-        let rendered = dir.join(format!("{i}-render.png"));
-        let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
-            .args(["render", "--scene", scene, "--backend", backend, "--quiet"])
-            .args(size)
-            .args(extra)
-            .arg("--out")
-            .arg(&rendered)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let rendered = format!("{i}-render.png");
+        let render = ["render", "--scene", scene, "--backend", backend, "--quiet"];
+        let args = [&render[..], &size, extra, &["--out", &rendered]].concat();
+        common::conetrace_ok(&dir, &args);
+        let rendered = dir.join(rendered);
         assert!(
             pixels(&shot) == pixels(&rendered),
             "{scene}: the window shows other pixels"
