@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 
 use conetrace_shared::animation::Animation;
+use conetrace_shared::facing::facing_out_warnings;
 use conetrace_shared::scene_file::load_settings_file;
 use conetrace_shared::settings::MAX_BOUNCES;
 use conetrace_shared::{Scene, Settings, Toggle, VoxelizeMode};
@@ -115,7 +116,9 @@ fn scene_with_overrides(
             .map_err(|e| e.in_file(Path::new(name)))?;
         scene.volume = Some(volume);
     }
-    Ok((scene, settings, loaded.animation, loaded.warnings))
+    let mut warnings = loaded.warnings;
+    warnings.extend(facing_out_warnings(&scene));
+    Ok((scene, settings, loaded.animation, warnings))
 }
 
 /// The worker threads of a command: `threads`, or one per core.

@@ -3,7 +3,8 @@
 //! faces share voxels, is lit on one side only), where the path tracer and the pixels' shading
 //! light both sides. A mesh that encloses the camera with its normals facing out (a room built
 //! from an outward-facing cube) therefore keeps dark voxels: no indirect light, black
-//! refractions, nothing like the truth. This finds such meshes, for a warning before rendering.
+//! refractions, nothing like the truth. This finds such meshes, for a warning with the scene
+//! file's own when a command loads the scene (not once per frame).
 
 use glam::Vec3;
 
@@ -38,6 +39,18 @@ pub fn enclosing_meshes_facing_out(scene: &Scene) -> Vec<String> {
         }
     }
     out
+}
+
+/// The warning for each mesh [`enclosing_meshes_facing_out`] finds.
+pub fn facing_out_warnings(scene: &Scene) -> Vec<String> {
+    enclosing_meshes_facing_out(scene)
+        .into_iter()
+        .map(|name| {
+            format!(
+                "mesh `{name}` surrounds the camera with its normals facing out: VCT lights a voxel only on the side its triangle's normal faces, so this mesh's voxels stay dark (no indirect light, black refractions) while the path tracer lights it; flip its normals and winding"
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]

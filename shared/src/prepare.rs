@@ -7,7 +7,6 @@ use glam::Vec3;
 use crate::camera::CameraFrame;
 use crate::cones::{diffuse_cones, opacity_scale};
 use crate::error::SceneError;
-use crate::facing::enclosing_meshes_facing_out;
 use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
 use crate::material::{aperture, kernel_material, q12_color};
@@ -26,9 +25,6 @@ pub struct PrepareStats {
     pub degenerate_triangles: usize,
     /// Triangles split because they reached beyond the voxel coordinate range.
     pub clipped_for_voxels: usize,
-    /// Meshes around the camera with their normals facing out, whose voxels stay unlit (see
-    /// `facing`).
-    pub enclosing_facing_out: Vec<String>,
 }
 
 /// All kernel inputs of one frame.
@@ -77,7 +73,6 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
 
     let mut stats = PrepareStats {
         input_triangles: scene.triangle_count(),
-        enclosing_facing_out: enclosing_meshes_facing_out(scene),
         ..PrepareStats::default()
     };
     let camera = CameraFrame::new(scene, &volume);

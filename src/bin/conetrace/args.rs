@@ -352,11 +352,6 @@ impl FrameArgs {
                     s.degenerate_triangles
                 );
             }
-            for name in &s.enclosing_facing_out {
-                eprintln!(
-                    "warning: mesh `{name}` surrounds the camera with its normals facing out: VCT lights a voxel only on the side its triangle's normal faces, so this mesh's voxels stay dark (no indirect light, black refractions) while the path tracer lights it; flip its normals and winding"
-                );
-            }
             if s.clipped_for_voxels > 0 {
                 eprintln!(
                     "note: {} triangles reach far outside the voxel volume and were clipped for voxelization",
