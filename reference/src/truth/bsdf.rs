@@ -56,9 +56,10 @@ impl Bsdf {
         let t = m.transparency;
         let kd = Vec3::from(m.diffuse_color) * m.diffuse_reflectivity * (1.0 - t);
         let ks = Vec3::from(m.specular_color) * m.specular_reflectivity * (1.0 - t);
-        let exponent =
-            (m.specular_diffusion > 0.0).then(|| specular_exponent(m.specular_diffusion) as f32);
         let w = [luminance(kd), luminance(ks), t];
+        // No lobe without albedo: a black one would cost a `powf` per evaluation for nothing.
+        let exponent = (m.specular_diffusion > 0.0 && w[1] > 0.0)
+            .then(|| specular_exponent(m.specular_diffusion) as f32);
         let total: f32 = w.iter().sum();
         let p = if total > 0.0 {
             w.map(|x| x / total)

@@ -14,22 +14,18 @@
 //! samples into slices ([`TruthSettings::slices`]) merges back into the very same image.
 
 pub mod bsdf;
+mod rays;
 pub mod sampling;
 
-use std::time::Duration;
-
 use glam::Vec3;
-use obvhs::cwbvh::builder::build_cwbvh_from_tris;
-use obvhs::cwbvh::CwBvh;
-use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
-use obvhs::BvhBuildParams;
 use rayon::prelude::*;
 
 use conetrace_shared::{Scene, SceneError};
 
 use bsdf::Bsdf;
-use sampling::{power_heuristic, sample_triangle, Rng, Sampler};
+use rays::{Hit, SceneRays};
+use sampling::{power_heuristic, sample_triangle, AliasTable, Rng, Sampler};
 
 /// The default path-length limit: room for a glass sphere's entry and exit and a mirror or two
 /// on top of the bounces.
@@ -152,17 +148,13 @@ impl TruthImage {
 
 /// The scene, ready for ray queries.
 pub struct PathTracer {
-    triangles: Vec<Triangle>,
-    normals: Vec<[Vec3; 3]>,
-    material: Vec<u32>,
+    rays: SceneRays,
+    triangles: Vec<TriangleShading>,
     bsdfs: Vec<Bsdf>,
     emission: Vec<Vec3>,
-    bvh: CwBvh,
-    /// Emissive triangles and the cumulative distribution over them, for sampling them.
+    /// Emissive triangles and a table that picks one by area × luminance.
     emitters: Vec<u32>,
-    emitter_cdf: Vec<f32>,
-    /// Per triangle, the probability that next-event estimation picks it (0: not emissive).
-    pick: Vec<f32>,
+    emitter_table: AliasTable,
     lights: Vec<(Vec3, Vec3)>,
     /// Offset of secondary rays along the normal, against self-intersection.
     epsilon: f32,
@@ -178,9 +170,31 @@ struct CameraRays {
     height: u32,
 }
 
-struct Hit {
-    t: f32,
-    triangle: usize,
+/// What shading needs of a triangle, computed once.
+struct TriangleShading {
+    vertices: [Vec3; 3],
+    /// The unit geometric normal (by winding).
+    normal: Vec3,
+    area: f32,
+    normals: [Vec3; 3],
+    material: u32,
+    /// The probability that next-event estimation picks this triangle (0: not emissive).
+    pick: f32,
+}
+
+impl TriangleShading {
+    fn new(vertices: [Vec3; 3], normals: [Vec3; 3], material: u32) -> TriangleShading {
+        let [a, b, c] = vertices;
+        let cross = (b - a).cross(c - a);
+        TriangleShading {
+            vertices,
+            normal: cross.normalize(),
+            area: 0.5 * cross.length(),
+            normals,
+            material,
+            pick: 0.0,
+        }
+    }
 }
 
 fn luminance(c: Vec3) -> f32 {
@@ -191,8 +205,7 @@ impl PathTracer {
     pub fn new(scene: &Scene) -> Result<PathTracer, SceneError> {
         scene.validate()?;
         let mut triangles = Vec::new();
-        let mut normals = Vec::new();
-        let mut material = Vec::new();
+        let mut shading = Vec::new();
         for mesh in &scene.meshes {
             for t in mesh.indices.chunks_exact(3) {
                 let p = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
@@ -204,8 +217,8 @@ impl PathTracer {
                     v1: p[1].into(),
                     v2: p[2].into(),
                 });
-                normals.push([t[0], t[1], t[2]].map(|i| mesh.normals[i as usize]));
-                material.push(mesh.material as u32);
+                let normals = [t[0], t[1], t[2]].map(|i| mesh.normals[i as usize]);
+                shading.push(TriangleShading::new(p, normals, mesh.material as u32));
             }
         }
         if triangles.is_empty() {
@@ -221,30 +234,17 @@ impl PathTracer {
             .collect();
         let mut emitters = Vec::new();
         let mut weights = Vec::new();
-        for (i, t) in triangles.iter().enumerate() {
-            let le = emission[material[i] as usize];
+        for (i, t) in shading.iter().enumerate() {
+            let le = emission[t.material as usize];
             if luminance(le) > 0.0 {
                 emitters.push(i as u32);
-                weights.push(0.5 * (t.v1 - t.v0).cross(t.v2 - t.v0).length() * luminance(le));
+                weights.push(t.area * luminance(le));
             }
         }
         let total: f32 = weights.iter().sum();
-        let mut pick = vec![0.0f32; triangles.len()];
-        let mut acc = 0.0;
-        let emitter_cdf = emitters
-            .iter()
-            .zip(&weights)
-            .map(|(&tri, w)| {
-                pick[tri as usize] = w / total;
-                acc += w / total;
-                acc
-            })
-            .collect();
-        let bvh = build_cwbvh_from_tris(
-            &triangles,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
+        for (&tri, w) in emitters.iter().zip(&weights) {
+            shading[tri as usize].pick = w / total;
+        }
         let (lo, hi) = scene.bounds().unwrap_or((Vec3::ZERO, Vec3::ONE));
         let c = &scene.camera;
         let eye = Vec3::from(c.eye);
@@ -254,15 +254,12 @@ impl PathTracer {
         let tan_y = (0.5 * c.fov_deg.to_radians()).tan();
         let tan_x = tan_y * c.width as f32 / c.height as f32;
         Ok(PathTracer {
-            triangles,
-            normals,
-            material,
+            rays: SceneRays::new(&triangles),
+            triangles: shading,
             bsdfs: scene.materials.iter().map(Bsdf::new).collect(),
             emission,
-            bvh,
+            emitter_table: AliasTable::new(&weights),
             emitters,
-            emitter_cdf,
-            pick,
             lights: scene
                 .lights
                 .iter()
@@ -280,37 +277,13 @@ impl PathTracer {
         })
     }
 
-    fn intersect(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Option<Hit> {
-        let ray = Ray::new(origin.into(), dir.into(), 0.0, t_max);
-        let mut hit = RayHit::none();
-        let found = self.bvh.ray_traverse(ray, &mut hit, |ray, id| {
-            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
-        });
-        found.then(|| Hit {
-            t: hit.t,
-            triangle: self.bvh.primitive_indices[hit.primitive_id as usize] as usize,
-        })
-    }
-
-    /// Whether anything lies between `origin` and `origin + dir·distance`.
-    fn occluded(&self, origin: Vec3, dir: Vec3, distance: f32) -> bool {
-        let ray = Ray::new(origin.into(), dir.into(), 0.0, distance);
-        !self.bvh.ray_traverse_miss(ray, |ray, id| {
-            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
-        })
-    }
-
-    /// Geometric normal (winding), shading normal and whether the ray came from the front.
-    fn surface(&self, tri: usize, p: Vec3, dir: Vec3) -> (Vec3, Vec3, bool) {
-        let t = &self.triangles[tri];
-        let (a, b, c) = (Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2));
-        let cross = (b - a).cross(c - a);
-        let ng = cross.normalize();
-        // Barycentrics from sub-triangle areas.
-        let area2 = cross.length_squared();
-        let w1 = (p - a).cross(c - a).dot(cross) / area2;
-        let w2 = (b - a).cross(p - a).dot(cross) / area2;
-        let [n0, n1, n2] = self.normals[tri];
+    /// Geometric normal (winding), shading normal and whether the ray came from the front, at
+    /// the hit's barycentrics.
+    fn surface(&self, hit: &Hit, dir: Vec3) -> (Vec3, Vec3, bool) {
+        let t = &self.triangles[hit.triangle];
+        let ng = t.normal;
+        let (w1, w2) = hit.barycentrics;
+        let [n0, n1, n2] = t.normals;
         let ns = (n0 * (1.0 - w1 - w2) + n1 * w1 + n2 * w2).normalize_or(ng);
         let front = ng.dot(dir) < 0.0;
         // Both normals face the incoming ray: surfaces are two-sided.
@@ -322,17 +295,24 @@ impl PathTracer {
     /// Solid-angle density with which next-event estimation picks direction `dir` to the point
     /// at distance `t` on triangle `tri`; 0 for a triangle that does not emit.
     fn emitter_pdf(&self, tri: usize, dir: Vec3, t: f32) -> f32 {
-        if self.pick[tri] == 0.0 {
+        let tr = &self.triangles[tri];
+        if tr.pick == 0.0 {
             return 0.0;
         }
-        let tr = &self.triangles[tri];
-        let cross = Vec3::from(tr.v1 - tr.v0).cross(Vec3::from(tr.v2 - tr.v0));
-        let area = 0.5 * cross.length();
-        let cos_l = cross.normalize().dot(dir).abs();
+        let cos_l = tr.normal.dot(dir).abs();
         if cos_l <= 0.0 {
             return 0.0;
         }
-        self.pick[tri] / area * t * t / cos_l
+        tr.pick / tr.area * t * t / cos_l
+    }
+
+    /// Whether the segment from `origin` to `target`, shortened by `fraction`, is clear.
+    fn visible(&self, origin: Vec3, target: Vec3, fraction: f32) -> bool {
+        let to = target - origin;
+        let distance = to.length();
+        !self
+            .rays
+            .occluded(origin, to / distance, distance * fraction)
     }
 
     /// Light reaching `p` from every point light and one sampled emissive triangle, reflected
@@ -346,36 +326,21 @@ impl PathTracer {
             let d2 = to.length_squared();
             let wi = to / d2.sqrt();
             let (f, _) = bsdf.eval(n, wo, wi);
-            if f != Vec3::ZERO
-                && !self.occluded(origin, (lp - origin).normalize(), (lp - origin).length())
-            {
+            if f != Vec3::ZERO && self.visible(origin, lp, 1.0) {
                 out += f * intensity * (n.dot(wi) / d2);
             }
         }
         if !self.emitters.is_empty() {
-            let u = rng.next_f32();
-            let k = self
-                .emitter_cdf
-                .partition_point(|&c| c < u)
-                .min(self.emitters.len() - 1);
-            let tri = self.emitters[k] as usize;
-            let t = &self.triangles[tri];
-            let q = sample_triangle(
-                [t.v0.into(), t.v1.into(), t.v2.into()],
-                rng.next_f32(),
-                rng.next_f32(),
-            );
+            let tri = self.emitters[self.emitter_table.sample(rng.next_f32())] as usize;
+            let q = sample_triangle(self.triangles[tri].vertices, rng.next_f32(), rng.next_f32());
             let to = q - p;
             let dist = to.length();
             let wi = to / dist;
             let light_pdf = self.emitter_pdf(tri, wi, dist);
             let (f, bsdf_pdf) = bsdf.eval(n, wo, wi);
-            let shadow = q - origin;
-            if light_pdf > 0.0
-                && f != Vec3::ZERO
-                && !self.occluded(origin, shadow.normalize(), shadow.length() * (1.0 - 1e-4))
-            {
-                let le = self.emission[self.material[tri] as usize];
+            // Short of the emitter, so that it does not shadow itself.
+            if light_pdf > 0.0 && f != Vec3::ZERO && self.visible(origin, q, 1.0 - 1e-4) {
+                let le = self.emission[self.triangles[tri].material as usize];
                 out += f * le * (n.dot(wi) / light_pdf * power_heuristic(light_pdf, bsdf_pdf));
             }
         }
@@ -399,13 +364,13 @@ impl PathTracer {
         // times non-specularly counts as `scattered` bounces.
         let mut scattered = 0;
         for depth in 0..settings.max_depth {
-            let Some(hit) = self.intersect(origin, dir, f32::INFINITY) else {
+            let Some(hit) = self.rays.intersect(origin, dir, f32::INFINITY) else {
                 radiance += throughput * settings.background;
                 break;
             };
             let p = origin + dir * hit.t;
-            let (ng, ns, front) = self.surface(hit.triangle, p, dir);
-            let m = self.material[hit.triangle] as usize;
+            let (ng, ns, front) = self.surface(&hit, dir);
+            let m = self.triangles[hit.triangle].material as usize;
             let le = self.emission[m];
             if le != Vec3::ZERO {
                 let weight = if depth == 0 || last_delta {

@@ -108,7 +108,12 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
 
 /// A direction around `axis` with density `(e + 1)/(2π) · cos^e θ` (`e = 1`: cosine-weighted).
 pub fn sample_cos_power(axis: Vec3, e: f32, u1: f32, u2: f32) -> Vec3 {
-    let cos_t = u1.powf(1.0 / (e + 1.0));
+    // The cosine lobe, the common case, without a `powf`.
+    let cos_t = if e == 1.0 {
+        u1.sqrt()
+    } else {
+        u1.powf(1.0 / (e + 1.0))
+    };
     let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
     let phi = std::f32::consts::TAU * u2;
     let (t, b) = basis(axis);
@@ -130,6 +135,55 @@ pub fn sample_triangle(v: [Vec3; 3], u1: f32, u2: f32) -> Vec3 {
     v[0] * (1.0 - s) + v[1] * (s * (1.0 - u2)) + v[2] * (s * u2)
 }
 
+/// Walker's alias table (Vose's construction): draws index `i` with probability
+/// `weights[i] / Σ weights` from one uniform number in constant time, where a search of the
+/// cumulative distribution costs a logarithm of branches per draw.
+#[derive(Clone, Debug)]
+pub struct AliasTable {
+    /// Per bucket: the chance of keeping its own index, and the index it otherwise gives.
+    buckets: Vec<(f32, u32)>,
+}
+
+impl AliasTable {
+    /// A table of positive, finite weights (at least one).
+    pub fn new(weights: &[f32]) -> AliasTable {
+        let n = weights.len();
+        let total: f64 = weights.iter().map(|&w| w as f64).sum();
+        // Each weight in units of the mean: buckets below 1 are topped up by ones above.
+        let mut scaled: Vec<f64> = weights
+            .iter()
+            .map(|&w| w as f64 * n as f64 / total)
+            .collect();
+        let mut buckets: Vec<(f32, u32)> = (0..n as u32).map(|i| (1.0, i)).collect();
+        let (mut small, mut large): (Vec<usize>, Vec<usize>) =
+            (0..n).partition(|&i| scaled[i] < 1.0);
+        while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+            small.pop();
+            buckets[s] = (scaled[s] as f32, l as u32);
+            scaled[l] -= 1.0 - scaled[s];
+            if scaled[l] < 1.0 {
+                large.pop();
+                small.push(l);
+            }
+        }
+        // What is left is 1 up to rounding: those buckets keep their own index.
+        AliasTable { buckets }
+    }
+
+    /// The index that `u` in `[0, 1)` draws.
+    pub fn sample(&self, u: f32) -> usize {
+        let n = self.buckets.len();
+        let x = u * n as f32;
+        let i = (x as usize).min(n - 1);
+        let (keep, alias) = self.buckets[i];
+        if x - (i as f32) < keep {
+            i
+        } else {
+            alias as usize
+        }
+    }
+}
+
 /// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`.
 pub fn power_heuristic(a: f32, b: f32) -> f32 {
     let (a2, b2) = (a * a, b * b);
@@ -149,6 +203,25 @@ mod tests {
         let mut rng = Rng::for_sample(1, 2, 3);
         let mean: f32 = (0..100_000).map(|_| rng.next_f32()).sum::<f32>() / 100_000.0;
         assert!((mean - 0.5).abs() < 0.01);
+    }
+
+    #[test]
+    fn the_alias_table_draws_in_proportion_to_the_weights() {
+        let weights = [0.5, 3.0, 0.0001, 1.5, 5.0];
+        let table = AliasTable::new(&weights);
+        let n = 400_000;
+        let mut counts = [0u32; 5];
+        let mut rng = Rng::for_sample(3, 1, 4);
+        for _ in 0..n {
+            counts[table.sample(rng.next_f32())] += 1;
+        }
+        let total: f32 = weights.iter().sum();
+        for (w, c) in weights.iter().zip(counts) {
+            let expected = w / total;
+            let got = c as f32 / n as f32;
+            assert!((got - expected).abs() < 0.003, "{got} vs {expected}");
+        }
+        assert_eq!(AliasTable::new(&[2.0]).sample(0.99), 0);
     }
 
     #[test]
