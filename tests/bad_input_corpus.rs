@@ -306,11 +306,17 @@ fn toml_cases(out: &mut Vec<Case>) {
         ),
         ("shape", vec!["\"blob\"", "3"]),
         ("colour", vec!["1"]),
+        (
+            "rings",
+            vec!["2", "1025", "-1", "\"many\"", "8 # on a cube"],
+        ),
     ];
     for (field, values) in object_fields {
         for v in values {
             let text = if field == "shape" {
                 format!("{CAMERA}[[objects]]\nshape = {v}\n")
+            } else if field == "rings" && !v.contains("cube") {
+                format!("{CAMERA}[[objects]]\nshape = \"sphere\"\nrings = {v}\n")
             } else {
                 object(&format!("{field} = {v}"))
             };

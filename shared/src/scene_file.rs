@@ -47,6 +47,8 @@ struct ObjectFile {
     obj: Option<String>,
     /// Or a built-in shape: `sphere` (radius 1), `cube` (edge 1), `quad` (`[-1,1]²` in XZ, facing +Y).
     shape: Option<String>,
+    /// The `sphere`'s tessellation: rings of latitude (about `4 × rings²` triangles).
+    rings: Option<u32>,
     #[serde(default, deserialize_with = "array3")]
     translate: [f32; 3],
     /// Rotation in degrees about X, then Y, then Z.
@@ -69,6 +71,11 @@ pub struct LoadedScene {
     pub animation: Option<Animation>,
     pub warnings: Vec<String>,
 }
+
+/// A scene file sphere's rings of latitude by default (about 2300 triangles).
+const SPHERE_RINGS: u32 = 24;
+/// The most rings a sphere may have: about 4 million triangles.
+const MAX_SPHERE_RINGS: u32 = 1024;
 
 fn unit_scale() -> Scale {
     Scale::Uniform(1.0)
@@ -131,6 +138,9 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
             m.validate(&format!("objects[{i}].material"))
                 .map_err(in_file)?;
         }
+        if object.rings.is_some() && object.shape.as_deref() != Some("sphere") {
+            return Err(at("`rings` is only for shape = \"sphere\"".into()));
+        }
         let (meshes, materials) = match (&object.obj, &object.shape) {
             (Some(obj), None) => {
                 let c = load_obj(&dir.join(obj), object.material.is_none())?;
@@ -138,8 +148,14 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, SceneError> {
                 (c.meshes, c.materials)
             }
             (None, Some(shape)) => {
+                let rings = object.rings.unwrap_or(SPHERE_RINGS);
+                if !(3..=MAX_SPHERE_RINGS).contains(&rings) {
+                    return Err(at(format!(
+                        "rings = {rings}: give 3..={MAX_SPHERE_RINGS} (default {SPHERE_RINGS})"
+                    )));
+                }
                 let mesh = match shape.as_str() {
-                    "sphere" => sphere(shape, Vec3::ZERO, 1.0, 24, 0),
+                    "sphere" => sphere(shape, Vec3::ZERO, 1.0, rings, 0),
                     "cube" => cuboid(shape, Vec3::ONE, Mat4::IDENTITY, 0),
                     "quad" => quad(
                         shape,
