@@ -32,6 +32,13 @@ for f in nodither:dither-before cornell:dither-after; do
   convert "$img" -crop 200x100+460+180 -level 55%,80% -scale 300% "docs/crops/$dst.png"
 done
 
+# The diffuse level cap: the corner behind the tall box without it (cones that read their own
+# wall) and with it (the default), cropped and enlarged 2×.
+printf 'diffuse_level_cap = 1.0\n' > /tmp/docs-nocap.toml
+"$ct" render --settings /tmp/docs-nocap.toml --out /tmp/docs-nocap.png --quiet
+convert /tmp/docs-nocap.png -crop 320x260+300+400 +repage -scale 200% docs/crops/levelcap-before.png
+convert docs/cornell.png -crop 320x260+300+400 +repage -scale 200% docs/crops/levelcap-after.png
+
 # Supersampling: the glossy spheres at 320×180 with 1 and 16 samples per pixel, 4× crops.
 for n in 1 16; do
   "$ct" render --scene glossy --width 320 --height 180 --samples-per-pixel "$n" --out "/tmp/docs-aa-$n.png" --quiet

@@ -428,6 +428,7 @@ fn settings_edits() -> Vec<(String, String)> {
         "cone_start_offset",
         "cone_step",
         "cone_max_distance",
+        "diffuse_level_cap",
         "gamma",
     ] {
         for bad in ["nan", "-1e9", "1e9"] {
@@ -435,6 +436,7 @@ fn settings_edits() -> Vec<(String, String)> {
         }
     }
     for (line, field) in [
+        ("diffuse_level_cap = 0.1", "diffuse_level_cap"),
         ("resolution = 0", "resolution"),
         ("resolution = 7", "resolution"),
         ("resolution = 48", "resolution"),

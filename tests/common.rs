@@ -42,6 +42,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
             ..base.clone()
         },
     ));
+    out.push((
+        "diffuse_level_cap = 1".into(),
+        Settings {
+            diffuse_level_cap: 1.0,
+            ..base.clone()
+        },
+    ));
     for bounces in [2, 3] {
         out.push((
             format!("bounces = {bounces}"),

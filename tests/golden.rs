@@ -65,29 +65,29 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xb5ab5c2b7bf5c417, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
+            [0x26cc89fb7550aba8, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0xd67cbe26a080c434, 0x2ffba95240342093, 0x32c559b59a4c6c85],
+            [0x2713e5d75ea31903, 0x2ffba95240342093, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0xb30ecc2f15ebc42d, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
+            [0x146df1fbe41e7e26, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x417493e30a0e6b91, 0x1073e82d6be948a, 0x642d0472f18c5817],
+            [0xaace8e386fc7a705, 0x1073e82d6be948a, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x2020882de9f6fcc7, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
+            [0x721eb0ae1683d6fe, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

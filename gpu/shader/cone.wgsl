@@ -133,11 +133,16 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     let cone_facing = facing(dir);
     while (t < max_distance && acc.w < OPAQUE) {
         var q = origin + scale_unit(dir, t);
+        var coarsest = 0x7fffffff;
         if (kind == CONE_DIFFUSE) {
             let diameter = max(mul_shr(aperture, t, 12u), ONE);
             let height = params.cone_start + mul12(t, dot12(n, dir));
             let lift = max(diameter - height, 0);
             q += vec3<i32>(mul12(n.x, lift), mul12(n.y, lift), mul12(n.z, lift));
+            // No texel wider than the cap's fraction of the (lifted) height.
+            if (params.diffuse_level_cap < ONE) {
+                coarsest = log2_q8(max(mul12(height + lift, params.diffuse_level_cap), ONE));
+            }
         }
         if (!in_volume(q)) {
             break;
@@ -151,7 +156,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
         } else {
             step = step_of(table, k, aperture, t);
         }
-        let sample = sample_grid(step.x, cone_facing, q);
+        let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
         // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
         let scale = i32(opacity_scale[clamp(sample.w, 0, ONE)]);
         var s = vec4<i32>(0);

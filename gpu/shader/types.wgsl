@@ -29,6 +29,7 @@ struct FrameParams {
     // Word offset of each mip level in the grid buffer.
     level_offsets: array<u32, MAX_LEVELS>,
     samples_per_pixel: u32,
+    diffuse_level_cap: i32,
 }
 
 // Which copy of a pass runs, a uniform: the child level of a mips pass (`job`), the bounce of

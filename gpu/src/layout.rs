@@ -55,6 +55,9 @@ pub struct GpuFrameParams {
     pub diffuse_weights: [i32; conetrace_shared::types::DIFFUSE_CONES],
     pub level_offsets: [u32; MAX_LEVELS],
     pub samples_per_pixel: u32,
+    pub diffuse_level_cap: i32,
+    /// WGSL rounds the struct up to its 16-byte alignment.
+    pub _pad: [u32; 3],
 }
 
 impl GpuFrameParams {
@@ -87,6 +90,8 @@ impl GpuFrameParams {
             diffuse_weights: p.diffuse_weights,
             level_offsets: offsets,
             samples_per_pixel: p.samples_per_pixel,
+            diffuse_level_cap: p.diffuse_level_cap,
+            _pad: [0; 3],
         }
     }
 }
@@ -285,6 +290,7 @@ mod tests {
                     diffuse_weights,
                     level_offsets,
                     samples_per_pixel,
+                    diffuse_level_cap,
                 }
             ),
             layout!(

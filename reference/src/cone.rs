@@ -23,7 +23,7 @@
 
 use conetrace_shared::cones::{step_at, step_table};
 use conetrace_shared::fixed::{
-    add3, channel16, cross12, dot12, mul12, mul_shr, normalize3, scale_unit, ONE,
+    add3, channel16, cross12, dot12, log2_q8, mul12, mul_shr, normalize3, scale_unit, ONE,
 };
 use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
 
@@ -254,12 +254,17 @@ pub fn trace_cone<G: ConeTracing>(
     let facing = facing(dir);
     while t < max_distance && acc[3] < OPAQUE {
         let mut q = grid.position(origin, dir, t);
+        let mut coarsest = i32::MAX;
         if let ConeKind::Diffuse { n } = kind {
             // How far the diameter here exceeds the sample's height above the surface.
             let diameter = mul_shr(cone.aperture, t, 12).max(ONE);
             let height = p.cone_start + mul12(t, dot12(n, dir));
             let lift = (diameter - height).max(0);
             q = add3(q, n.map(|c| mul12(c, lift)));
+            // No texel wider than the cap's fraction of the (lifted) height.
+            if p.diffuse_level_cap < ONE {
+                coarsest = log2_q8(mul12(height + lift, p.diffuse_level_cap).max(ONE));
+            }
         }
         if !in_volume(p, q) {
             break;
@@ -272,7 +277,7 @@ pub fn trace_cone<G: ConeTracing>(
         } else {
             cone.step(k, t)
         };
-        let sample = sample_grid(grid, level, &facing, q);
+        let sample = sample_grid(grid, level.min(coarsest), &facing, q);
         // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a texel.
         let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
         let s = sample.map(|v| mul12(v, scale));
@@ -435,5 +440,46 @@ mod tests {
                 "cone_step {cone_step}: {got} vs {expected}"
             );
         }
+    }
+
+    /// A diffuse cone leaving an opaque wall along its normal, through empty space, should see
+    /// nothing: at the default cap its samples read so much of the wall it leaves that it ends
+    /// mostly opaque; capped at 2/3 the lower level of each sample no longer reaches the wall.
+    #[test]
+    fn the_level_cap_keeps_a_diffuse_cone_off_its_own_wall() {
+        use conetrace_shared::cones::opacity_scale;
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 64u32;
+        let wall = pack_rgba16([0, 0, 0, ONE as u32]);
+        let level0: Vec<u64> = (0..side.pow(3))
+            .map(|i| if i / (side * side) == 2 { wall } else { 0 })
+            .collect();
+        let grid = VoxelGrid {
+            resolution: side,
+            anisotropic: true,
+            levels: crate::mips::build_mips(level0, side, true),
+        };
+        let base = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
+        let fast = TracedGrid::new(&grid);
+        let scale = opacity_scale(0.5);
+        let mut opacity = [0.0; 2];
+        for (out, cap) in opacity.iter_mut().zip([1.0, 2.0 / 3.0]) {
+            let mut p = base.clone();
+            p.diffuse_level_cap = (cap * ONE as f64).round() as i32;
+            let cone = ConeSchedule::new(&p, p.diffuse_aperture, &scale);
+            let n = [0, 0, ONE];
+            // The wall's far face is z = 3 voxels; the cone leaves from cone_start above it.
+            let origin = [32 << 12, 32 << 12, (3 << 12) + p.cone_start];
+            let diffuse = ConeKind::Diffuse { n };
+            let acc = trace_cone(&fast, &p, origin, n, &cone, 48 << 12, diffuse);
+            *out = acc[3] as f64 / ONE as f64;
+        }
+        let [footprint, capped] = opacity;
+        // Measured: 0.85 and 0.27 (the rest is the quadrilinear blend's coarser level).
+        assert!(
+            footprint > 0.6,
+            "the wall shows through at the default: {footprint}"
+        );
+        assert!(capped < 0.35, "capped at 2/3: {capped}");
     }
 }

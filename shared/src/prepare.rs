@@ -172,6 +172,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         cone_max_distance: to_q12((settings.cone_max_distance * volume.resolution as f32) as f64),
         diffuse_aperture: aperture(settings.diffuse_cone_half_angle_deg),
         shadow_aperture: aperture(settings.shadow_cone_half_angle_deg),
+        diffuse_level_cap: to_q12(settings.diffuse_level_cap as f64),
         diffuse_dirs,
         diffuse_weights,
         samples_per_pixel: settings.samples_per_pixel,

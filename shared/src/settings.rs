@@ -236,6 +236,14 @@ pub struct Settings {
     pub cone_step: f32,
     /// A cone stops after this many volume edge lengths.
     pub cone_max_distance: f32,
+    /// The coarsest mip level a diffuse cone's sample reads, as a fraction of its height above
+    /// the surface it left: a texel at most this many heights wide (`0.25..=1`). At 1.0 the
+    /// sample reads its footprint's level, and its trilinear filter (one texel each way, from
+    /// a texel whose centre may sit half a texel nearer the surface) reads the surface's own
+    /// voxels: a cone leaving a wall into empty space ended 85% opaque, which darkened walls
+    /// near every corner, and more so the finer the grid. The default 2/3 keeps the filter's
+    /// finer level off the surface (README: "Where the bias comes from").
+    pub diffuse_level_cap: f32,
 
     /// Display gamma of the final image.
     pub gamma: f32,
@@ -279,6 +287,7 @@ impl Default for Settings {
             cone_start_offset: 2.0,
             cone_step: 0.5,
             cone_max_distance: 1.0,
+            diffuse_level_cap: 2.0 / 3.0,
             gamma: 2.2,
             dither: true,
             samples_per_pixel: 1,
@@ -348,6 +357,7 @@ impl Settings {
         check("cone_start_offset", self.cone_start_offset, 0.0, 16.0)?;
         check("cone_step", self.cone_step, 0.05, 4.0)?;
         check("cone_max_distance", self.cone_max_distance, 0.0, 2.0)?;
+        check("diffuse_level_cap", self.diffuse_level_cap, 0.25, 1.0)?;
         check("gamma", self.gamma, 0.5, 4.0)?;
         if !(1..=MAX_BOUNCES).contains(&self.bounces) {
             return Err(SceneError::Invalid(format!(

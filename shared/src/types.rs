@@ -85,6 +85,9 @@ pub struct FrameParams {
     /// Cone diameter per unit of distance, `2·tan(half-angle)`, `Q12`.
     pub diffuse_aperture: i32,
     pub shadow_aperture: i32,
+    /// `Settings::diffuse_level_cap`, `Q12`: `ONE` leaves the levels alone (the kernels skip
+    /// the cap's `log2` then).
+    pub diffuse_level_cap: i32,
     /// Diffuse cone directions in the local frame (tangent, bitangent, normal), `Q12`.
     pub diffuse_dirs: [[i32; 3]; DIFFUSE_CONES],
     /// Cosine weights of the diffuse cones, `Q12`, summing to 1.0.
