@@ -70,6 +70,28 @@ done
 convert "$work/glass/vct64.png" "$work/truth/glass.png" -scale 200% +append docs/crops/glass-vct-truth.png
 
 
+# The bias experiments of the README ("Where the bias comes from"): brightness VCT/truth per
+# resolution, with the defaults and with the two settings that take the effects apart.
+bias=docs/accuracy/bias.md
+printf '| scene | settings | 32³ | 64³ | 128³ | 256³ |\n|---|---|---:|---:|---:|---:|\n' > "$bias"
+for scene in panel ball room; do
+  truth="$work/truth/bias-$scene.exr"
+  [ -f "$truth" ] || "$ct" truth --scene "examples/bias-$scene.toml" --bounces 1 \
+    --spp "$spp" --out "$truth" --quiet
+  for variant in defaults cap surface; do
+    case $variant in
+      defaults) : > /tmp/docs-bias.toml; label="defaults" ;;
+      cap) printf 'diffuse_level_cap = 1.0\n' > /tmp/docs-bias.toml; label='`diffuse_level_cap = 1`' ;;
+      surface) printf 'diffuse_level_cap = 1.0\nvoxelize = "surface"\n' > /tmp/docs-bias.toml
+        label='`diffuse_level_cap = 1`, `voxelize = "surface"`' ;;
+    esac
+    "$ct" sweep --scene "examples/bias-$scene.toml" --truth "$truth" --settings /tmp/docs-bias.toml \
+      --resolutions 32,64,128,256 --out-dir "$work/bias-$scene-$variant" --quiet >/dev/null
+    row=$(awk -F'|' '/^\| [0-9]/ { printf " %s |", $7 }' "$work/bias-$scene-$variant/sweep.md" | tr -s ' ')
+    echo "| \`bias-$scene\` | $label |$row" >> "$bias"
+  done
+done
+
 # The compare report of the default scene against its truth, and the sweep plot.
 "$ct" compare --truth "$work/truth/cornell.exr" --width 320 --height 180 --out-dir docs/report --quiet
 convert docs/report/vct.png docs/report/truth.png docs/report/error.png -scale 150% +append docs/report/sheet.png
