@@ -65,29 +65,29 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x26cc89fb7550aba8, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
+            [0xdee7b04a0aae3e65, 0xaff91418b12d4814, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x2713e5d75ea31903, 0x2ffba95240342093, 0x32c559b59a4c6c85],
+            [0xdae3ba274eb86601, 0x2ffba95240342093, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0x146df1fbe41e7e26, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
+            [0x1e4a348071ee7f2d, 0x54d7a1f2bd022a65, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0xaace8e386fc7a705, 0x1073e82d6be948a, 0x642d0472f18c5817],
+            [0xba88e875151cf039, 0x1073e82d6be948a, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x721eb0ae1683d6fe, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
+            [0x6812668402ca521c, 0xc8e1ea6fecdcb764, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

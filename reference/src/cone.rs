@@ -260,10 +260,18 @@ pub fn trace_cone<G: ConeTracing>(
             let diameter = mul_shr(cone.aperture, t, 12).max(ONE);
             let height = p.cone_start + mul12(t, dot12(n, dir));
             let lift = (diameter - height).max(0);
-            q = add3(q, n.map(|c| mul12(c, lift)));
-            // No texel wider than the cap's fraction of the (lifted) height.
+            // Never out of the volume, where the cone would end: surfaces facing the volume's
+            // open side (a box's front face) came out black.
+            let lifted = add3(q, n.map(|c| mul12(c, lift)));
+            let above = if in_volume(p, lifted) {
+                q = lifted;
+                height + lift
+            } else {
+                height
+            };
+            // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
-                coarsest = log2_q8(mul12(height + lift, p.diffuse_level_cap).max(ONE));
+                coarsest = log2_q8(mul12(above, p.diffuse_level_cap).max(ONE));
             }
         }
         if !in_volume(p, q) {
