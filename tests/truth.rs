@@ -696,7 +696,8 @@ fn compare_and_sweep_give_the_truth_the_vct_bounces() {
         "cpu",
     ];
     let run = |args: &[&str]| common::conetrace_in(&dir, &[args, &size].concat());
-    let out = run(&[
+    let run_ok = |args: &[&str]| common::conetrace_ok(&dir, &[args, &size].concat());
+    run_ok(&[
         "sweep",
         "--spp",
         "2",
@@ -706,14 +707,9 @@ fn compare_and_sweep_give_the_truth_the_vct_bounces() {
         "16",
         "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let md = std::fs::read_to_string(dir.join("sweep/sweep.md")).unwrap();
     assert!(md.contains("(2 spp, 2 bounces)"), "{md}");
-    let out = run(&[
+    run_ok(&[
         "truth",
         "--spp",
         "2",
@@ -723,11 +719,6 @@ fn compare_and_sweep_give_the_truth_the_vct_bounces() {
         "t.exr",
         "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let out = run(&["compare", "--truth", "t.exr", "--bounces", "2"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");

@@ -451,8 +451,9 @@ mod tests {
     }
 
     /// A diffuse cone leaving an opaque wall along its normal, through empty space, should see
-    /// nothing: at the default cap its samples read so much of the wall it leaves that it ends
-    /// mostly opaque; capped at 2/3 the lower level of each sample no longer reaches the wall.
+    /// nothing: uncapped (1.0) its samples read so much of the wall it leaves that it ends
+    /// mostly opaque; capped at 2/3 (the default) the lower level of each sample no longer
+    /// reaches the wall.
     #[test]
     fn the_level_cap_keeps_a_diffuse_cone_off_its_own_wall() {
         use conetrace_shared::cones::opacity_scale;
@@ -486,7 +487,7 @@ mod tests {
         // Measured: 0.85 and 0.27 (the rest is the quadrilinear blend's coarser level).
         assert!(
             footprint > 0.6,
-            "the wall shows through at the default: {footprint}"
+            "the wall shows through uncapped: {footprint}"
         );
         assert!(capped < 0.35, "capped at 2/3: {capped}");
     }
