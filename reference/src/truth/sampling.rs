@@ -137,7 +137,9 @@ pub fn sample_triangle(v: [Vec3; 3], u1: f32, u2: f32) -> Vec3 {
 
 /// Walker's alias table (Vose's construction): draws index `i` with probability
 /// `weights[i] / Σ weights` from one uniform number in constant time, where a search of the
-/// cumulative distribution costs a logarithm of branches per draw.
+/// cumulative distribution costs a logarithm of branches per draw. (Not `rand_distr`'s
+/// `WeightedAliasIndex`: that one draws from an `Rng` of its own choosing, where a Sobol
+/// sample must spend exactly one of its dimensions per pick.)
 #[derive(Clone, Debug)]
 pub struct AliasTable {
     /// Per bucket: the chance of keeping its own index, and the index it otherwise gives.
