@@ -141,14 +141,15 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     let c = second.counters;
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
     // Every pass once, the mips pass once per level below the first.
-    assert_eq!(c.dispatches, 9 + prep.params.levels - 1, "{c:?}");
+    assert_eq!(c.dispatches, 10 + prep.params.levels - 1, "{c:?}");
     let image_bytes = (64 * 36 * 4) as u64;
     let stamps = if gpu.context.timestamps {
         2 * 8 * c.dispatches as u64
     } else {
         0
     };
-    assert_eq!(c.bytes_read_back, image_bytes + stamps, "{c:?}");
+    // The image, the fragment list's count (and indirect dispatch), the timestamps.
+    assert_eq!(c.bytes_read_back, image_bytes + 16 + stamps, "{c:?}");
     let inputs = 4 * prep.gamma_lut.len() as u64 + 80 * prep.voxel_triangles.len() as u64;
     assert!(
         c.bytes_uploaded > inputs && c.bytes_uploaded < 2 * inputs + (1 << 16),
@@ -175,7 +176,7 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 samples_per_pixel: 4,
                 ..settings.clone()
             },
-            4 + levels - 1 + 4 * 5,
+            5 + levels - 1 + 4 * 5,
         ),
         (
             "cornell",
@@ -183,9 +184,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 bounces: 2,
                 ..settings.clone()
             },
-            2 + 2 * (2 + levels - 1) + 5,
+            3 + 2 * (2 + levels - 1) + 5,
         ),
-        ("glass", settings.clone(), 4 + levels - 1 + 5 + 4),
+        ("glass", settings.clone(), 5 + levels - 1 + 5 + 4),
     ] {
         let prep = small(scene, 64, 36, &more);
         gpu.render(&prep, Readback::default()).unwrap();

@@ -22,6 +22,7 @@ use std::collections::{BTreeSet, VecDeque};
 use conetrace::reference::fragments::voxelize_triangle;
 use conetrace::reference::mips::build_mips;
 use conetrace::reference::voxelize::coverage_pass;
+use conetrace::shared::bounds::fragment_bound;
 use conetrace::shared::fixed::channel16;
 use conetrace::shared::prepare::prepare;
 use conetrace::shared::shapes::{cuboid, sphere};
@@ -241,6 +242,31 @@ fn surface_oracle(tri: [[i32; 3]; 3], n: i32, bits: u32) -> BTreeSet<[i32; 3]> {
     out
 }
 
+/// Nor is the bound so loose that the fragment list wastes most of its room, on the built-in
+/// scenes in both modes.
+#[test]
+fn the_fragment_bound_is_near_the_fragment_count() {
+    for (scene, _) in conetrace::shared::BUILTIN_SCENES {
+        for mode in [VoxelizeMode::Surface, VoxelizeMode::Conservative] {
+            let settings = Settings {
+                resolution: 64,
+                voxelize: mode,
+                ..Settings::default()
+            };
+            let prep = prepare(&builtin_scene(scene).unwrap(), &settings).unwrap();
+            let p = &prep.params;
+            let (mut marked, mut bound) = (0u64, 0u64);
+            for t in &prep.voxel_triangles {
+                voxelize_triangle(t, p, |_| marked += 1);
+                bound += fragment_bound(t, p);
+            }
+            let ratio = bound as f64 / marked as f64;
+            eprintln!("{scene} {mode:?}: {marked} fragments, bound {bound} ({ratio:.2}×)");
+            assert!((1.0..4.0).contains(&ratio), "{scene} {mode:?}: {ratio}");
+        }
+    }
+}
+
 fn resolution() -> impl Strategy<Value = u32> {
     prop::sample::select(vec![16u32, 32, 64, 512])
 }
@@ -339,6 +365,22 @@ proptest! {
         let flipped = [tri[0], tri[2], tri[1]];
         prop_assert_eq!(&base, &voxels_of(&voxel_triangle(rotated, [0, 0, 4096], 0), &p));
         prop_assert_eq!(&base, &voxels_of(&voxel_triangle(flipped, [0, 0, 4096], 0), &p));
+    }
+
+    /// The GPU's fragment list is sized by `fragment_bound`: it never counts fewer fragments
+    /// than voxelization marks.
+    #[test]
+    fn the_fragment_bound_holds(
+        (resolution, tri) in resolution().prop_flat_map(|n| (Just(n), bounded_triangle(n))),
+        conservative in any::<bool>(),
+    ) {
+        let mode = if conservative { VoxelizeMode::Conservative } else { VoxelizeMode::Surface };
+        let p = params(resolution, mode);
+        let t = voxel_triangle(tri, [0, 0, 4096], 0);
+        let mut marked = 0u64;
+        voxelize_triangle(&t, &p, |_| marked += 1);
+        let bound = fragment_bound(&t, &p);
+        prop_assert!(marked <= bound, "{} fragments, bound {}", marked, bound);
     }
 
     #[test]

@@ -1,8 +1,10 @@
 // Twin of reference/src/inject.rs (`radiance_pass`), the inject stage: the direct light of
 // every voxel fragment (and in a later bounce the indirect light its diffuse cones gather from
 // the grid of the bounce before), summed with atomic adds per channel (`emit_fragment`), then
-// averaged into the RGBA16 grid, two words per voxel (`resolve_voxel`). The entry points are
-// fragments.wgsl's. The host runs the stage once per bounce, each with its own `bounce`.
+// averaged into the RGBA16 grid, two words per voxel (`resolve_voxel`). The fragments come
+// from the voxelize stage's list, one invocation each (`radiance_pass`); the resolve is
+// fragments.wgsl's `resolve_pass`. The host runs the stage once per bounce, each with its own
+// `bounce`.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
@@ -19,6 +21,8 @@
 @group(0) @binding(12) var<storage, read> opacity_scale: array<u32>;
 @group(0) @binding(13) var<uniform> bounce: JobIndex;
 @group(0) @binding(14) var<storage, read> cone_steps: array<vec2<i32>>;
+@group(0) @binding(15) var<storage, read> fragments: array<vec2<u32>>;
+@group(0) @binding(16) var<storage, read> fragment_count: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);
@@ -92,6 +96,20 @@ fn emit_fragment(tri: u32, v: vec3<i32>) {
     if (rgb.z != 0u) {
         atomicAdd(&sum_b[i], rgb.z);
     }
+}
+
+// One invocation per fragment of the list (dispatched indirectly, by `fragment_count`).
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn radiance_pass(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                 @builtin(local_invocation_index) local: u32) {
+    let j = job_index(wg, groups, local);
+    if (j >= min(fragment_count[0], arrayLength(&fragments))) {
+        return;
+    }
+    let fragment = fragments[j];
+    let side = params.resolution;
+    let v = vec3<u32>(fragment.x % side, (fragment.x / side) % side, fragment.x / (side * side));
+    emit_fragment(fragment.y, vec3<i32>(v));
 }
 
 fn alpha_q12(opacity8: u32) -> u32 {

@@ -18,8 +18,16 @@ pub struct StageKit {
     pub layout: wgpu::BindGroupLayout,
 }
 
-/// The buffers that the atomic sums accumulate into: zeroed at the start of every frame.
-pub const SUMS: [&str; 5] = ["counts", "alpha_sums", "sum_r", "sum_g", "sum_b"];
+/// The buffers that the atomic sums accumulate into, and the fragment list's count: zeroed at
+/// the start of every frame (or, in an animation, started from the still triangles' own).
+pub const SUMS: [&str; 6] = [
+    "counts",
+    "alpha_sums",
+    "sum_r",
+    "sum_g",
+    "sum_b",
+    "fragment_count",
+];
 
 /// The buffers of frames of one shape, by the name they are bound as.
 pub struct FrameBuffers {
@@ -86,10 +94,15 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
         .sizes
         .iter()
         .map(|&(name, size)| {
+            // The fragment count holds the inject stage's indirect dispatch too.
+            let indirect = match name {
+                "fragment_count" => wgpu::BufferUsages::INDIRECT,
+                _ => wgpu::BufferUsages::empty(),
+            };
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(name),
                 size,
-                usage: storage,
+                usage: storage | indirect,
                 mapped_at_creation: false,
             });
             (name, buffer)

@@ -34,6 +34,11 @@ pub enum GpuError {
     },
     #[error("{what} needs {total} jobs (rows of triangles), over the 2^32 a job index can count")]
     TooManyJobs { what: &'static str, total: u64 },
+    #[error(
+        "voxelization marked {count} fragments, more than the {capacity} the GPU's fragment \
+         list has room for: a bug in `bounds::fragment_bound`, please report it with the scene"
+    )]
+    FragmentListOverflow { count: u64, capacity: u64 },
     #[error("the {stage} stage's WGSL binds `{name}`, a buffer the renderer does not make")]
     Binding { stage: &'static str, name: String },
     #[error("wgpu reported an error during {during}: {message}")]

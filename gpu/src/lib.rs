@@ -23,8 +23,11 @@
 //! (`tests/twins.rs`): `mips.rs` (`build_mips_twin`; the fast path sums two channels per
 //! word), `visibility.rs` (`rasterize_twin`; the fast path fuses the two depth passes into one
 //! 64-bit atomic) and `cone.rs` (`TwinGrid`; the fast path, in `traced_grid.rs`, pads the
-//! grid, skips empty footprints and precomputes each aperture's steps). `conetrace_reference::render_twin` runs
-//! the twins end to end, and the GPU is compared with both.
+//! grid, skips empty footprints and precomputes each aperture's steps).
+//! `conetrace_reference::render_twin` runs the twins end to end, and the GPU is compared with
+//! both. One difference of schedule, not of result: the GPU's coverage pass appends every
+//! fragment to a list, and injection runs one invocation per listed fragment, where the CPU
+//! voxelizes the triangles again (the sums are integer adds, in any order).
 
 pub mod context;
 pub mod error;

@@ -7,11 +7,15 @@ use conetrace_shared::Stage;
 /// What the invocations of a pass stand for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Work {
-    /// One per row of a voxel triangle's bounding box (the voxelization job table).
-    VoxelRows,
-    /// The same rows, of the triangles the coverage pass voxelizes this frame (all of them,
-    /// or in an animation only the moving ones: see `plan::Coverage`).
+    /// One per row of the bounding box of a triangle the coverage pass voxelizes this frame
+    /// (the voxelization job table of all of them, or in an animation only of the moving
+    /// ones: see `plan::Coverage`).
     CoverageRows,
+    /// A single invocation.
+    Single,
+    /// One per fragment of the coverage pass's list, dispatched indirectly: the count is
+    /// known only on the GPU.
+    Fragments,
     /// One per voxel of level 0.
     Voxels,
     /// One per voxel of the parent level, once per mip level.
@@ -87,13 +91,19 @@ const fn back(
 
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point.
-pub const PASSES: [PassSpec; 14] = [
-    // The voxelize and inject stages share their entry points (fragments.wgsl).
+pub const PASSES: [PassSpec; 15] = [
+    // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
         "coverage_pass",
         "fragment_pass",
         Work::CoverageRows,
+    ),
+    pass(
+        Stage::Voxelize,
+        "fragment_dispatch",
+        "fragment_dispatch",
+        Work::Single,
     ),
     pass(
         Stage::Voxelize,
@@ -104,8 +114,8 @@ pub const PASSES: [PassSpec; 14] = [
     pass(
         Stage::Inject,
         "radiance_pass",
-        "fragment_pass",
-        Work::VoxelRows,
+        "radiance_pass",
+        Work::Fragments,
     ),
     pass(
         Stage::Inject,

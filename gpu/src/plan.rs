@@ -1,6 +1,7 @@
 //! The plan of a frame: every buffer's contents or size and every dispatch's workgroups,
 //! checked against the adapter's limits before anything exists on the device.
 
+use conetrace_shared::bounds::fragment_bound;
 use conetrace_shared::cones::{step_table, step_table_apertures};
 use conetrace_shared::frame::faces;
 use conetrace_shared::types::flags;
@@ -43,8 +44,10 @@ pub struct Plan {
     pub raster_table: JobTable,
     /// Every buffer's size, by the name it is bound as.
     pub shape: Shape,
+    /// Room in the fragment list: the sum of every triangle's `fragment_bound`, with room to
+    /// grow (`room`).
+    pub fragment_capacity: u64,
     /// Workgroups of each kind of work; `MipParents` has one entry per mip pass.
-    pub voxel_rows: (u32, u32),
     pub coverage_rows: (u32, u32),
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
@@ -118,6 +121,9 @@ impl Plan {
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
                 ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
                 ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
+                ("fragments", self.fragment_capacity * 8),
+                // The count and the indirect dispatch (voxelize.wgsl).
+                ("fragment_count", 16),
                 ("counts", voxels),
                 ("alpha_sums", voxels),
                 ("opacity", voxels),
@@ -155,6 +161,7 @@ impl Plan {
                 .push(("coverage_job_starts", bytes(table.starts.len(), 4)));
             shape.sizes.push(("still_counts", voxels));
             shape.sizes.push(("still_alpha_sums", voxels));
+            shape.sizes.push(("still_fragment_count", 16));
         }
         shape
     }
@@ -169,16 +176,28 @@ impl Plan {
         }
     }
 
-    pub fn groups(&self, work: Work) -> Vec<(u32, u32)> {
+    /// The dispatches of a kind of work: one, or one per mip pass.
+    pub fn groups(&self, work: Work) -> Vec<Groups> {
+        let direct = |g: &(u32, u32)| Groups::Direct(g.0, g.1);
         match work {
-            Work::VoxelRows => vec![self.voxel_rows],
-            Work::CoverageRows => vec![self.coverage_rows],
-            Work::Voxels => vec![self.voxels_groups],
-            Work::MipParents => self.mip_parents.clone(),
-            Work::PixelRows => vec![self.pixel_rows],
-            Work::Pixels => vec![self.pixels_groups],
+            Work::CoverageRows => vec![direct(&self.coverage_rows)],
+            Work::Single => vec![Groups::Direct(1, 1)],
+            Work::Fragments => vec![Groups::Indirect],
+            Work::Voxels => vec![direct(&self.voxels_groups)],
+            Work::MipParents => self.mip_parents.iter().map(direct).collect(),
+            Work::PixelRows => vec![direct(&self.pixel_rows)],
+            Work::Pixels => vec![direct(&self.pixels_groups)],
         }
     }
+}
+
+/// The workgroups of a dispatch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Groups {
+    /// `(x, y)` workgroups, known on the host.
+    Direct(u32, u32),
+    /// Read on the GPU from words 1..4 of `fragment_count`, which `fragment_dispatch` writes.
+    Indirect,
 }
 
 /// Room for `n` triangles in a buffer: `n` rounded up to a granule of at least an eighth of
@@ -250,9 +269,14 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         .map(|l| workgroups(limits, ((p.resolution >> l) as u64).pow(3), "mips"))
         .collect::<Result<_, _>>()?;
     let (voxel_room, raster_room) = (room(voxel_triangles.len()), room(raster_triangles.len()));
+    let fragments: u64 = prep
+        .voxel_triangles
+        .iter()
+        .map(|t| fragment_bound(t, p))
+        .sum();
     let mut plan = Plan {
         shape: Shape::default(),
-        voxel_rows: workgroups(limits, voxel_table.jobs() as u64, "voxelization")?,
+        fragment_capacity: room(fragments as usize).max(2) as u64,
         coverage_rows: workgroups(limits, coverage_jobs as u64, "voxelization")?,
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
@@ -306,6 +330,7 @@ fn describe(name: &str) -> &str {
         "raster_triangles" => "raster triangle buffer",
         "voxel_job_starts" | "coverage_job_starts" => "voxelization job table",
         "pixel_job_starts" => "rasterization job table",
+        "fragments" => "fragment list (8 bytes per voxel fragment)",
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "still_counts"
         | "still_alpha_sums" => "voxel count buffer (one u32 per voxel)",
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",

@@ -19,7 +19,7 @@ use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::layout::GpuPixel;
 use crate::passes::{PassSpec, Repeat, Work, PASSES};
-use crate::plan::{plan, Coverage, Plan};
+use crate::plan::{plan, Coverage, Groups, Plan};
 use crate::shaders::{self, Access, Binding};
 
 /// What to read back besides the image.
@@ -259,8 +259,9 @@ impl GpuRenderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("still coverage"),
             });
-        encoder.clear_buffer(buffer("counts"), 0, None);
-        encoder.clear_buffer(buffer("alpha_sums"), 0, None);
+        for name in ["counts", "alpha_sums", "fragment_count"] {
+            encoder.clear_buffer(buffer(name), 0, None);
+        }
         let coverage = PASSES
             .iter()
             .position(|spec| spec.work == Work::CoverageRows)
@@ -275,9 +276,13 @@ impl GpuRenderer {
             let (x, y) = still.coverage_rows;
             pass.dispatch_workgroups(x, y, 1);
         }
+        // The still triangles' fragments stay at the front of the list, and their count is
+        // where each frame's moving ones start (a frame of all triangles has another shape,
+        // without the coverage table, so it never shares these buffers).
         for (from, to) in [
             ("counts", "still_counts"),
             ("alpha_sums", "still_alpha_sums"),
+            ("fragment_count", "still_fragment_count"),
         ] {
             encoder.copy_buffer_to_buffer(buffer(from), 0, buffer(to), 0, buffer(from).size());
         }
@@ -327,7 +332,7 @@ impl GpuRenderer {
         }
         counters.bytes_uploaded += upload(queue, &res.buffers, &plan, prep);
 
-        // Every dispatch in order: (stage, pipeline, label, bind group, workgroups); the
+        // Every dispatch in order: (stage, pipeline, label, bind group, groups); the
         // coverage once, injection and mips once per bounce, visibility and shading once per
         // sample point. A round's bind group copy is its bounce or sample, a mip pass's its level.
         let mut dispatches = Vec::new();
@@ -389,7 +394,8 @@ impl GpuRenderer {
             ));
             counters.allocations += 3;
         }
-        let mut reads = vec![];
+        // The fragment count always: a frame whose list overflowed is an error, not an image.
+        let mut reads = vec!["fragment_count"];
         if !readback.keep_image {
             reads.push("image");
         }
@@ -424,6 +430,7 @@ impl GpuRenderer {
             let still = match (coverage, name) {
                 (Coverage::Moving, "counts") => res.buffers.get("still_counts"),
                 (Coverage::Moving, "alpha_sums") => res.buffers.get("still_alpha_sums"),
+                (Coverage::Moving, "fragment_count") => res.buffers.get("still_fragment_count"),
                 _ => None,
             };
             match still {
@@ -431,7 +438,8 @@ impl GpuRenderer {
                 None => encoder.clear_buffer(sums, 0, None),
             }
         }
-        for (i, (_, pipeline, label, bind_group, (x, y))) in dispatches.iter().enumerate() {
+        let fragment_count = res.buffers.get("fragment_count").expect("allocated");
+        for (i, (_, pipeline, label, bind_group, groups)) in dispatches.iter().enumerate() {
             let timestamp_writes =
                 res.stamps
                     .as_ref()
@@ -446,7 +454,11 @@ impl GpuRenderer {
             });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, Some(*bind_group), &[]);
-            pass.dispatch_workgroups(*x, *y, 1);
+            match *groups {
+                Groups::Direct(x, y) => pass.dispatch_workgroups(x, y, 1),
+                // Words 1..4 of the count, after the count itself.
+                Groups::Indirect => pass.dispatch_workgroups_indirect(fragment_count, 4),
+            }
         }
         let mut mapped: Vec<&wgpu::Buffer> = Vec::new();
         for name in &reads {
@@ -525,6 +537,13 @@ impl GpuRenderer {
         };
 
         let mut words = words.into_iter();
+        let count = words.next().expect("the fragment count was read back")[0] as u64;
+        if count > plan.fragment_capacity {
+            return Err(GpuError::FragmentListOverflow {
+                count,
+                capacity: plan.fragment_capacity,
+            });
+        }
         let image = match readback.keep_image {
             true => vec![],
             false => words.next().expect("the image was read back"),

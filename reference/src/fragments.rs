@@ -17,7 +17,7 @@
 //!   `√3/2` voxel of the triangle. Triangles that snap to zero area mark nothing in this mode.
 
 use conetrace_shared::bounds::projection_axes;
-use conetrace_shared::bounds::{box_growth, closed_range, voxel_bounds};
+use conetrace_shared::bounds::{box_growth, closed_range, column_spread, voxel_bounds};
 use conetrace_shared::fixed::{wide_add, wide_mul, wide_sign, Wide};
 use conetrace_shared::frame::voxel_index;
 use conetrace_shared::types::{flags, FrameParams, VoxelTriangle};
@@ -147,11 +147,7 @@ fn column_candidates(s: &TriangleSetup, iu: i32, it: i32, bits: u32) -> (i32, i3
     let du = cu - s.v[0][s.u];
     let dt = ct - s.v[0][s.t];
     let depth = s.v[0][s.w] + ((s.depth_slope[0] * du + s.depth_slope[1] * dt) >> 15);
-    // Half the column's width times the summed slopes (Q15, so >> 15, halved: >> 16), plus 4
-    // units for rounding: each Q15 slope is off by at most 2^-16 over distances below 2^14
-    // (under 1/2 unit for both), and the two shifts floor (1 unit each).
-    let spread =
-        (((s.depth_slope[0].abs() + s.depth_slope[1].abs()) << bits) >> 16) + 4 + 3 * s.grow;
+    let spread = column_spread(s.depth_slope, bits, s.grow);
     let (a, b) = closed_range(depth - spread, depth + spread, bits);
     (a.max(s.lo[s.w]), b.min(s.hi[s.w]))
 }

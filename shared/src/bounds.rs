@@ -49,6 +49,44 @@ pub fn voxel_bounds(tri: &VoxelTriangle, p: &FrameParams) -> ([i32; 3], [i32; 3]
     (lo, hi)
 }
 
+/// Half the depth range a triangle's plane spans over one voxel column (`fragments.rs`'
+/// `column_candidates`), widened for rounding and the grown box, from its `Q15` depth slopes.
+pub fn column_spread(depth_slope: [i32; 2], bits: u32, grow: i32) -> i32 {
+    // Half the column's width times the summed slopes (Q15, so >> 15, halved: >> 16), plus 4
+    // units for rounding: each Q15 slope is off by at most 2^-16 over distances below 2^14
+    // (under 1/2 unit for both), and the two shifts floor (1 unit each).
+    (((depth_slope[0].abs() + depth_slope[1].abs()) << bits) >> 16) + 4 + 3 * grow
+}
+
+/// At most how many fragments voxelization marks for a triangle: one per column of its
+/// bounding box's dominant-axis projection in `surface` mode; in `conservative` mode, per
+/// column at most the candidates of `column_candidates` (all of the box's depth when the
+/// triangle has no extent across its dominant axis). The GPU sizes its fragment list with it.
+pub fn fragment_bound(tri: &VoxelTriangle, p: &FrameParams) -> u64 {
+    let (lo, hi) = voxel_bounds(tri, p);
+    if (0..3).any(|i| hi[i] < lo[i]) {
+        return 0;
+    }
+    let w = tri.axis as usize;
+    let (u, t) = projection_axes(tri.axis);
+    let columns = (hi[u] - lo[u] + 1) as u64 * (hi[t] - lo[t] + 1) as u64;
+    if !p.has(flags::CONSERVATIVE) {
+        return columns;
+    }
+    let depth = (hi[w] - lo[w] + 1) as u64;
+    // The normal's dominant component, as `triangle_setup` computes it.
+    let v = tri.v;
+    let e = |k: usize, i: usize| v[k][i] - v[0][i];
+    let normal_w = e(1, u) * e(2, t) - e(1, t) * e(2, u);
+    if normal_w == 0 {
+        return columns * depth;
+    }
+    // The candidates `closed_range` gives for a range of twice the spread.
+    let spread = column_spread(tri.depth_slope, p.coord_bits, box_growth(p));
+    let candidates = ((2 * spread) >> p.coord_bits) as u64 + 2;
+    columns * depth.min(candidates)
+}
+
 /// Pixel range `[lo, hi]` of the pixels with a sample point in `[min, max]` (subpixel units),
 /// within `0..side`; the sample points of a pixel lie `span` (see [`sample_span`]) from its corner.
 pub fn pixel_range(min: i32, max: i32, side: u32, span: (i32, i32)) -> (i32, i32) {
