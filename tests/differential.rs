@@ -140,8 +140,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     let second = gpu.render(&prep, Readback::default()).unwrap();
     let c = second.counters;
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    // Every pass once, the mips pass once per level below the first.
-    assert_eq!(c.dispatches, 10 + prep.params.levels - 1, "{c:?}");
+    // Every pass once, the mips pass once per level below the first, or per three.
+    let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass);
+    assert_eq!(c.dispatches, 10 + mips, "{c:?}");
     let image_bytes = (64 * 36 * 4) as u64;
     let stamps = if gpu.context.timestamps {
         2 * 8 * c.dispatches as u64
@@ -168,7 +169,6 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     // injection and the mips twice, each later bounce's sums cleared by the resolve before;
     // glass: the back layer's four passes. Still one submission and nothing made once the
     // shape is known; the CPU's bytes.
-    let levels = prep.params.levels;
     for (scene, more, dispatches) in [
         (
             "cornell",
@@ -176,7 +176,7 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 samples_per_pixel: 4,
                 ..settings.clone()
             },
-            5 + levels - 1 + 4 * 5,
+            5 + mips + 4 * 5,
         ),
         (
             "cornell",
@@ -184,9 +184,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 bounces: 2,
                 ..settings.clone()
             },
-            3 + 2 * (2 + levels - 1) + 5,
+            3 + 2 * (2 + mips) + 5,
         ),
-        ("glass", settings.clone(), 5 + levels - 1 + 5 + 4),
+        ("glass", settings.clone(), 5 + mips + 5 + 4),
     ] {
         let prep = small(scene, 64, 36, &more);
         gpu.render(&prep, Readback::default()).unwrap();
@@ -205,6 +205,32 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
             .allocations
             > 0
     );
+}
+
+/// Mips built two or three levels per dispatch, with storage barriers inside a workgroup, as
+/// on a real GPU, are the CPU's at every resolution, isotropic and anisotropic (llvmpipe's
+/// own renderer builds one level per dispatch).
+#[test]
+fn gpu_mips_built_several_levels_per_pass_match() {
+    for levels in [2, 3] {
+        let gpu = GpuRenderer::with_mip_levels_per_pass(levels).unwrap();
+        for resolution in [16, 32, 64, 128] {
+            for anisotropic in [false, true] {
+                let settings = Settings {
+                    resolution,
+                    anisotropic,
+                    ..Settings::default()
+                };
+                let prep = small("glossy", 32, 18, &settings);
+                let v = verify(&prep, &gpu).unwrap();
+                assert!(
+                    v.report.is_match(),
+                    "{levels} levels a pass, {resolution}³, anisotropic {anisotropic}:\n{}",
+                    v.report
+                );
+            }
+        }
+    }
 }
 
 /// 512³ either works or names the limit it exceeds.

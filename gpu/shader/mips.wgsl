@@ -1,12 +1,15 @@
-// Twin of reference/src/mips.rs: one parent level from its child, on the RGBA16 voxels (red and
-// green in grid_rg, blue and alpha in grid_ba). Isotropic: `(sum of 8 + 4) >> 3` per channel.
-// Anisotropic: six directional values per parent, each the mean of four columns composited
-// front to back.
+// Twin of reference/src/mips.rs: each parent voxel from its eight children, on the RGBA16
+// voxels (red and green in grid_rg, blue and alpha in grid_ba). Isotropic: `(sum of 8 + 4) >> 3`
+// per channel. Anisotropic: six directional values per parent, each the mean of four columns
+// composited front to back. One dispatch builds MIP_LEVELS_PER_PASS levels (`build_mip`).
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read_write> grid_rg: array<u32>;
 @group(0) @binding(2) var<storage, read_write> grid_ba: array<u32>;
 @group(0) @binding(3) var<uniform> job: JobIndex;
+
+// Levels one dispatch of `build_mip` builds, 1..=3 (the host picks: gpu/src/render.rs).
+override MIP_LEVELS_PER_PASS: u32 = 3u;
 
 fn channels(i: u32) -> vec4<u32> {
     let rg = grid_rg[i];
@@ -64,30 +67,50 @@ fn face_of_parent(child: u32, child_side: u32, child_faces: u32, base: vec3<u32>
     return (sum + vec4<u32>(2u)) >> vec4<u32>(2u);
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn build_mip(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-             @builtin(local_invocation_index) local: u32) {
-    let i = job_index(wg, groups, local);
-    let child_side = params.resolution >> job.index;
+// Voxel `v` of level `child_level + 1`, from its children.
+fn build_voxel(child_level: u32, v: vec3<u32>) {
+    let child_side = params.resolution >> child_level;
     let side = child_side / 2u;
-    if (i >= side * side * side) {
-        return;
-    }
-    let x = i % side;
-    let y = (i / side) % side;
-    let z = i / (side * side);
-    let child = params.level_offsets[job.index];
-    let parent = params.level_offsets[job.index + 1u];
+    let i = voxel_index(side, v.x, v.y, v.z);
+    let child = params.level_offsets[child_level];
+    let parent = params.level_offsets[child_level + 1u];
     if (has_flag(FLAG_ANISOTROPIC)) {
         var child_faces = FACES;
-        if (job.index == 0u) {
+        if (child_level == 0u) {
             child_faces = 1u;
         }
         for (var face = 0u; face < FACES; face++) {
-            let v = face_of_parent(child, child_side, child_faces, 2u * vec3<u32>(x, y, z), face);
-            store(parent + i * FACES + face, v);
+            let value = face_of_parent(child, child_side, child_faces, 2u * v, face);
+            store(parent + i * FACES + face, value);
         }
     } else {
-        store(parent + i, isotropic_voxel(child, child_side, x, y, z));
+        store(parent + i, isotropic_voxel(child, child_side, v.x, v.y, v.z));
+    }
+}
+
+// Levels job.index + 1 .. job.index + MIP_LEVELS_PER_PASS: each workgroup (4×4×4 = 64
+// invocations) builds a 4×4×4 block of the first, then the 2×2×2 block of the second and the
+// one voxel of the third that its own voxels are the children of, a storage barrier between,
+// so that one dispatch can do the work of three.
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn build_mip(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+             @builtin(local_invocation_index) local: u32) {
+    let block = wg.y * groups.x + wg.x;
+    let first_side = params.resolution >> (job.index + 1u);
+    let blocks = max(first_side / 4u, 1u);
+    let b = vec3<u32>(block % blocks, (block / blocks) % blocks, block / (blocks * blocks));
+    let inside = block < blocks * blocks * blocks;
+    let l = vec3<u32>(local % 4u, (local / 4u) % 4u, local / 16u);
+    for (var k = 0u; k < MIP_LEVELS_PER_PASS; k++) {
+        if (k > 0u) {
+            storageBarrier();
+        }
+        let child_level = job.index + k;
+        let span = 4u >> k;
+        let v = b * span + l;
+        let side = first_side >> k;
+        if (inside && child_level + 1u < params.levels && all(l < vec3<u32>(span)) && all(v < vec3<u32>(side))) {
+            build_voxel(child_level, v);
+        }
     }
 }

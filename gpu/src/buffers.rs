@@ -33,7 +33,7 @@ pub const SUMS: [&str; 6] = [
 pub struct FrameBuffers {
     pub shape: Shape,
     named: Vec<(&'static str, wgpu::Buffer)>,
-    /// One uniform per mip pass: the child level it reads.
+    /// One uniform per mip pass: the child level of the first level it builds.
     mip_jobs: Vec<wgpu::Buffer>,
     /// One uniform per sample point: the visibility and shade passes of that sample read it.
     pixel_samples: Vec<wgpu::Buffer>,
@@ -108,9 +108,10 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             (name, buffer)
         })
         .collect();
-    let indices = |label, count: usize| {
+    let indices = |label, count: usize, step: u32| {
         (0..count as u32)
-            .map(|index| {
+            .map(|k| {
+                let index = k * step;
                 let job = GpuJobIndex {
                     index,
                     _pad: [0; 3],
@@ -119,7 +120,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             })
             .collect()
     };
-    let mip_jobs = indices("mip job", shape.mip_passes);
+    let mip_jobs = indices("mip job", shape.mip_passes, shape.mip_levels_per_pass);
     let points = sample_points(shape.samples as u32);
     let pixel_samples = (0..)
         .zip(points)
@@ -132,7 +133,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             uniform(device, queue, "pixel sample", &sample)
         })
         .collect();
-    let bounce_jobs = indices("bounce job", shape.bounces);
+    let bounce_jobs = indices("bounce job", shape.bounces, 1);
     let uniforms = ((shape.mip_passes + shape.bounces) * size_of::<GpuJobIndex>()
         + shape.samples * size_of::<GpuPixelSample>()) as u64;
     let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>() + uniforms;

@@ -18,7 +18,8 @@ pub enum Work {
     Fragments,
     /// One per voxel of level 0.
     Voxels,
-    /// One per voxel of the parent level, once per mip level.
+    /// One workgroup per 4×4×4 block of a parent level, once per `MIP_LEVELS_PER_PASS`
+    /// levels (`mips.wgsl`'s `build_mip`).
     MipParents,
     /// One per pixel row of a raster triangle's bounding box.
     PixelRows,

@@ -51,6 +51,7 @@ pub struct Plan {
     pub coverage_rows: (u32, u32),
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
+    pub mip_levels_per_pass: u32,
     pub pixel_rows: (u32, u32),
     pub pixels_groups: (u32, u32),
 }
@@ -82,6 +83,8 @@ impl Coverage {
 pub struct Shape {
     pub sizes: Vec<(&'static str, u64)>,
     pub mip_passes: usize,
+    /// Levels each mip pass builds: pass `k` starts from child level `k` times this.
+    pub mip_levels_per_pass: u32,
     /// Sample points per pixel: the visibility and shade passes run once for each.
     pub samples: usize,
     /// Bounces: the inject and mips passes run once for each.
@@ -150,6 +153,7 @@ impl Plan {
                 ),
             ],
             mip_passes: self.mip_parents.len(),
+            mip_levels_per_pass: self.mip_levels_per_pass,
             samples: self.samples as usize,
             bounces: self.bounces as usize,
         };
@@ -228,7 +232,12 @@ fn workgroups(
 /// Plans a frame: every buffer's contents or size and every dispatch's workgroups,
 /// checked against the adapter's limits; `coverage` says which triangles the coverage pass
 /// voxelizes.
-pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Result<Plan, GpuError> {
+pub fn plan(
+    limits: &wgpu::Limits,
+    mip_levels_per_pass: u32,
+    prep: &Prepared,
+    coverage: Coverage,
+) -> Result<Plan, GpuError> {
     let p = &prep.params;
     let voxels = (p.resolution as u64).pow(3);
     let pixels = (p.width * p.height) as u64;
@@ -265,8 +274,13 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
         "rasterization",
     )?;
-    let mip_parents = (1..p.levels)
-        .map(|l| workgroups(limits, ((p.resolution >> l) as u64).pow(3), "mips"))
+    // One pass per `mip_levels_per_pass` levels, a workgroup per 4×4×4 block of its first.
+    let mip_parents = (0..p.levels - 1)
+        .step_by(mip_levels_per_pass as usize)
+        .map(|child| {
+            let blocks = ((p.resolution >> (child + 1)) as u64 / 4).max(1);
+            workgroups(limits, blocks.pow(3) * WORKGROUP_SIZE as u64, "mips")
+        })
         .collect::<Result<_, _>>()?;
     let (voxel_room, raster_room) = (room(voxel_triangles.len()), room(raster_triangles.len()));
     let fragments: u64 = prep
@@ -280,6 +294,7 @@ pub fn plan(limits: &wgpu::Limits, prep: &Prepared, coverage: Coverage) -> Resul
         coverage_rows: workgroups(limits, coverage_jobs as u64, "voxelization")?,
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
+        mip_levels_per_pass,
         pixel_rows: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
         pixels_groups: workgroups(limits, pixels, "shading")?,
         voxels,
@@ -396,6 +411,7 @@ mod tests {
             };
             plan(
                 &llvmpipe(),
+                1,
                 &prepare(&scene, &settings).unwrap(),
                 Coverage::All,
             )

@@ -20,7 +20,7 @@ use crate::error::GpuError;
 use crate::layout::GpuPixel;
 use crate::passes::{PassSpec, Repeat, Work, PASSES};
 use crate::plan::{plan, Coverage, Groups, Plan};
-use crate::shaders::{self, Access, Binding};
+use crate::shaders::{self, Access, Binding, MAX_MIP_LEVELS_PER_PASS};
 
 /// What to read back besides the image.
 #[derive(Clone, Copy, Debug, Default)]
@@ -116,6 +116,10 @@ pub struct GpuRenderer {
     pipelines: Vec<wgpu::ComputePipeline>,
     /// The last frame's buffers and bind groups, reused while the shape stays the same.
     resources: Mutex<Option<Resources>>,
+    /// Mip levels per dispatch of `build_mip`, up to `MAX_MIP_LEVELS_PER_PASS` (fewer
+    /// dispatches) on a GPU, 1 on a CPU adapter: llvmpipe runs a workgroup barrier through
+    /// coroutines, and three levels a pass made its mips stage 2.2× slower (BENCHMARKS.md).
+    pub mip_levels_per_pass: u32,
 }
 
 fn wgpu_error<T>(during: &str, result: Option<wgpu::Error>, value: T) -> Result<T, GpuError> {
@@ -156,6 +160,20 @@ impl GpuRenderer {
     pub fn with_display(
         display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
     ) -> Result<GpuRenderer, GpuError> {
+        GpuRenderer::build(display, None)
+    }
+
+    /// As [`GpuRenderer::new`], building `levels` mip levels per dispatch (1..=3) whatever the
+    /// adapter: the tests check that every way gives the same bytes.
+    pub fn with_mip_levels_per_pass(levels: u32) -> Result<GpuRenderer, GpuError> {
+        assert!((1..=MAX_MIP_LEVELS_PER_PASS).contains(&levels));
+        GpuRenderer::build(None, Some(levels))
+    }
+
+    fn build(
+        display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
+        mip_levels_per_pass: Option<u32>,
+    ) -> Result<GpuRenderer, GpuError> {
         let wgsl_error = |message: String| GpuError::Wgpu {
             during: "reading the WGSL bindings".into(),
             message,
@@ -163,6 +181,12 @@ impl GpuRenderer {
         // Each stage's WGSL is read once: its bindings give the adapter check and the layouts.
         let all_bindings = shaders::all_bindings().map_err(wgsl_error)?;
         let context = GpuContext::new(shaders::storage_buffers_in(&all_bindings), display)?;
+        let on_cpu = context.wgpu_adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let mip_levels_per_pass = mip_levels_per_pass.unwrap_or(match on_cpu {
+            true => 1,
+            false => MAX_MIP_LEVELS_PER_PASS,
+        });
+        let mip_constants = [("MIP_LEVELS_PER_PASS", mip_levels_per_pass as f64)];
         let device = &context.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut kits = Vec::new();
@@ -199,7 +223,10 @@ impl GpuRenderer {
                     module: shader,
                     entry_point: Some(spec.entry),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: spec.constants,
+                        constants: match spec.work {
+                            Work::MipParents => &mip_constants,
+                            _ => spec.constants,
+                        },
                         ..Default::default()
                     },
                     cache: None,
@@ -213,13 +240,20 @@ impl GpuRenderer {
             kits,
             pipelines,
             resources: Mutex::new(None),
+            mip_levels_per_pass,
         })
     }
 
     /// Whether this adapter can render the frame (buffer sizes and workgroup counts), without
     /// rendering it: `verify` asks before spending the CPU reference's time.
     pub fn check(&self, prep: &Prepared) -> Result<(), GpuError> {
-        plan(&self.context.limits, prep, Coverage::All).map(|_| ())
+        plan(
+            &self.context.limits,
+            self.mip_levels_per_pass,
+            prep,
+            Coverage::All,
+        )
+        .map(|_| ())
     }
 
     /// Renders a prepared frame, reusing the last frame's device objects when its shape is
@@ -251,7 +285,7 @@ impl GpuRenderer {
         counters: &mut FrameCounters,
     ) -> Result<(), GpuError> {
         let ctx = &self.context;
-        let still = plan(&ctx.limits, prep, Coverage::Still)?;
+        let still = plan(&ctx.limits, self.mip_levels_per_pass, prep, Coverage::Still)?;
         counters.bytes_uploaded += upload(&ctx.queue, &res.buffers, &still, prep);
         let buffer = |name| res.buffers.get(name).expect("allocated");
         let mut encoder = ctx
@@ -302,7 +336,7 @@ impl GpuRenderer {
         let (device, queue) = (&ctx.device, &ctx.queue);
         let p = &prep.params;
         let start = Instant::now();
-        let plan = plan(&ctx.limits, prep, coverage)?;
+        let plan = plan(&ctx.limits, self.mip_levels_per_pass, prep, coverage)?;
         let shape = &plan.shape;
         let mut counters = FrameCounters::default();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);

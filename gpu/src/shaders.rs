@@ -16,6 +16,10 @@ use conetrace_shared::Stage;
 
 /// Invocations per workgroup of every kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
+/// The most mip levels one dispatch of `mips.wgsl` builds: a workgroup makes a 4×4×4 block,
+/// then the 2×2×2 and the 1 above it (its override constant `MIP_LEVELS_PER_PASS`).
+pub const MAX_MIP_LEVELS_PER_PASS: u32 = 3;
+const _: () = assert!(WORKGROUP_SIZE == 64, "build_mip's blocks are 4×4×4");
 /// Mip levels the parameter block has room for: 512³ down to 1³.
 pub const MAX_LEVELS: usize = 10;
 
