@@ -21,7 +21,7 @@
 //! takes each aperture's steps from a table computed once per frame ([`ConeSchedule`]). The
 //! tests hold the two byte-equal.
 
-use conetrace_shared::cones::{step_at, step_table};
+use conetrace_shared::cones::{step_at, step_table, step_with};
 use conetrace_shared::fixed::{
     add3, channel16, cross12, dot12, log2_q8, mul12, mul_shr, normalize3, scale_unit, ONE,
 };
@@ -54,6 +54,8 @@ pub trait ConeTracing: Sync {
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
+    /// `fixed::log2_q8` (a level), computed or read from its table.
+    fn log2_q8(&self, x: i32) -> i32;
 }
 
 /// The grid as `cone.wgsl` reads it: every texel through a bounds check (zero outside).
@@ -134,6 +136,10 @@ impl ConeTracing for TwinGrid<'_> {
 
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_unit(dir, t))
+    }
+
+    fn log2_q8(&self, x: i32) -> i32 {
+        log2_q8(x)
     }
 }
 
@@ -217,6 +223,12 @@ impl<'a> ConeSchedule<'a> {
             None => step_at(self.aperture, self.cone_step, t),
         }
     }
+
+    /// The step of a cone of this aperture at distance `t`, its level by `log2`.
+    #[inline(always)]
+    fn step_by(&self, log2: impl Fn(i32) -> i32, t: i32) -> (i32, i32) {
+        step_with(log2, self.aperture, self.cone_step, t)
+    }
 }
 
 /// What a cone gathers and how it runs.
@@ -271,7 +283,7 @@ pub fn trace_cone<G: ConeTracing>(
             };
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
-                coarsest = log2_q8(mul12(above, p.diffuse_level_cap).max(ONE));
+                coarsest = grid.log2_q8(mul12(above, p.diffuse_level_cap).max(ONE));
             }
         }
         if !in_volume(p, q) {
@@ -280,7 +292,7 @@ pub fn trace_cone<G: ConeTracing>(
         let (level, next) = if shadow && 2 * t > max_distance {
             // The step of a cone as wide as this one's remaining length.
             let rest = max_distance - t;
-            let (level, after) = step_at(cone.aperture, cone.cone_step, rest);
+            let (level, after) = cone.step_by(|x| grid.log2_q8(x), rest);
             (level, t + (after - rest))
         } else {
             cone.step(k, t)

@@ -3,7 +3,7 @@
 //! footprint that says whether it is empty, and trilinear samples as wide lerps that
 //! vectorize. The tests in `cone.rs` hold it byte-equal to the twin, [`crate::cone::TwinGrid`].
 
-use conetrace_shared::fixed::{add3, scale_wide, ONE};
+use conetrace_shared::fixed::{add3, log2_q8_table, scale_wide, ONE};
 use rayon::prelude::*;
 
 use crate::cone::{lerp8, ConeTracing, Facing};
@@ -150,6 +150,12 @@ impl ConeTracing for TracedGrid {
     #[inline(always)]
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_wide(dir, t))
+    }
+
+    /// From the table of mantissas: a diffuse cone takes one per step.
+    #[inline(always)]
+    fn log2_q8(&self, x: i32) -> i32 {
+        log2_q8_table(x)
     }
 }
 

@@ -247,6 +247,47 @@ pub fn log2_q8(x: i32) -> i32 {
     (e as i32 - 12) * 256 + frac
 }
 
+/// [`log2_q8`]'s fraction bits for each mantissa `m` in `[2^15, 2^16)`, at `m - 2^15`: they
+/// depend on the mantissa alone, so a table of 32 KiB holds them all.
+static LOG2_FRACTIONS: [u8; 1 << 15] = {
+    let mut table = [0u8; 1 << 15];
+    let mut k = 0;
+    while k < table.len() {
+        let mut m = (k as u32) + (1 << 15);
+        let mut frac = 0u8;
+        let mut i = 0;
+        while i < 8 {
+            m = (m * m) >> 15;
+            if m >= (1 << 16) {
+                m >>= 1;
+                frac |= 1 << (7 - i);
+            }
+            i += 1;
+        }
+        table[k] = frac;
+        k += 1;
+    }
+    table
+};
+
+/// [`log2_q8`] with its eight squarings read from a table: the same integers (a test compares
+/// every mantissa at every exponent), for the CPU's fast path, where a diffuse cone takes one
+/// per step.
+#[inline(always)]
+pub fn log2_q8_table(x: i32) -> i32 {
+    if x <= 0 {
+        return -12 * 256;
+    }
+    let ux = x as u32;
+    let e = bit_length(ux) - 1;
+    let m = if e >= 15 {
+        ux >> (e - 15)
+    } else {
+        ux << (15 - e)
+    };
+    (e as i32 - 12) * 256 + LOG2_FRACTIONS[(m - (1 << 15)) as usize] as i32
+}
+
 /// `x^e` for a `Q12` value `x` in `0..=1.0` and an integer exponent `e` in `0..=4095`, by binary
 /// exponentiation (12 rounds). Each `mul12` floors, so the result is a little low: within
 /// `e·2^-12` of the exact power.
@@ -354,6 +395,23 @@ pub fn from_q12(x: i32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table's logarithm is the loop's, for every mantissa at every exponent (the bits
+    /// below a mantissa are set to a varying pattern: they are shifted out).
+    #[test]
+    fn the_log2_table_is_the_loop() {
+        for x in -3..=1 << 16 {
+            assert_eq!(log2_q8_table(x), log2_q8(x), "{x}");
+        }
+        for e in 16..31u32 {
+            for m in 1u32 << 15..1 << 16 {
+                let low = (m.wrapping_mul(0x9e37_79b9) >> 3) & ((1 << (e - 15)) - 1);
+                let x = ((m << (e - 15)) | low) as i32;
+                assert_eq!(log2_q8_table(x), log2_q8(x), "{x}");
+            }
+        }
+        assert_eq!(log2_q8_table(i32::MAX), log2_q8(i32::MAX));
+    }
 
     /// A deterministic stream of test values spanning every magnitude of an `i32`.
     fn samples() -> Vec<i32> {
