@@ -71,19 +71,22 @@ convert "$work/glass/vct64.png" "$work/truth/glass.png" -scale 200% +append docs
 
 
 # The bias experiments of the README ("Where the bias comes from"): brightness VCT/truth per
-# resolution, with the defaults and with the two settings that take the effects apart.
+# resolution, with the defaults and with the three settings that take the effects apart.
 bias=docs/accuracy/bias.md
 printf '| scene | settings | 32³ | 64³ | 128³ | 256³ |\n|---|---|---:|---:|---:|---:|\n' > "$bias"
 for scene in panel ball room; do
   truth="$work/truth/bias-$scene.exr"
   [ -f "$truth" ] || "$ct" truth --scene "examples/bias-$scene.toml" --bounces 1 \
     --spp "$spp" --out "$truth" --quiet
-  for variant in defaults cap surface; do
+  for variant in defaults sides cap surface; do
     case $variant in
       defaults) : > /tmp/docs-bias.toml; label="defaults" ;;
-      cap) printf 'diffuse_level_cap = 1.0\n' > /tmp/docs-bias.toml; label='`diffuse_level_cap = 1`' ;;
-      surface) printf 'diffuse_level_cap = 1.0\nvoxelize = "surface"\n' > /tmp/docs-bias.toml
-        label='`diffuse_level_cap = 1`, `voxelize = "surface"`' ;;
+      sides) printf 'one_sided_voxels = false\n' > /tmp/docs-bias.toml; label='`one_sided_voxels = false`' ;;
+      # The level cap's and dilation's rows as they were measured, before one-sided voxels.
+      cap) printf 'one_sided_voxels = false\ndiffuse_level_cap = 1.0\n' > /tmp/docs-bias.toml
+        label='`one_sided_voxels = false`, `diffuse_level_cap = 1`' ;;
+      surface) printf 'one_sided_voxels = false\ndiffuse_level_cap = 1.0\nvoxelize = "surface"\n' > /tmp/docs-bias.toml
+        label='`one_sided_voxels = false`, `diffuse_level_cap = 1`, `voxelize = "surface"`' ;;
     esac
     "$ct" sweep --scene "examples/bias-$scene.toml" --truth "$truth" --settings /tmp/docs-bias.toml \
       --resolutions 32,64,128,256 --out-dir "$work/bias-$scene-$variant" --quiet >/dev/null

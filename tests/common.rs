@@ -36,6 +36,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
         },
     ));
     out.push((
+        "one_sided_voxels = false".into(),
+        Settings {
+            one_sided_voxels: false,
+            ..base.clone()
+        },
+    ));
+    out.push((
         "light_falloff = report".into(),
         Settings {
             light_falloff: LightFalloff::Report,

@@ -7,6 +7,8 @@
 @group(0) @binding(1) var<storage, read_write> grid_rg: array<u32>;
 @group(0) @binding(2) var<storage, read_write> grid_ba: array<u32>;
 @group(0) @binding(3) var<uniform> job: JobIndex;
+// Level 0's packed mean normals (voxelize.wgsl), read with FLAG_ONE_SIDED.
+@group(0) @binding(4) var<storage, read> normals: array<u32>;
 
 // Levels one dispatch of `build_mip` builds, 1..=3 (the host picks: gpu/src/render.rs).
 override MIP_LEVELS_PER_PASS: u32 = 3u;
@@ -43,6 +45,30 @@ fn composite(front: vec4<u32>, back: vec4<u32>) -> vec4<u32> {
     return out;
 }
 
+// Twin of sides::face_weight: 1 (Q12) while the voxel's surfaces face back along `face` or
+// are edge on, down to 0 at a cosine of -1/8.
+fn face_weight(packed: u32, face: u32) -> i32 {
+    // The field's sign bit moved to bit 31, then shifted back arithmetically.
+    let n = bitcast<i32>(packed << (22u - 10u * (face / 2u))) >> 22u;
+    var cos = n;
+    if (face % 2u == 0u) {
+        cos = -n;
+    }
+    // Q9 to Q12 is << 3, and the ramp's slope of 8 is << 3 more.
+    return clamp(ONE + (cos << 6u), 0, ONE);
+}
+
+// Child `index` of a parent's `face` (at `child + index` of the grid): a level-0 child weighed
+// by its side when one-sided (reference/src/mips.rs `anisotropic_level`).
+fn child_value(child: u32, child_faces: u32, index: u32, face: u32) -> vec4<u32> {
+    let v = channels(child + index * child_faces + face % child_faces);
+    if (child_faces != 1u || !has_flag(FLAG_ONE_SIDED)) {
+        return v;
+    }
+    let w = face_weight(normals[index], face);
+    return vec4<u32>(u32(mul12(i32(v.x), w)), u32(mul12(i32(v.y), w)), u32(mul12(i32(v.z), w)), u32(mul12(i32(v.w), w)));
+}
+
 // Directional value `face` (+x, -x, +y, -y, +z, -z) of a parent voxel.
 fn face_of_parent(child: u32, child_side: u32, child_faces: u32, base: vec3<u32>, face: u32) -> vec4<u32> {
     let axis = face / 2u;
@@ -55,9 +81,8 @@ fn face_of_parent(child: u32, child_side: u32, child_faces: u32, base: vec3<u32>
         upper[axis] = 1u;
         let l = base + lower;
         let u = base + upper;
-        let sub = face % child_faces;
-        let a = channels(child + voxel_index(child_side, l.x, l.y, l.z) * child_faces + sub);
-        let b = channels(child + voxel_index(child_side, u.x, u.y, u.z) * child_faces + sub);
+        let a = child_value(child, child_faces, voxel_index(child_side, l.x, l.y, l.z), face);
+        let b = child_value(child, child_faces, voxel_index(child_side, u.x, u.y, u.z), face);
         if (face % 2u == 0u) {
             sum += composite(a, b);
         } else {

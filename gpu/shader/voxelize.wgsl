@@ -1,6 +1,6 @@
-// Twin of reference/src/voxelize.rs (`coverage_pass`), the voxelize stage: fragment counts
-// and opacity sums per voxel with atomic adds (`emit_fragment`), then the resolved opacity
-// grid (`resolve_voxel`). The entry points are fragments.wgsl's, and `fragment_dispatch`.
+// Twin of reference/src/voxelize.rs (`coverage_pass`), the voxelize stage: fragment counts,
+// opacity sums and normal sums per voxel with atomic adds (`emit_fragment`), then the
+// resolved opacity grid and each voxel's packed mean normal (`resolve_voxel`). The entry points are fragments.wgsl's, and `fragment_dispatch`.
 // Beside the sums, every fragment is appended to a list that the inject stage walks, one
 // invocation per fragment, instead of voxelizing again (the CPU voxelizes again: the sums do
 // not depend on the order of their adds).
@@ -18,6 +18,11 @@
 // [0]: the fragments appended; [1..4]: the inject stage's indirect dispatch, one invocation
 // per fragment (`fragment_dispatch`).
 @group(0) @binding(8) var<storage, read_write> fragment_count: array<atomic<u32>>;
+// The fragments' normals summed per axis, two's complement (shared/src/sides.rs).
+@group(0) @binding(9) var<storage, read_write> normal_x: array<atomic<u32>>;
+@group(0) @binding(10) var<storage, read_write> normal_y: array<atomic<u32>>;
+@group(0) @binding(11) var<storage, read_write> normal_z: array<atomic<u32>>;
+@group(0) @binding(12) var<storage, read_write> normals: array<u32>;
 
 // Workgroups per dimension that every adapter allows (WebGPU's minimum limit).
 const MAX_GROUPS_PER_DIMENSION: u32 = 65535u;
@@ -26,6 +31,10 @@ fn emit_fragment(tri: u32, v: vec3<i32>) {
     let i = voxel_of(v);
     atomicAdd(&counts[i], 1u);
     atomicAdd(&alpha_sums[i], materials[voxel_triangles[tri].material].opacity8);
+    let n = bitcast<vec3<u32>>(voxel_triangles[tri].normal);
+    atomicAdd(&normal_x[i], n.x);
+    atomicAdd(&normal_y[i], n.y);
+    atomicAdd(&normal_z[i], n.z);
     let slot = atomicAdd(&fragment_count[0], 1u);
     if (slot < arrayLength(&fragments)) {
         fragments[slot] = vec2<u32>(i, tri);
@@ -47,7 +56,24 @@ fn fragment_dispatch() {
     atomicStore(&fragment_count[3], 1u);
 }
 
+// Twin of sides::pack_normal: the mean of the summed normals, Q9, three 10-bit fields.
+fn pack_normal(sum: vec3<u32>, count: u32) -> u32 {
+    if (count == 0u) {
+        return 0u;
+    }
+    var packed = 0u;
+    for (var a = 0u; a < 3u; a++) {
+        let mean = bitcast<i32>(sum[a]) / i32(count);
+        let q9 = clamp(mean >> 3u, -511, 511);
+        packed |= (bitcast<u32>(q9) & 0x3ffu) << (10u * a);
+    }
+    return packed;
+}
+
 // The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel).
 fn resolve_voxel(i: u32) {
-    opacity[i] = resolve_mean(atomicLoad(&alpha_sums[i]), atomicLoad(&counts[i]));
+    let count = atomicLoad(&counts[i]);
+    opacity[i] = resolve_mean(atomicLoad(&alpha_sums[i]), count);
+    let sum = vec3<u32>(atomicLoad(&normal_x[i]), atomicLoad(&normal_y[i]), atomicLoad(&normal_z[i]));
+    normals[i] = pack_normal(sum, count);
 }

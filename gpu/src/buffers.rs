@@ -20,9 +20,12 @@ pub struct StageKit {
 
 /// The buffers that the atomic sums accumulate into, and the fragment list's count: zeroed at
 /// the start of every frame (or, in an animation, started from the still triangles' own).
-pub const SUMS: [&str; 6] = [
+pub const SUMS: [&str; 9] = [
     "counts",
     "alpha_sums",
+    "normal_x",
+    "normal_y",
+    "normal_z",
     "sum_r",
     "sum_g",
     "sum_b",

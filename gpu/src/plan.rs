@@ -128,6 +128,10 @@ impl Plan {
                 // The count and the indirect dispatch (voxelize.wgsl).
                 ("fragment_count", 16),
                 ("counts", voxels),
+                ("normal_x", voxels),
+                ("normal_y", voxels),
+                ("normal_z", voxels),
+                ("normals", voxels),
                 ("alpha_sums", voxels),
                 ("opacity", voxels),
                 ("sum_r", voxels),
@@ -166,6 +170,9 @@ impl Plan {
             shape.sizes.push(("still_counts", voxels));
             shape.sizes.push(("still_alpha_sums", voxels));
             shape.sizes.push(("still_fragment_count", 16));
+            for name in ["still_normal_x", "still_normal_y", "still_normal_z"] {
+                shape.sizes.push((name, voxels));
+            }
         }
         shape
     }
@@ -347,7 +354,10 @@ fn describe(name: &str) -> &str {
         "pixel_job_starts" => "rasterization job table",
         "fragments" => "fragment list (8 bytes per voxel fragment)",
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "still_counts"
-        | "still_alpha_sums" => "voxel count buffer (one u32 per voxel)",
+        | "still_alpha_sums" | "normal_x" | "normal_y" | "normal_z" | "normals"
+        | "still_normal_x" | "still_normal_y" | "still_normal_z" => {
+            "voxel count buffer (one u32 per voxel)"
+        }
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "pixels" => "G-buffer",
         "depth" | "winner" | "back_depth" | "back_winner" => "G-buffer depth buffer",

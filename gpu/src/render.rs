@@ -83,6 +83,25 @@ pub struct FrameCounters {
     pub bytes_read_back: u64,
 }
 
+/// The sums the coverage pass makes, which an animation keeps for its still triangles in the
+/// copies beside them (made once, each frame's moving triangles added on top).
+const STILL_SUMS: [&str; 6] = [
+    "counts",
+    "alpha_sums",
+    "normal_x",
+    "normal_y",
+    "normal_z",
+    "fragment_count",
+];
+const STILL_COPIES: [&str; 6] = [
+    "still_counts",
+    "still_alpha_sums",
+    "still_normal_x",
+    "still_normal_y",
+    "still_normal_z",
+    "still_fragment_count",
+];
+
 /// The device objects of frames of one shape, kept from one frame to the next.
 struct Resources {
     buffers: FrameBuffers,
@@ -293,7 +312,7 @@ impl GpuRenderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("still coverage"),
             });
-        for name in ["counts", "alpha_sums", "fragment_count"] {
+        for name in STILL_SUMS {
             encoder.clear_buffer(buffer(name), 0, None);
         }
         let coverage = PASSES
@@ -313,11 +332,7 @@ impl GpuRenderer {
         // The still triangles' fragments stay at the front of the list, and their count is
         // where each frame's moving ones start (a frame of all triangles has another shape,
         // without the coverage table, so it never shares these buffers).
-        for (from, to) in [
-            ("counts", "still_counts"),
-            ("alpha_sums", "still_alpha_sums"),
-            ("fragment_count", "still_fragment_count"),
-        ] {
+        for (from, to) in STILL_SUMS.into_iter().zip(STILL_COPIES) {
             encoder.copy_buffer_to_buffer(buffer(from), 0, buffer(to), 0, buffer(from).size());
         }
         ctx.queue.submit([encoder.finish()]);
@@ -461,10 +476,8 @@ impl GpuRenderer {
         });
         for name in SUMS {
             let sums = res.buffers.get(name).expect("allocated");
-            let still = match (coverage, name) {
-                (Coverage::Moving, "counts") => res.buffers.get("still_counts"),
-                (Coverage::Moving, "alpha_sums") => res.buffers.get("still_alpha_sums"),
-                (Coverage::Moving, "fragment_count") => res.buffers.get("still_fragment_count"),
+            let still = match STILL_SUMS.iter().position(|s| *s == name) {
+                Some(k) if coverage == Coverage::Moving => res.buffers.get(STILL_COPIES[k]),
                 _ => None,
             };
             match still {

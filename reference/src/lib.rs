@@ -55,6 +55,8 @@ pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
 
 /// A rasterization of one layer at one sample point.
 type Rasterizer = fn(&[RasterTriangle], &FrameParams, [i32; 2], LayerOf<'_>) -> GBuffer;
+/// The mips of a level 0 (`resolution`, anisotropic or not, with level 0's sides or without).
+type MipBuilder = fn(Vec<u64>, u32, bool, Option<&[u32]>) -> Vec<Vec<u64>>;
 /// The shading of a frame's grid, made once and used for every sample point.
 type MakeShader = for<'a> fn(&'a Prepared, &'a VoxelGrid) -> shade::Shader<'a>;
 
@@ -62,7 +64,7 @@ type MakeShader = for<'a> fn(&'a Prepared, &'a VoxelGrid) -> shade::Shader<'a>;
 #[derive(Clone, Copy)]
 struct Path {
     inject: fn(&Prepared, &voxelize::Coverage, Option<&VoxelGrid>) -> Vec<u64>,
-    mips: fn(Vec<u64>, u32, bool) -> Vec<Vec<u64>>,
+    mips: MipBuilder,
     rasterize: Rasterizer,
     shader: MakeShader,
 }
@@ -70,7 +72,7 @@ struct Path {
 impl Path {
     const FAST: Path = Path {
         inject: inject::radiance_pass,
-        mips: mips::build_mips,
+        mips: mips::build_mips_with,
         rasterize: visibility::rasterize,
         shader: shade::Shader::fast,
     };
@@ -97,13 +99,16 @@ fn grid_by(
     });
     let p = &prep.params;
     let anisotropic = p.has(flags::ANISOTROPIC);
+    let sides = p
+        .has(flags::ONE_SIDED)
+        .then_some(coverage.normals.as_slice());
     let mut grid: Option<VoxelGrid> = None;
     for _ in 0..p.bounces {
         let level0 = timings.time(Stage::Inject, || {
             (path.inject)(prep, &coverage, grid.as_ref())
         });
         let levels = timings.time(Stage::Mips, || {
-            (path.mips)(level0, p.resolution, anisotropic)
+            (path.mips)(level0, p.resolution, anisotropic, sides)
         });
         grid = Some(VoxelGrid {
             resolution: p.resolution,

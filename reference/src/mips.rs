@@ -23,6 +23,7 @@ use rayon::prelude::*;
 
 use conetrace_shared::fixed::{channel16, mul12, pack_rgba16, ONE, VOXEL_MAX};
 use conetrace_shared::frame::{faces, FACES};
+use conetrace_shared::sides::face_weight;
 
 use crate::grid::{four_rows, voxel_index};
 
@@ -66,9 +67,21 @@ pub fn faces_of_parent(child: impl Fn(u32, u32, u32, usize) -> u64) -> [u64; FAC
     })
 }
 
+/// A voxel's value with every channel (premultiplied colour and alpha) scaled by `weight`
+/// (`Q12`, `0..=1.0`), flooring.
+pub fn weighted(v: u64, weight: i32) -> u64 {
+    pack_rgba16([0, 1, 2, 3].map(|c| mul12(channel16(v, c) as i32, weight) as u32))
+}
+
 /// One anisotropic parent level from `child` (a level `side³` holding `child_faces` values per
-/// voxel).
-fn anisotropic_level(child: &[u64], side: usize, child_faces: usize) -> Vec<u64> {
+/// voxel); with `sides` (level 0's packed normals), each child weighed by its side along the
+/// face (`sides::face_weight`).
+fn anisotropic_level(
+    child: &[u64],
+    side: usize,
+    child_faces: usize,
+    sides: Option<&[u32]>,
+) -> Vec<u64> {
     let half = side / 2;
     let mut parent = vec![0u64; half.pow(3) * FACES];
     parent
@@ -83,7 +96,11 @@ fn anisotropic_level(child: &[u64], side: usize, child_faces: usize) -> Vec<u64>
                     (2 * y) as u32 + dy,
                     (2 * z) as u32 + dz,
                 );
-                child[at * child_faces + face % child_faces]
+                let v = child[at * child_faces + face % child_faces];
+                match sides {
+                    Some(sides) => weighted(v, face_weight(sides[at], face)),
+                    None => v,
+                }
             });
             out.copy_from_slice(&faces);
         });
@@ -91,11 +108,12 @@ fn anisotropic_level(child: &[u64], side: usize, child_faces: usize) -> Vec<u64>
 }
 
 /// The mip levels above `level0` (`N³`) down to `1³`, each parent level from the one below by
-/// `isotropic` or as six directions.
+/// `isotropic` or as six directions; `sides` (level 0's packed normals) only with the latter.
 fn build_levels(
     level0: Vec<u64>,
     resolution: u32,
     anisotropic: bool,
+    sides: Option<&[u32]>,
     isotropic: fn(&[u64], usize) -> Vec<u64>,
 ) -> Vec<Vec<u64>> {
     let mut levels = vec![level0];
@@ -103,7 +121,8 @@ fn build_levels(
     while side > 1 {
         let child = levels.last().unwrap();
         let parent = if anisotropic {
-            anisotropic_level(child, side, faces(true, levels.len() - 1))
+            let level0_sides = sides.filter(|_| levels.len() == 1);
+            anisotropic_level(child, side, faces(true, levels.len() - 1), level0_sides)
         } else {
             isotropic(child, side)
         };
@@ -126,8 +145,13 @@ pub fn mip_voxel_twin(children: [u64; 8]) -> u64 {
 }
 
 /// Twin of `build_mip`, level after level: every parent voxel reads its eight children.
-pub fn build_mips_twin(level0: Vec<u64>, resolution: u32, anisotropic: bool) -> Vec<Vec<u64>> {
-    build_levels(level0, resolution, anisotropic, |child, side| {
+pub fn build_mips_twin(
+    level0: Vec<u64>,
+    resolution: u32,
+    anisotropic: bool,
+    sides: Option<&[u32]>,
+) -> Vec<Vec<u64>> {
+    build_levels(level0, resolution, anisotropic, sides, |child, side| {
         let half = side as u32 / 2;
         (0..half.pow(3))
             .into_par_iter()
@@ -157,10 +181,20 @@ pub fn mip_voxel(children: [u64; 8]) -> u64 {
     (((red_blue + round) >> 3) & LANES) | ((((green_alpha + round) >> 3) & LANES) << 16)
 }
 
-/// The fast path: all levels from level 0 (`N³`) down to `1³`. Each isotropic parent row is
-/// made from the four child rows below it, walked two voxels at a time.
+/// The fast path: all levels from level 0 (`N³`) down to `1³`, without sides.
 pub fn build_mips(level0: Vec<u64>, resolution: u32, anisotropic: bool) -> Vec<Vec<u64>> {
-    build_levels(level0, resolution, anisotropic, |child, side| {
+    build_mips_with(level0, resolution, anisotropic, None)
+}
+
+/// The fast path with `sides` (level 0's packed normals, for an anisotropic grid). Each
+/// isotropic parent row is made from the four child rows below it, walked two voxels at a time.
+pub fn build_mips_with(
+    level0: Vec<u64>,
+    resolution: u32,
+    anisotropic: bool,
+    sides: Option<&[u32]>,
+) -> Vec<Vec<u64>> {
+    build_levels(level0, resolution, anisotropic, sides, |child, side| {
         let half = side / 2;
         let mut parent = vec![0u64; half * half * half];
         parent
@@ -203,13 +237,41 @@ mod tests {
                 })
                 .collect();
             for anisotropic in [false, true] {
-                assert_eq!(
-                    build_mips(level0.clone(), side, anisotropic),
-                    build_mips_twin(level0.clone(), side, anisotropic),
-                    "{side}³"
-                );
+                let sides: Vec<u32> = (0..side.pow(3))
+                    .map(|i| i.wrapping_mul(0x2545_f491))
+                    .collect();
+                for sides in [None, Some(&sides[..])] {
+                    assert_eq!(
+                        build_mips_with(level0.clone(), side, anisotropic, sides),
+                        build_mips_twin(level0.clone(), side, anisotropic, sides),
+                        "{side}³"
+                    );
+                }
             }
         }
+    }
+
+    /// With sides, a floor's voxels (normal +y) are empty to a cone going up, away from them,
+    /// and whole to one coming down onto them or passing along them.
+    #[test]
+    fn a_one_sided_floor_is_empty_from_behind() {
+        use conetrace_shared::sides::pack_normal;
+        let side = 8u32;
+        let floor = pack_rgba16([1000, 1000, 1000, ONE as u32]);
+        let level0: Vec<u64> = (0..side.pow(3))
+            .map(|i| if (i / side) % side == 2 { floor } else { 0 })
+            .collect();
+        let up = pack_normal([0, ONE as u32, 0], 1);
+        let sides: Vec<u32> = level0
+            .iter()
+            .map(|&v| if v != 0 { up } else { 0 })
+            .collect();
+        let levels = build_mips_with(level0, side, true, Some(&sides));
+        let parent = &levels[1][voxel_index(4, 0, 1, 0) * FACES..][..FACES];
+        assert_eq!(parent[2], 0, "+y: leaving the floor");
+        assert_eq!(channel16(parent[3], 3), ONE as u32, "-y: onto the floor");
+        assert_eq!(channel16(parent[3], 0), 1000, "-y: its light");
+        assert_eq!(channel16(parent[0], 3), ONE as u32 / 2, "+x: along it");
     }
 
     /// A wall of opaque voxels one voxel thick, facing x, stays opaque along ±x at every

@@ -22,6 +22,7 @@ pub mod stage;
 pub mod fixed;
 pub mod types;
 pub mod frame;
+pub mod sides;
 
 // Host preparation, in the order `prepare` runs it.
 pub mod prepare;

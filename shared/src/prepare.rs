@@ -166,7 +166,11 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
                 settings.light_falloff == LightFalloff::InverseSquare,
                 flags::INVERSE_SQUARE,
             )
-            | flag(settings.anisotropic, flags::ANISOTROPIC),
+            | flag(settings.anisotropic, flags::ANISOTROPIC)
+            | flag(
+                settings.anisotropic && settings.one_sided_voxels,
+                flags::ONE_SIDED,
+            ),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),
         cone_max_distance: to_q12((settings.cone_max_distance * volume.resolution as f32) as f64),

@@ -210,6 +210,11 @@ pub struct Settings {
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
     /// a wall stays opaque to a wide cone that meets it face on, at every level.
     pub anisotropic: bool,
+    /// With `anisotropic`: a voxel of level 0 counts in a parent's directional value only as
+    /// far as its surfaces face the way back to the cone (`shared/src/sides.rs`), so that a
+    /// cone leaving a floor does not see the floor's own voxels and a glowing ball's far half
+    /// neither shines nor occludes.
+    pub one_sided_voxels: bool,
 
     /// Constant ambient radiance (times the diffuse albedo and the ambient occlusion).
     pub ambient: f32,
@@ -276,6 +281,7 @@ impl Default for Settings {
             ambient_occlusion: true,
             bounces: 1,
             anisotropic: true,
+            one_sided_voxels: true,
             ambient: 0.0,
             indirect_diffuse_strength: 1.0,
             indirect_specular_strength: 1.0,

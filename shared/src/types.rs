@@ -46,6 +46,8 @@ pub mod flags {
     pub const INVERSE_SQUARE: u32 = CONSERVATIVE << 1;
     /// `anisotropic = true`: six directional values per voxel of every mip level.
     pub const ANISOTROPIC: u32 = INVERSE_SQUARE << 1;
+    /// `one_sided_voxels = true` with `anisotropic`: level 0's voxels weighed by their sides.
+    pub const ONE_SIDED: u32 = ANISOTROPIC << 1;
 }
 
 /// Per-frame constants of every kernel.
