@@ -79,11 +79,17 @@ fn cpu_stages(c: &mut Criterion) {
         let coverage = voxelize::coverage_pass(&prep);
         let level0 = inject::radiance_pass(&prep, &coverage, None);
         let anisotropic = prep.params.has(flags::ANISOTROPIC);
-        let levels = mips::build_mips(level0.clone(), r, anisotropic);
+        let sides = match prep.params.has(flags::ONE_SIDED) {
+            true => coverage.normals.clone(),
+            false => Vec::new(),
+        };
+        let with_sides = Some(sides.as_slice()).filter(|s| !s.is_empty());
+        let levels = mips::build_mips_with(level0.clone(), r, anisotropic, with_sides);
         let grid = conetrace::shared::frame::VoxelGrid {
             resolution: r,
             anisotropic,
             levels,
+            sides: sides.clone(),
         };
         let front = (visibility::Layer::Front, &prep.materials[..]);
         let gbuffer =
@@ -95,7 +101,7 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| inject::radiance_pass(&prep, &coverage, None))
         });
         group.bench_function(BenchmarkId::new(Stage::Mips.name(), &id), |b| {
-            b.iter(|| mips::build_mips(level0.clone(), r, anisotropic))
+            b.iter(|| mips::build_mips_with(level0.clone(), r, anisotropic, with_sides))
         });
         group.bench_function(BenchmarkId::new(Stage::Visibility.name(), &id), |b| {
             b.iter(|| {

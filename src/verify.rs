@@ -177,8 +177,26 @@ pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
         };
         out.extend(compare_shown(&level_stage(l), a, b, locate, rgba16));
     }
+    let side = expected.resolution as usize;
+    let locate = |v: usize| {
+        format!(
+            "voxel ({}, {}, {})",
+            v % side,
+            (v / side) % side,
+            v / (side * side)
+        )
+    };
+    out.extend(compare_slices(
+        SIDES_STAGE,
+        &expected.sides,
+        &actual.sides,
+        locate,
+    ));
     Report(out)
 }
+
+/// The stage name of level 0's sides (`VoxelGrid::sides`).
+const SIDES_STAGE: &str = "voxel sides";
 
 /// Every field of two G-buffers.
 pub fn compare_gbuffers(expected: &GBuffer, actual: &GBuffer) -> Report {
@@ -291,6 +309,7 @@ pub fn verify_frame(
         .enumerate()
         .map(|(l, level)| (level_stage(l), level.len()))
         .collect();
+    compared.push((SIDES_STAGE.into(), cpu.grid.sides.len()));
     compared.extend(GBUFFER_FIELDS.map(|f| (gbuffer_stage(f), pixels)));
     compared.push((IMAGE_STAGE.into(), pixels));
     Ok(Verification {

@@ -65,29 +65,29 @@ fn the_reference_output_is_unchanged() {
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xfbd247d7b7c5d256, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0x6679b0dae3bd0164, 0x20aad113f044de08, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x71e90f6a19c7f9ef, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            [0x22e1bb539539e00e, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0x6e75bd17d2e955c7, 0x2395179015d8bd01, 0x502291034c09ace9],
+            [0xa1a5b944c7b7e5b9, 0x2395179015d8bd01, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x54fe02d91e38737e, 0x70573112902c9c37, 0x642d0472f18c5817],
+            [0x5c50fc3bc8ed9b79, 0x70573112902c9c37, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x7d3dde814c8472e, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
+            [0x1f5f12380da593f8, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

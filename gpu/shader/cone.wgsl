@@ -27,11 +27,27 @@ fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
     return sum >> vec4<u32>(12u);
 }
 
-fn texel(level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
+// Twin of cone::side_weight: a level-0 voxel's face weights (sides.wgsl) blended as the cone
+// blends faces.
+fn side_weight(packed: u32, facing: Facing) -> i32 {
+    let sum = facing.weight.x * face_weight(packed, facing.face.x)
+        + facing.weight.y * face_weight(packed, facing.face.y)
+        + facing.weight.z * face_weight(packed, facing.face.z);
+    return sum >> 12u;
+}
+
+fn texel(level: u32, level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
     if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
         return vec4<i32>(0);
     }
-    let i = level_offset + voxel_index(u32(side), u32(x), u32(y), u32(z)) * faces;
+    let voxel = voxel_index(u32(side), u32(x), u32(y), u32(z));
+    let i = level_offset + voxel * faces;
+    // A level-0 voxel of a one-sided grid, as far as it faces the cone.
+    if (level == 0u && has_flag(FLAG_ONE_SIDED)) {
+        let c = channels(i);
+        let w = side_weight(normals[voxel], facing);
+        return vec4<i32>(mul12(c.x, w), mul12(c.y, w), mul12(c.z, w), mul12(c.w, w));
+    }
     if (faces == 1u) {
         return channels(i);
     }
@@ -54,8 +70,8 @@ fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     for (var k = 0; k < 4; k++) {
         let dy = k & 1;
         let dz = k >> 1u;
-        let a = texel(offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
-        let b = texel(offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
+        let a = texel(level, offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
+        let b = texel(level, offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
         yz[k] = lerp8(a, b, f.x);
     }
     let z0 = lerp8(yz[0], yz[1], f.y);

@@ -45,19 +45,6 @@ fn composite(front: vec4<u32>, back: vec4<u32>) -> vec4<u32> {
     return out;
 }
 
-// Twin of sides::face_weight: 1 (Q12) while the voxel's surfaces face back along `face` or
-// are edge on, down to 0 at a cosine of -1/8.
-fn face_weight(packed: u32, face: u32) -> i32 {
-    // The field's sign bit moved to bit 31, then shifted back arithmetically.
-    let n = bitcast<i32>(packed << (22u - 10u * (face / 2u))) >> 22u;
-    var cos = n;
-    if (face % 2u == 0u) {
-        cos = -n;
-    }
-    // Q9 to Q12 is << 3, and the ramp's slope of 8 is << 3 more.
-    return clamp(ONE + (cos << 6u), 0, ONE);
-}
-
 // Child `index` of a parent's `face` (at `child + index` of the grid): a level-0 child weighed
 // by its side when one-sided (reference/src/mips.rs `anisotropic_level`).
 fn child_value(child: u32, child_faces: u32, index: u32, face: u32) -> vec4<u32> {

@@ -56,20 +56,6 @@ fn fragment_dispatch() {
     atomicStore(&fragment_count[3], 1u);
 }
 
-// Twin of sides::pack_normal: the mean of the summed normals, Q9, three 10-bit fields.
-fn pack_normal(sum: vec3<u32>, count: u32) -> u32 {
-    if (count == 0u) {
-        return 0u;
-    }
-    var packed = 0u;
-    for (var a = 0u; a < 3u; a++) {
-        let mean = bitcast<i32>(sum[a]) / i32(count);
-        let q9 = clamp(mean >> 3u, -511, 511);
-        packed |= (bitcast<u32>(q9) & 0x3ffu) << (10u * a);
-    }
-    return packed;
-}
-
 // The resolve of one voxel (`resolve_pass` in fragments.wgsl calls it for every voxel).
 fn resolve_voxel(i: u32) {
     let count = atomicLoad(&counts[i]);

@@ -8,6 +8,7 @@
 //! | `fixed.wgsl` | `shared/src/fixed.rs` (the integer primitives) |
 //! | `types.wgsl` | `shared/src/types.rs` (kernel inputs), `frame.rs` (`GPixel`, `voxel_index`) |
 //! | `bounds.wgsl` | `shared/src/bounds.rs` |
+//! | `sides.wgsl` | `shared/src/sides.rs` (which way a voxel's surfaces face) |
 //! | `jobs.wgsl` | `gpu/src/jobs.rs` (the job tables) |
 //! | `fragments.wgsl` | `reference/src/fragments.rs` |
 //! | `voxelize.wgsl` | `reference/src/voxelize.rs` (stage 1) |

@@ -449,7 +449,7 @@ impl GpuRenderer {
             reads.push("image");
         }
         if readback.grid {
-            reads.extend(["grid_rg", "grid_ba"]);
+            reads.extend(["grid_rg", "grid_ba", "normals"]);
         }
         if readback.gbuffer {
             reads.extend(["depth", "winner", "pixels"]);
@@ -609,10 +609,15 @@ impl GpuRenderer {
                         .collect()
                 })
                 .collect();
+            let normals = words.next().expect("the sides were read back");
             VoxelGrid {
                 resolution: p.resolution,
                 anisotropic,
                 levels,
+                sides: match p.has(flags::ONE_SIDED) {
+                    true => normals,
+                    false => Vec::new(),
+                },
             }
         });
         let gbuffer = readback.gbuffer.then(|| {

@@ -24,10 +24,11 @@ const _: () = assert!(WORKGROUP_SIZE == 64, "build_mip's blocks are 4×4×4");
 pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem).
-const FILES: [(&str, &str); 12] = [
+const FILES: [(&str, &str); 13] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
+    ("sides", include_str!("../shader/sides.wgsl")),
     ("jobs", include_str!("../shader/jobs.wgsl")),
     ("fragments", include_str!("../shader/fragments.wgsl")),
     ("voxelize", include_str!("../shader/voxelize.wgsl")),
@@ -92,11 +93,19 @@ pub fn constants() -> String {
 /// The files of a stage's module after `fixed` and `types`, its own file last.
 fn parts(stage: Stage) -> &'static [&'static str] {
     match stage {
-        Stage::Voxelize => &["bounds", "jobs", "fragments", "voxelize"],
-        Stage::Inject => &["bounds", "jobs", "fragments", "light", "cone", "inject"],
-        Stage::Mips => &["mips"],
+        Stage::Voxelize => &["bounds", "sides", "jobs", "fragments", "voxelize"],
+        Stage::Inject => &[
+            "bounds",
+            "sides",
+            "jobs",
+            "fragments",
+            "light",
+            "cone",
+            "inject",
+        ],
+        Stage::Mips => &["sides", "mips"],
         Stage::Visibility => &["bounds", "jobs", "visibility"],
-        Stage::Shade => &["light", "cone", "shade"],
+        Stage::Shade => &["sides", "light", "cone", "shade"],
     }
 }
 

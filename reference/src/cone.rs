@@ -28,6 +28,8 @@ use conetrace_shared::fixed::{
 use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
 
 use crate::grid::{voxel_index, VoxelGrid};
+use crate::mips::weighted;
+use conetrace_shared::sides::face_weight;
 
 pub use conetrace_shared::fixed::OPAQUE;
 
@@ -97,6 +99,18 @@ pub fn voxel_value(values: &[u64], facing: &Facing) -> [i32; 4] {
     }
 }
 
+/// The weight (`Q12`) of a level-0 voxel whose packed normal is `sides` to a cone of
+/// `facing`: its face weights (`sides::face_weight`) blended as the cone blends faces (the
+/// weights sum to 1.0, each product is below 2^25).
+#[inline(always)]
+pub fn side_weight(sides: u32, facing: &Facing) -> i32 {
+    let mut sum = 0;
+    for a in 0..3 {
+        sum += facing.weight[a] * face_weight(sides, facing.face[a] as usize);
+    }
+    sum >> 12
+}
+
 impl TwinGrid<'_> {
     /// Twin of `texel`.
     fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
@@ -106,10 +120,13 @@ impl TwinGrid<'_> {
         }
         let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
         let faces = self.grid.faces(level as usize);
-        voxel_value(
-            &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces],
-            facing,
-        )
+        let values = &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces];
+        // A level-0 voxel of a one-sided grid, as far as it faces the cone.
+        if level == 0 && !self.grid.sides.is_empty() {
+            let weight = side_weight(self.grid.sides[voxel], facing);
+            return channels(weighted(values[0], weight));
+        }
+        voxel_value(values, facing)
     }
 }
 
@@ -376,11 +393,15 @@ mod tests {
                 }
             })
             .collect();
-        for anisotropic in [false, true] {
+        let random_sides: Vec<u32> = (0..side.pow(3))
+            .map(|i| i.wrapping_mul(0x9e37_79b9))
+            .collect();
+        for (anisotropic, sides) in [(false, vec![]), (true, vec![]), (true, random_sides)] {
             let grid = VoxelGrid {
                 resolution: side,
                 anisotropic,
                 levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
+                sides,
             };
             let (twin, fast) = (TwinGrid { grid: &grid }, TracedGrid::new(&grid));
             let n = (side as i32) << 12;
@@ -432,6 +453,7 @@ mod tests {
             resolution: side,
             anisotropic: false,
             levels: crate::mips::build_mips(vec![fog; side.pow(3) as usize], side, false),
+            sides: Vec::new(),
         };
         let alpha = 410.0 / ONE as f64;
         let distance = 8.0;
@@ -479,6 +501,7 @@ mod tests {
             resolution: side,
             anisotropic: true,
             levels: crate::mips::build_mips(level0, side, true),
+            sides: Vec::new(),
         };
         let base = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
         let fast = TracedGrid::new(&grid);

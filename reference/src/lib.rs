@@ -99,21 +99,25 @@ fn grid_by(
     });
     let p = &prep.params;
     let anisotropic = p.has(flags::ANISOTROPIC);
-    let sides = p
-        .has(flags::ONE_SIDED)
-        .then_some(coverage.normals.as_slice());
+    // Level 0's sides, which the mips and the cones read, when one-sided.
+    let sides = match p.has(flags::ONE_SIDED) {
+        true => coverage.normals.clone(),
+        false => Vec::new(),
+    };
     let mut grid: Option<VoxelGrid> = None;
     for _ in 0..p.bounces {
         let level0 = timings.time(Stage::Inject, || {
             (path.inject)(prep, &coverage, grid.as_ref())
         });
         let levels = timings.time(Stage::Mips, || {
+            let sides = Some(sides.as_slice()).filter(|s| !s.is_empty());
             (path.mips)(level0, p.resolution, anisotropic, sides)
         });
         grid = Some(VoxelGrid {
             resolution: p.resolution,
             anisotropic,
             levels,
+            sides: sides.clone(),
         });
     }
     grid.expect("every frame has a bounce")

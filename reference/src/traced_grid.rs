@@ -6,8 +6,9 @@
 use conetrace_shared::fixed::{add3, log2_q8_table, scale_wide, ONE};
 use rayon::prelude::*;
 
-use crate::cone::{lerp8, ConeTracing, Facing};
+use crate::cone::{lerp8, side_weight, ConeTracing, Facing};
 use crate::grid::{four_rows, voxel_index, VoxelGrid};
+use crate::mips::weighted;
 
 /// The 16-bit channels of four `RGBA16` voxels, in order.
 #[inline(always)]
@@ -46,6 +47,8 @@ fn blend_packed(faces: &[u64], facing: &Facing) -> u64 {
 /// empty footprint interpolates to exactly zero, and half of all footprints are empty.
 pub struct TracedGrid {
     levels: Vec<PaddedLevel>,
+    /// Level 0's sides (`VoxelGrid::sides`) in the same padded layout, or empty.
+    sides: Vec<u32>,
 }
 
 struct PaddedLevel {
@@ -86,15 +89,19 @@ impl TracedGrid {
                 }
             })
             .collect();
-        TracedGrid { levels }
+        let sides = match grid.sides.is_empty() {
+            true => Vec::new(),
+            false => padded(&grid.sides, grid.resolution as usize, 1),
+        };
+        TracedGrid { levels, sides }
     }
 }
 
 /// A copy of a level of `side³` voxels of `faces` values inside a border of zeros one voxel
 /// wide.
-fn padded(level: &[u64], side: usize, faces: usize) -> Vec<u64> {
+fn padded<T: Copy + Default + Send + Sync>(level: &[T], side: usize, faces: usize) -> Vec<T> {
     let stride = side + 2;
-    let mut out = vec![0u64; stride.pow(3) * faces];
+    let mut out = vec![T::default(); stride.pow(3) * faces];
     out.par_chunks_mut(stride * stride * faces)
         .skip(1)
         .take(side)
@@ -189,8 +196,16 @@ fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) 
     let footprint = &padded.texels[base * n..(base + s * s + s + 2) * n];
     let mut left = [0u64; 4];
     let mut right = [0u64; 4];
+    // Level 0 of a one-sided grid: each texel as far as it faces the cone.
+    let sides = match level {
+        0 if !traced.sides.is_empty() => Some(&traced.sides[base..]),
+        _ => None,
+    };
     for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
-        if n == 1 {
+        if let Some(sides) = sides {
+            left[k] = weighted(footprint[row], side_weight(sides[row], facing));
+            right[k] = weighted(footprint[row + 1], side_weight(sides[row + 1], facing));
+        } else if n == 1 {
             left[k] = footprint[row];
             right[k] = footprint[row + 1];
         } else {

@@ -14,6 +14,9 @@ pub struct VoxelGrid {
     pub anisotropic: bool,
     /// `levels[l]` holds `(N >> l)³` voxels of [`VoxelGrid::faces`] values each.
     pub levels: Vec<Vec<u64>>,
+    /// Level 0's packed mean normals (`sides.rs`), one per voxel, with `one_sided_voxels`;
+    /// else empty.
+    pub sides: Vec<u32>,
 }
 
 /// Directional values per voxel of an anisotropic mip level.

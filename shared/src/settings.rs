@@ -210,10 +210,10 @@ pub struct Settings {
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
     /// a wall stays opaque to a wide cone that meets it face on, at every level.
     pub anisotropic: bool,
-    /// With `anisotropic`: a voxel of level 0 counts in a parent's directional value only as
-    /// far as its surfaces face the way back to the cone (`shared/src/sides.rs`), so that a
-    /// cone leaving a floor does not see the floor's own voxels and a glowing ball's far half
-    /// neither shines nor occludes.
+    /// With `anisotropic`: a voxel of level 0 counts in a parent's directional value, and in
+    /// a cone's sample of level 0, only as far as its surfaces face the way back to the cone
+    /// (`shared/src/sides.rs`), so that a cone leaving a floor does not see the floor's own
+    /// voxels and a glowing ball's far half neither shines nor occludes.
     pub one_sided_voxels: bool,
 
     /// Constant ambient radiance (times the diffuse albedo and the ambient occlusion).

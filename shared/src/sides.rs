@@ -1,9 +1,10 @@
 //! Which way a voxel's surfaces face: the mean normal of its fragments, and the weight it
-//! gives each face of an anisotropic parent (`reference/src/mips.rs`). A voxel holds no side
-//! of its own, so a cone met a floor's voxels from above and below alike, and the far half of
+//! gives each face of an anisotropic parent (`reference/src/mips.rs`) and, blended by a
+//! cone's facing, each texel of level 0 a cone reads (`cone::side_weight`). A voxel held no
+//! side of its own, so a cone met a floor's voxels from above and below alike, and the far half of
 //! a glowing ball as well as its near half; weighted, a voxel whose surfaces face away from a
 //! cone's direction is empty along it (its light and its opacity), one seen face on or edge on
-//! is as it was. Twins: `voxelize.wgsl` (`pack_normal`), `mips.wgsl` (`face_weight`).
+//! is as it was. Twin: `gpu/shader/sides.wgsl`.
 //!
 //! Format: the fragments' `Q12` normals summed per voxel (as `u32`, two's complement: the
 //! GPU's atomics), divided by the fragment count (truncating), then `Q9` (`>> 3`) clamped to
