@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 
-use conetrace_gpu::{GpuRenderer, Readback};
+use conetrace_gpu::{Coverage, GpuRenderer, PendingFrame, Readback};
 use conetrace_reference::{self as reference, StaticCoverage};
 use conetrace_shared::animation::Animation;
 use conetrace_shared::{prepare, Prepared, Scene, Settings, Stage, StageTimes};
@@ -81,33 +81,78 @@ pub struct RenderedFrame {
     pub stages: StageTimes,
     /// Host preparation (the scene at the frame's time into kernel inputs).
     pub prepare: Duration,
-    /// Prepare, render and read back: the frame's wall time.
+    /// From the start of its preparation to its image: the frame's wall time (in
+    /// `write_frames`, where the GPU renders a frame while the next is prepared and
+    /// submitted, no more than the time since the frame before it ended: its share of the run).
     pub wall: Duration,
 }
 
+/// A frame [`FrameRenderer::begin`] started: rendered already on the CPU, submitted on the GPU.
+pub enum BegunFrame {
+    Done(RenderedFrame),
+    Pending {
+        frame: Box<PendingFrame>,
+        prepare: Duration,
+        start: Instant,
+    },
+}
+
 impl FrameRenderer {
-    pub fn render(&mut self, frames: &Frames, t: f32) -> Result<RenderedFrame> {
+    /// Prepares frame `t` and renders it on the CPU, or submits it to the GPU without waiting.
+    pub fn begin(&mut self, frames: &Frames, t: f32) -> Result<BegunFrame> {
         let start = Instant::now();
         let prep = frames.prepare(t)?;
         let prepare = start.elapsed();
-        let (image, stages) = match self {
+        Ok(match self {
             FrameRenderer::Cpu { pool, still } => {
                 let still =
                     still.get_or_insert_with(|| pool.install(|| StaticCoverage::new(&prep)));
                 let frame = pool.install(|| reference::render_moving(&prep, still));
-                (frame.image, frame.timings)
+                BegunFrame::Done(RenderedFrame {
+                    image: frame.image,
+                    stages: frame.timings,
+                    prepare,
+                    wall: start.elapsed(),
+                })
             }
-            FrameRenderer::Gpu(gpu) => {
-                let frame = gpu.render_moving(&prep, Readback::default())?;
-                (frame.image, frame.timings)
-            }
-        };
-        Ok(RenderedFrame {
-            image,
-            stages,
-            prepare,
-            wall: start.elapsed(),
+            FrameRenderer::Gpu(gpu) => BegunFrame::Pending {
+                frame: Box::new(gpu.submit(&prep, Readback::default(), Coverage::Moving)?),
+                prepare,
+                start,
+            },
         })
+    }
+
+    /// The begun frame's image and times, once the GPU has rendered it.
+    pub fn end(&mut self, begun: BegunFrame) -> Result<RenderedFrame> {
+        match (begun, self) {
+            (BegunFrame::Done(frame), _) => Ok(frame),
+            (
+                BegunFrame::Pending {
+                    frame,
+                    prepare,
+                    start,
+                },
+                FrameRenderer::Gpu(gpu),
+            ) => {
+                let frame = gpu.finish(*frame)?;
+                Ok(RenderedFrame {
+                    image: frame.image,
+                    stages: frame.timings,
+                    prepare,
+                    wall: start.elapsed(),
+                })
+            }
+            (BegunFrame::Pending { .. }, FrameRenderer::Cpu { .. }) => {
+                unreachable!("only the GPU renderer begins pending frames")
+            }
+        }
+    }
+
+    /// One frame, begun and ended.
+    pub fn render(&mut self, frames: &Frames, t: f32) -> Result<RenderedFrame> {
+        let begun = self.begin(frames, t)?;
+        self.end(begun)
     }
 }
 
@@ -206,8 +251,7 @@ pub fn write_frames(
     let mut times = Vec::with_capacity(n);
     let mut changes = Vec::with_capacity(n);
     let mut previous: Option<Vec<u32>> = None;
-    for (i, &t) in frames.times.iter().enumerate() {
-        let f = renderer.render(frames, t)?;
+    let mut write = |i: usize, t: f32, f: RenderedFrame| -> Result<()> {
         crate::write_png(
             &out_dir.join(format!("frame_{i:04}.png")),
             width,
@@ -232,6 +276,28 @@ pub fn write_frames(
         });
         previous = Some(f.image);
         progress();
+        Ok(())
+    };
+    // Frame i + 1 is begun (on the GPU: prepared and submitted) before frame i is ended and
+    // written, so that the host's work overlaps the GPU's.
+    let mut begun: Option<(usize, f32, BegunFrame)> = None;
+    let mut last_end: Option<Instant> = None;
+    let mut end = |renderer: &mut FrameRenderer, frame| -> Result<RenderedFrame> {
+        let mut f = renderer.end(frame)?;
+        let now = Instant::now();
+        if let Some(last) = last_end.replace(now) {
+            f.wall = f.wall.min(now - last);
+        }
+        Ok(f)
+    };
+    for (i, &t) in frames.times.iter().enumerate() {
+        let next = renderer.begin(frames, t)?;
+        if let Some((j, tj, frame)) = begun.replace((i, t, next)) {
+            write(j, tj, end(renderer, frame)?)?;
+        }
+    }
+    if let Some((j, tj, frame)) = begun.take() {
+        write(j, tj, end(renderer, frame)?)?;
     }
     apng.finish()?;
     write_atomic(&out_dir.join("frames.csv"), csv.as_bytes())?;

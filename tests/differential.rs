@@ -159,12 +159,12 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     assert_eq!(first.image, second.image);
     assert_eq!(second.image, render(&prep).image);
     // Asking for the grid as well makes its three staging copies once (its two halves and
-    // level 0's sides), then nothing again.
+    // level 0's sides) for each of the two readback slots, then nothing again.
     let both = Readback {
         grid: true,
         ..Readback::default()
     };
-    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 3);
+    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 6);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
     // Four samples per pixel: the visibility and shade passes four times; two bounces:
     // injection and the mips twice, each later bounce's sums cleared by the resolve before;
@@ -232,6 +232,46 @@ fn gpu_mips_built_several_levels_per_pass_match() {
             }
         }
     }
+}
+
+/// Two frames in flight: the second is submitted before the first is read back, and each
+/// reads back its own image (through its own staging copies), the CPU's bytes; a third is
+/// refused until one is finished, and a frame dropped unread frees its slot.
+#[test]
+fn gpu_two_frames_in_flight_read_back_their_own_images() {
+    use conetrace::gpu::Coverage;
+    let gpu = GpuRenderer::new().unwrap();
+    let settings = Settings {
+        resolution: 32,
+        ..Settings::default()
+    };
+    let brighter = Settings {
+        ambient: 0.2,
+        ..settings.clone()
+    };
+    let (a, b) = (
+        small("cornell", 64, 36, &settings),
+        small("cornell", 64, 36, &brighter),
+    );
+    let (want_a, want_b) = (render(&a).image, render(&b).image);
+    assert_ne!(
+        want_a, want_b,
+        "the two frames must differ for the test to mean anything"
+    );
+    gpu.render(&a, Readback::default()).unwrap();
+    let first = gpu.submit(&a, Readback::default(), Coverage::All).unwrap();
+    let second = gpu.submit(&b, Readback::default(), Coverage::All).unwrap();
+    match gpu.submit(&a, Readback::default(), Coverage::All) {
+        Err(conetrace::gpu::GpuError::FramesInFlight) => {}
+        other => panic!("a third frame in flight: {:?}", other.map(|_| ())),
+    }
+    let first = gpu.finish(first).unwrap();
+    assert_eq!(first.counters.allocations, 0, "{:?}", first.counters);
+    assert_eq!(first.image, want_a);
+    let third = gpu.submit(&a, Readback::default(), Coverage::All).unwrap();
+    assert_eq!(gpu.finish(second).unwrap().image, want_b);
+    drop(third);
+    assert_eq!(gpu.render(&b, Readback::default()).unwrap().image, want_b);
 }
 
 /// 512³ either works or names the limit it exceeds.

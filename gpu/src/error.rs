@@ -39,6 +39,11 @@ pub enum GpuError {
          list has room for: a bug in `bounds::fragment_bound`, please report it with the scene"
     )]
     FragmentListOverflow { count: u64, capacity: u64 },
+    #[error(
+        "two GPU frames are already pending: finish one (`GpuRenderer::finish`) before \
+         submitting another"
+    )]
+    FramesInFlight,
     #[error("the {stage} stage's WGSL binds `{name}`, a buffer the renderer does not make")]
     Binding { stage: &'static str, name: String },
     #[error("wgpu reported an error during {during}: {message}")]

@@ -43,7 +43,8 @@ pub mod present;
 
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use error::GpuError;
+pub use plan::Coverage;
 pub use present::{FrameSource, Presenter};
-pub use render::{FrameCounters, GpuFrame, GpuRenderer, Readback, TimingSource};
+pub use render::{FrameCounters, GpuFrame, GpuRenderer, PendingFrame, Readback, TimingSource};
 /// The wgpu the port is built on, for callers that make surfaces of their own windows.
 pub use wgpu;

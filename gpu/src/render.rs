@@ -6,8 +6,12 @@
 //! **dispatch** (`passes.rs`' table, the sums cleared on the GPU first, every pass in one
 //! submission, timed by timestamp queries where the adapter has them) and **read back** (the
 //! image, and when asked the voxel grid and the G-buffer, through kept staging buffers).
+//! `render` does it all; `submit` stops before reading back and `finish` reads back, with two
+//! sets of staging buffers, so that a frame can be submitted while the one before it is read
+//! (`conetrace animate` does).
 
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use conetrace_shared::frame::{faces, GBuffer, VoxelGrid};
@@ -106,10 +110,17 @@ const STILL_COPIES: [&str; 6] = [
 struct Resources {
     buffers: FrameBuffers,
     bind_groups: Vec<Vec<wgpu::BindGroup>>,
-    /// Mappable copies of what has been read back so far, by buffer name.
-    staging: Vec<(&'static str, wgpu::Buffer)>,
-    /// The timestamp queries (two per dispatch), their resolve buffer and its mappable copy.
-    stamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
+    /// Mappable copies of what has been read back so far, by buffer name, a set per slot:
+    /// frames alternate between the two, so that one can be submitted while the one before
+    /// is still being read ([`GpuRenderer::submit`]).
+    staging: [Vec<(&'static str, wgpu::Buffer)>; 2],
+    /// The timestamp queries (two per dispatch), their resolve buffer and a mappable copy of
+    /// it per slot.
+    stamps: Option<(wgpu::QuerySet, wgpu::Buffer, [wgpu::Buffer; 2])>,
+    /// The slot the next frame reads back through, and whether each slot's frame is still
+    /// pending.
+    slot: usize,
+    busy: [Arc<AtomicBool>; 2],
     /// What the kept still sums (`still_counts`, `still_alpha_sums`) were made from.
     still_key: Option<u64>,
 }
@@ -347,6 +358,21 @@ impl GpuRenderer {
         readback: Readback,
         coverage: Coverage,
     ) -> Result<GpuFrame, GpuError> {
+        let frame = self.submit(prep, readback, coverage)?;
+        self.finish(frame)
+    }
+
+    /// Plans, uploads and submits a frame (`coverage`: all triangles, or an animation's moving
+    /// ones on the kept still sums) and returns without waiting for it: [`GpuRenderer::finish`]
+    /// reads it back. Two frames may be pending at once, each reading back through its own
+    /// staging copies, so that the host prepares and submits the next frame while the GPU
+    /// renders this one; a third is an error until one of them is finished.
+    pub fn submit(
+        &self,
+        prep: &Prepared,
+        readback: Readback,
+        coverage: Coverage,
+    ) -> Result<PendingFrame, GpuError> {
         let ctx = &self.context;
         let (device, queue) = (&ctx.device, &ctx.queue);
         let p = &prep.params;
@@ -366,12 +392,18 @@ impl GpuRenderer {
             *kept = Some(Resources {
                 buffers,
                 bind_groups,
-                staging: Vec::new(),
+                staging: [Vec::new(), Vec::new()],
                 stamps: None,
+                slot: 0,
+                busy: [Arc::default(), Arc::default()],
                 still_key: None,
             });
         }
         let res = kept.as_mut().expect("made above");
+        let slot = res.slot;
+        if res.busy[slot].load(Ordering::Acquire) {
+            return Err(GpuError::FramesInFlight);
+        }
         if coverage == Coverage::Moving {
             let key = still_key(&plan, prep);
             if res.still_key != Some(key) {
@@ -436,12 +468,14 @@ impl GpuRenderer {
                     "timestamps",
                     wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 ),
-                buffer(
-                    "timestamps readback",
-                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                ),
+                [0, 1].map(|_| {
+                    buffer(
+                        "timestamps readback",
+                        wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    )
+                }),
             ));
-            counters.allocations += 3;
+            counters.allocations += 4;
         }
         // The fragment count always: a frame whose list overflowed is an error, not an image.
         let mut reads = vec!["fragment_count"];
@@ -454,23 +488,25 @@ impl GpuRenderer {
         if readback.gbuffer {
             reads.extend(["depth", "winner", "pixels"]);
         }
+        // Both slots' copies at once, so that the frame after this one makes none either.
         for name in &reads {
-            if !res.staging.iter().any(|(n, _)| n == name) {
+            if !res.staging[0].iter().any(|(n, _)| n == name) {
                 let size = res.buffers.get(name).expect("allocated").size();
-                let copy = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("readback"),
-                    size,
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                res.staging.push((name, copy));
-                counters.allocations += 1;
+                for staging in &mut res.staging {
+                    let copy = device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("readback"),
+                        size,
+                        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    });
+                    staging.push((name, copy));
+                    counters.allocations += 1;
+                }
             }
         }
         let upload_time = start.elapsed();
 
         // One submission: clear the sums, run every pass, copy the results out.
-        let t = Instant::now();
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("frame"),
         });
@@ -507,41 +543,60 @@ impl GpuRenderer {
                 Groups::Indirect => pass.dispatch_workgroups_indirect(fragment_count, 4),
             }
         }
-        let mut mapped: Vec<&wgpu::Buffer> = Vec::new();
+        let mut mapped: Vec<wgpu::Buffer> = Vec::new();
         for name in &reads {
             let src = res.buffers.get(name).expect("allocated");
-            let (_, dst) = res
-                .staging
+            let (_, dst) = res.staging[slot]
                 .iter()
                 .find(|(n, _)| n == name)
                 .expect("made above");
             encoder.copy_buffer_to_buffer(src, 0, dst, 0, src.size());
             counters.bytes_read_back += src.size();
-            mapped.push(dst);
+            mapped.push(dst.clone());
         }
-        if let Some((queries, resolve, copy)) = &res.stamps {
+        if let Some((queries, resolve, copies)) = &res.stamps {
             encoder.resolve_query_set(queries, 0..stamp_count, resolve, 0);
-            encoder.copy_buffer_to_buffer(resolve, 0, copy, 0, resolve.size());
+            encoder.copy_buffer_to_buffer(resolve, 0, &copies[slot], 0, resolve.size());
             counters.bytes_read_back += resolve.size();
-            mapped.push(copy);
+            mapped.push(copies[slot].clone());
         }
-        queue.submit([encoder.finish()]);
+        let submission = queue.submit([encoder.finish()]);
+        let submitted = Instant::now();
         counters.submissions += 1;
         for buffer in &mapped {
             buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
         }
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Wgpu {
-                during: "the frame".into(),
-                message: e.to_string(),
-            })?;
-        let frame_time = t.elapsed();
         let error = pollster::block_on(scope.pop());
         wgpu_error("the frame", error, ())?;
+        res.busy[slot].store(true, Ordering::Release);
+        res.slot = 1 - slot;
+        Ok(PendingFrame {
+            device: device.clone(),
+            submission,
+            submitted,
+            mapped,
+            busy: res.busy[slot].clone(),
+            read: false,
+            stamps: res.stamps.is_some(),
+            stages: dispatches.iter().map(|d| d.0).collect(),
+            readback,
+            params: p.clone(),
+            level_offsets: plan.level_offsets.clone(),
+            fragment_capacity: plan.fragment_capacity,
+            upload: upload_time,
+            buffer_bytes: res.buffers.bytes,
+            counters,
+        })
+    }
+
+    /// Waits for a submitted frame and reads it back: the image (unless kept on the GPU), the
+    /// grid and the G-buffer when asked, the stage times.
+    pub fn finish(&self, mut frame: PendingFrame) -> Result<GpuFrame, GpuError> {
+        frame.wait()?;
+        let frame_time = frame.submitted.elapsed();
         let t = Instant::now();
         let mut words: Vec<Vec<u32>> = Vec::new();
-        for buffer in &mapped {
+        for buffer in &frame.mapped {
             let data = buffer
                 .slice(..)
                 .get_mapped_range()
@@ -553,23 +608,27 @@ impl GpuRenderer {
             drop(data);
             buffer.unmap();
         }
+        frame.read = true;
+        frame.busy.store(false, Ordering::Release);
         let readback_time = t.elapsed();
+        let (p, readback, counters) = (&frame.params, frame.readback, frame.counters);
 
         // Each stage is the sum of its dispatches' timestamps; without them, the frame alone.
         let mut timings = StageTimes::default();
-        let timing_source = if res.stamps.is_some() {
+        let timing_source = if frame.stamps {
             let stamps = words.pop().expect("the timestamps were read back");
-            let period = queue.get_timestamp_period() as f64;
+            let period = self.context.queue.get_timestamp_period() as f64;
             let ticks = |i: usize| stamps[2 * i] as u64 | ((stamps[2 * i + 1] as u64) << 32);
             // A pass starts where the one before ended (they run in order, one queue): the
             // beginning-of-pass stamp alone is not enough, since llvmpipe writes it after
             // the pass's work on a device that also presents to a window.
             let start_of = |i: usize| if i == 0 { ticks(0) } else { ticks(2 * i - 1) };
             for stage in Stage::ALL {
-                let ns: f64 = dispatches
+                let ns: f64 = frame
+                    .stages
                     .iter()
                     .enumerate()
-                    .filter(|(_, d)| d.0 == stage)
+                    .filter(|(_, s)| **s == stage)
                     .map(|(i, _)| ticks(2 * i + 1).saturating_sub(start_of(i)) as f64 * period)
                     .sum();
                 timings
@@ -585,10 +644,10 @@ impl GpuRenderer {
 
         let mut words = words.into_iter();
         let count = words.next().expect("the fragment count was read back")[0] as u64;
-        if count > plan.fragment_capacity {
+        if count > frame.fragment_capacity {
             return Err(GpuError::FragmentListOverflow {
                 count,
-                capacity: plan.fragment_capacity,
+                capacity: frame.fragment_capacity,
             });
         }
         let image = match readback.keep_image {
@@ -601,7 +660,7 @@ impl GpuRenderer {
             let anisotropic = p.has(flags::ANISOTROPIC);
             let levels = (0..p.levels as usize)
                 .map(|l| {
-                    let from = plan.level_offsets[l] as usize;
+                    let from = frame.level_offsets[l] as usize;
                     let to = from + ((p.resolution >> l) as usize).pow(3) * faces(anisotropic, l);
                     let halves = rg[from..to].iter().zip(&ba[from..to]);
                     halves
@@ -642,11 +701,60 @@ impl GpuRenderer {
             grid,
             gbuffer,
             timings,
-            upload: upload_time,
+            upload: frame.upload,
             readback: readback_time,
             timing_source,
-            buffer_bytes: res.buffers.bytes,
+            buffer_bytes: frame.buffer_bytes,
             counters,
         })
+    }
+}
+
+/// A frame submitted by [`GpuRenderer::submit`], not read back yet. Dropped unread, it waits
+/// for the GPU and frees its slot.
+pub struct PendingFrame {
+    device: wgpu::Device,
+    submission: wgpu::SubmissionIndex,
+    submitted: Instant,
+    /// The staging copies being mapped, in the order `finish` reads them.
+    mapped: Vec<wgpu::Buffer>,
+    busy: Arc<AtomicBool>,
+    read: bool,
+    stamps: bool,
+    /// The stage of each dispatch, in order (two timestamps each).
+    stages: Vec<Stage>,
+    readback: Readback,
+    params: conetrace_shared::types::FrameParams,
+    level_offsets: Vec<u32>,
+    fragment_capacity: u64,
+    upload: Duration,
+    buffer_bytes: u64,
+    counters: FrameCounters,
+}
+
+impl PendingFrame {
+    /// Blocks until this frame (not any submitted after it) has run and its copies are mapped.
+    fn wait(&self) -> Result<(), GpuError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(self.submission.clone()),
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| GpuError::Wgpu {
+                during: "the frame".into(),
+                message: e.to_string(),
+            })
+    }
+}
+
+impl Drop for PendingFrame {
+    fn drop(&mut self) {
+        if !self.read && self.wait().is_ok() {
+            for buffer in &self.mapped {
+                buffer.unmap();
+            }
+            self.busy.store(false, Ordering::Release);
+        }
     }
 }
