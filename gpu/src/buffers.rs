@@ -32,6 +32,17 @@ pub const SUMS: [&str; 9] = [
     "fragment_count",
 ];
 
+/// The sums of the coverage pass that an animation keeps for its still triangles, each with
+/// the copy it is kept in (made once; each frame's moving triangles are added on top of it).
+pub const STILL_SUMS: [(&str, &str); 6] = [
+    ("counts", "still_counts"),
+    ("alpha_sums", "still_alpha_sums"),
+    ("normal_x", "still_normal_x"),
+    ("normal_y", "still_normal_y"),
+    ("normal_z", "still_normal_z"),
+    ("fragment_count", "still_fragment_count"),
+];
+
 /// The buffers of frames of one shape, by the name they are bound as.
 pub struct FrameBuffers {
     pub shape: Shape,

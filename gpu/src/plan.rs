@@ -7,6 +7,7 @@ use conetrace_shared::frame::faces;
 use conetrace_shared::types::flags;
 use conetrace_shared::Prepared;
 
+use crate::buffers::STILL_SUMS;
 use crate::error::GpuError;
 use crate::jobs::{pixel_rows, voxel_rows, JobTable};
 use crate::layout::{
@@ -91,6 +92,13 @@ pub struct Shape {
     pub bounces: usize,
 }
 
+impl Shape {
+    /// The byte size of the buffer bound as `name`.
+    pub fn size(&self, name: &str) -> Option<u64> {
+        self.sizes.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+    }
+}
+
 impl Plan {
     /// The buffers by the WGSL name they are bound as (`voxel_job_starts` and
     /// `pixel_job_starts` are both `job_starts` in WGSL), with their sizes.
@@ -167,11 +175,9 @@ impl Plan {
             shape
                 .sizes
                 .push(("coverage_job_starts", bytes(table.starts.len(), 4)));
-            shape.sizes.push(("still_counts", voxels));
-            shape.sizes.push(("still_alpha_sums", voxels));
-            shape.sizes.push(("still_fragment_count", 16));
-            for name in ["still_normal_x", "still_normal_y", "still_normal_z"] {
-                shape.sizes.push((name, voxels));
+            for (sum, kept) in STILL_SUMS {
+                let size = shape.size(sum).expect("every kept sum has its buffer");
+                shape.sizes.push((kept, size));
             }
         }
         shape
@@ -347,17 +353,18 @@ fn cone_steps(prep: &Prepared) -> Vec<[i32; 2]> {
 
 /// What a buffer holds, for the error that says it is too large.
 fn describe(name: &str) -> &str {
+    // A kept copy is described as what it copies.
+    if let Some((sum, _)) = STILL_SUMS.iter().find(|(_, kept)| *kept == name) {
+        return describe(sum);
+    }
     match name {
         "voxel_triangles" => "voxel triangle buffer",
         "raster_triangles" => "raster triangle buffer",
         "voxel_job_starts" | "coverage_job_starts" => "voxelization job table",
         "pixel_job_starts" => "rasterization job table",
         "fragments" => "fragment list (8 bytes per voxel fragment)",
-        "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "still_counts"
-        | "still_alpha_sums" | "normal_x" | "normal_y" | "normal_z" | "normals"
-        | "still_normal_x" | "still_normal_y" | "still_normal_z" => {
-            "voxel count buffer (one u32 per voxel)"
-        }
+        "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "normal_x"
+        | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "pixels" => "G-buffer",
         "depth" | "winner" | "back_depth" | "back_winner" => "G-buffer depth buffer",

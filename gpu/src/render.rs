@@ -18,7 +18,7 @@ use conetrace_shared::frame::{faces, GBuffer, VoxelGrid};
 use conetrace_shared::types::flags;
 use conetrace_shared::{Prepared, Stage, StageTimes};
 
-use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, SUMS};
+use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, STILL_SUMS, SUMS};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::layout::GpuPixel;
@@ -87,25 +87,6 @@ pub struct FrameCounters {
     pub bytes_read_back: u64,
 }
 
-/// The sums the coverage pass makes, which an animation keeps for its still triangles in the
-/// copies beside them (made once, each frame's moving triangles added on top).
-const STILL_SUMS: [&str; 6] = [
-    "counts",
-    "alpha_sums",
-    "normal_x",
-    "normal_y",
-    "normal_z",
-    "fragment_count",
-];
-const STILL_COPIES: [&str; 6] = [
-    "still_counts",
-    "still_alpha_sums",
-    "still_normal_x",
-    "still_normal_y",
-    "still_normal_z",
-    "still_fragment_count",
-];
-
 /// The device objects of frames of one shape, kept from one frame to the next.
 struct Resources {
     buffers: FrameBuffers,
@@ -121,7 +102,7 @@ struct Resources {
     /// pending.
     slot: usize,
     busy: [Arc<AtomicBool>; 2],
-    /// What the kept still sums (`still_counts`, `still_alpha_sums`) were made from.
+    /// What the kept still sums (`buffers::STILL_SUMS`) were made from.
     still_key: Option<u64>,
 }
 
@@ -306,8 +287,8 @@ impl GpuRenderer {
         kept.as_ref().and_then(|r| r.buffers.get("image")).map(f)
     }
 
-    /// Voxelizes the still triangles alone, in a submission of its own, into the kept
-    /// `still_counts` and `still_alpha_sums`.
+    /// Voxelizes the still triangles alone, in a submission of its own, into the kept copies
+    /// of `buffers::STILL_SUMS`.
     fn keep_still_sums(
         &self,
         res: &Resources,
@@ -323,7 +304,7 @@ impl GpuRenderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("still coverage"),
             });
-        for name in STILL_SUMS {
+        for (name, _) in STILL_SUMS {
             encoder.clear_buffer(buffer(name), 0, None);
         }
         let coverage = PASSES
@@ -343,7 +324,7 @@ impl GpuRenderer {
         // The still triangles' fragments stay at the front of the list, and their count is
         // where each frame's moving ones start (a frame of all triangles has another shape,
         // without the coverage table, so it never shares these buffers).
-        for (from, to) in STILL_SUMS.into_iter().zip(STILL_COPIES) {
+        for (from, to) in STILL_SUMS {
             encoder.copy_buffer_to_buffer(buffer(from), 0, buffer(to), 0, buffer(from).size());
         }
         ctx.queue.submit([encoder.finish()]);
@@ -512,8 +493,8 @@ impl GpuRenderer {
         });
         for name in SUMS {
             let sums = res.buffers.get(name).expect("allocated");
-            let still = match STILL_SUMS.iter().position(|s| *s == name) {
-                Some(k) if coverage == Coverage::Moving => res.buffers.get(STILL_COPIES[k]),
+            let still = match STILL_SUMS.iter().find(|(sum, _)| *sum == name) {
+                Some((_, kept)) if coverage == Coverage::Moving => res.buffers.get(kept),
                 _ => None,
             };
             match still {
