@@ -39,12 +39,14 @@ pub mod passes;
 pub mod plan;
 pub mod buffers;
 pub mod render;
+pub mod readback;
 pub mod present;
 
 pub use context::{list_adapters, AdapterSummary, GpuContext};
 pub use error::GpuError;
 pub use plan::Coverage;
 pub use present::{FrameSource, Presenter};
-pub use render::{FrameCounters, GpuFrame, GpuRenderer, PendingFrame, Readback, TimingSource};
+pub use readback::{GpuFrame, PendingFrame, Readback, TimingSource};
+pub use render::{FrameCounters, GpuRenderer};
 /// The wgpu the port is built on, for callers that make surfaces of their own windows.
 pub use wgpu;
