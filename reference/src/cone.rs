@@ -14,12 +14,13 @@
 //! directional values the cone faces (by the sign of each component of its direction),
 //! weighted by the squared components ([`Facing`], [`blend_faces`]), and then interpolated.
 //!
-//! Two ways to read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl`
-//! (bounds-checked texel reads, each step's level computed as it comes, step positions from
-//! `scale_unit`); [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in
-//! `traced_grid.rs`, reads a zero-bordered copy without checks, skips empty footprints and
-//! takes each aperture's steps from a table computed once per frame ([`ConeSchedule`]). The
-//! tests hold the two byte-equal.
+//! Both take each aperture's steps from a table computed once per frame ([`ConeSchedule`])
+//! and weigh a one-sided grid's level-0 texels by their sides ([`side_weight`]). Two ways to
+//! read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl`
+//! (bounds-checked texel reads, `log2_q8` by its loop, step positions from `scale_unit`);
+//! [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in `traced_grid.rs`, reads a
+//! zero-bordered copy without checks, skips empty footprints and reads `log2_q8` from its
+//! table. The tests hold the two byte-equal.
 
 use conetrace_shared::cones::{step_at, step_table, step_with};
 use conetrace_shared::fixed::{
