@@ -85,6 +85,17 @@ fn gpu_every_scene_resolution_and_mode_matches() {
     }
 }
 
+/// At 256³ cones travel past 128 voxels, where a distance times a cosine no longer fits a
+/// plain `Q12` product (`fixed::mul_unit`): the glass room there, its refraction exits too.
+#[test]
+fn gpu_cones_past_128_voxels_match() {
+    let settings = Settings {
+        resolution: 256,
+        ..Settings::default()
+    };
+    assert_identical("glass-256", &small("glass", 40, 24, &settings));
+}
+
 #[test]
 fn gpu_second_image_size_matches() {
     for (scene, _) in BUILTIN_SCENES {

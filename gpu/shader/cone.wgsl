@@ -152,11 +152,11 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
         var coarsest = 0x7fffffff;
         if (kind == CONE_DIFFUSE) {
             let diameter = max(mul_shr(aperture, t, 12u), ONE);
-            let height = params.cone_start + mul12(t, dot12(n, dir));
+            let height = params.cone_start + mul_unit(dot12(n, dir), t);
             let lift = max(diameter - height, 0);
             // Never out of the volume, where the cone would end: surfaces facing the volume's
             // open side (a box's front face) came out black.
-            let lifted = q + vec3<i32>(mul12(n.x, lift), mul12(n.y, lift), mul12(n.z, lift));
+            let lifted = q + scale_unit(n, lift);
             var above = height;
             if (in_volume(lifted)) {
                 q = lifted;
@@ -164,7 +164,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
             // No texel wider than the cap's fraction of the sample's height.
             if (params.diffuse_level_cap < ONE) {
-                coarsest = log2_q8(max(mul12(above, params.diffuse_level_cap), ONE));
+                coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));
             }
         }
         if (!in_volume(q)) {

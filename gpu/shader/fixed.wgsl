@@ -195,6 +195,11 @@ fn scale_unit(v: vec3<i32>, t: i32) -> vec3<i32> {
     return v * whole + ((v * frac) >> vec3<u32>(Q12_BITS));
 }
 
+// c·t for one c in -1.0..=1.0 and any Q12 t: mul12 where c·t would overflow (scale_unit's split).
+fn mul_unit(c: i32, t: i32) -> i32 {
+    return c * (t >> Q12_BITS) + ((c * (t & (ONE - 1))) >> Q12_BITS);
+}
+
 fn cross12(a: vec3<i32>, b: vec3<i32>) -> vec3<i32> {
     return vec3<i32>(
         (a.y * b.z - a.z * b.y) >> Q12_BITS,

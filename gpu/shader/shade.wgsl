@@ -61,7 +61,7 @@ fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, offset: v
     }
     let nb = b.normal;
     let thickness = length3(b.position - pos);
-    let exit = pos + vec3<i32>(mul12(inside.x, thickness), mul12(inside.y, thickness), mul12(inside.z, thickness));
+    let exit = pos + scale_unit(inside, thickness);
     let s = snell(inside, nb, m.eta_exit);
     var out = s.dir;
     if (!s.refracts) {

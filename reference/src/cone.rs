@@ -24,7 +24,7 @@
 
 use conetrace_shared::cones::{step_at, step_table, step_with};
 use conetrace_shared::fixed::{
-    add3, channel16, cross12, dot12, log2_q8, mul12, mul_shr, normalize3, scale_unit, ONE,
+    add3, channel16, cross12, dot12, log2_q8, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
 };
 use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
 
@@ -288,11 +288,11 @@ pub fn trace_cone<G: ConeTracing>(
         if let ConeKind::Diffuse { n } = kind {
             // How far the diameter here exceeds the sample's height above the surface.
             let diameter = mul_shr(cone.aperture, t, 12).max(ONE);
-            let height = p.cone_start + mul12(t, dot12(n, dir));
+            let height = p.cone_start + mul_unit(dot12(n, dir), t);
             let lift = (diameter - height).max(0);
             // Never out of the volume, where the cone would end: surfaces facing the volume's
             // open side (a box's front face) came out black.
-            let lifted = add3(q, n.map(|c| mul12(c, lift)));
+            let lifted = add3(q, scale_unit(n, lift));
             let above = if in_volume(p, lifted) {
                 q = lifted;
                 height + lift
@@ -301,7 +301,7 @@ pub fn trace_cone<G: ConeTracing>(
             };
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
-                coarsest = grid.log2_q8(mul12(above, p.diffuse_level_cap).max(ONE));
+                coarsest = grid.log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
             }
         }
         if !in_volume(p, q) {
@@ -483,6 +483,48 @@ mod tests {
                 "cone_step {cone_step}: {got} vs {expected}"
             );
         }
+    }
+
+    /// Past 128 voxels from its surface a diffuse cone's height above it, `t·cos`, no longer
+    /// fits a plain `Q12` product: it wrapped, the lift and the level cap went wild, and at
+    /// 256³ and finer the cones that had come that far read the wrong level (0) and stepped
+    /// over the walls ahead. One crossing a 256³ grid along its normal reads a wall 200
+    /// voxels away whole.
+    #[test]
+    fn a_diffuse_cone_knows_its_height_past_128_voxels() {
+        use conetrace_shared::cones::opacity_scale;
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 256u32;
+        let wall = pack_rgba16([ONE as u32; 4]);
+        let level0: Vec<u64> = (0..side.pow(3))
+            .map(|i| if i / (side * side) == 200 { wall } else { 0 })
+            .collect();
+        let grid = VoxelGrid {
+            resolution: side,
+            anisotropic: true,
+            levels: crate::mips::build_mips(level0, side, true),
+            sides: Vec::new(),
+        };
+        let p = FrameParams {
+            cone_max_distance: (side as i32) << 12,
+            ..crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface)
+        };
+        let scale = opacity_scale(0.5);
+        let cone = ConeSchedule::new(&p, p.diffuse_aperture, &scale);
+        let n = [0, 0, ONE];
+        let origin = [128 << 12, 128 << 12, (3 << 12) + p.cone_start];
+        let diffuse = ConeKind::Diffuse { n };
+        let acc = trace_cone(
+            &TwinGrid { grid: &grid },
+            &p,
+            origin,
+            n,
+            &cone,
+            p.cone_max_distance,
+            diffuse,
+        );
+        let opacity = acc[3] as f64 / ONE as f64;
+        assert!(opacity > 0.9, "the wall 197 voxels ahead: {opacity}");
     }
 
     /// A diffuse cone leaving an opaque wall along its normal, through empty space, should see

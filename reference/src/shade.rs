@@ -13,7 +13,8 @@
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{
-    add3, dot12, isqrt, length3, lerp12, mul12, mul_shr, normalize3, pack_rgba8, sub3, ONE,
+    add3, dot12, isqrt, length3, lerp12, mul12, mul_shr, normalize3, pack_rgba8, scale_unit, sub3,
+    ONE,
 };
 use conetrace_shared::gamma::quantize;
 use conetrace_shared::samples::{resolve, SAMPLE_MAX};
@@ -103,7 +104,7 @@ fn refraction_exit(
             let nb = b.normal[px];
             // The exit lies as far along the refracted ray as the back face behind the pixel.
             let thickness = length3(sub3(b.position[px], pos));
-            let exit = add3(pos, inside.map(|c| mul12(c, thickness)));
+            let exit = add3(pos, scale_unit(inside, thickness));
             let out = snell(inside, nb, m.eta_exit).unwrap_or_else(|| {
                 let d = 2 * dot12(view, inside);
                 normalize3([0, 1, 2].map(|c| mul12(d, inside[c]) - view[c]))

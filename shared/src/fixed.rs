@@ -327,8 +327,15 @@ pub fn scale_wide(v: [i32; 3], s: i32) -> [i32; 3] {
 /// product is below 2^24. (The cone tracers' step positions: WGSL computes them so, having no
 /// 64-bit products; the CPU's `scale_wide` is one `i64` product and gives the same integers.)
 pub fn scale_unit(v: [i32; 3], t: i32) -> [i32; 3] {
+    v.map(|c| mul_unit(c, t))
+}
+
+/// `c·t` for one `c` in `-1.0..=1.0` (a cosine, a fraction) and any `Q12` scalar `t` (a
+/// distance in voxels): [`mul12`] where `c·t` would overflow an `i32` (past `t` = 2^19, 128
+/// voxels, at `c` = 1.0), by the split of [`scale_unit`].
+pub fn mul_unit(c: i32, t: i32) -> i32 {
     let (whole, frac) = (t >> Q12_BITS, t & (ONE - 1));
-    v.map(|c| c.wrapping_mul(whole).wrapping_add((c * frac) >> Q12_BITS))
+    c.wrapping_mul(whole).wrapping_add((c * frac) >> Q12_BITS)
 }
 
 /// `a + b`, componentwise.
