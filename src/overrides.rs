@@ -101,7 +101,7 @@ fn scene_with_overrides(
     }
     if let Some(n) = overrides.bounces {
         if !(1..=MAX_BOUNCES).contains(&n) {
-            bail!("--bounces {n}: VCT traces 1..={MAX_BOUNCES} bounces (the path tracer, `conetrace truth`, any number)");
+            bail!("--bounces {n}: VCT traces 1..={MAX_BOUNCES} bounces (the path tracer, `conetrace truth`, any number; for VCT's direct light alone, --disable indirect-diffuse)");
         }
         settings.bounces = n;
     }

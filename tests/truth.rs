@@ -725,4 +725,19 @@ fn compare_and_sweep_give_the_truth_the_vct_bounces() {
     assert!(stderr.contains("traces 3 bounces, VCT 2"), "{stderr}");
     let html = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
     assert!(html.contains("3 bounces"), "{html}");
+    // The truth of direct light alone; VCT has no such transport and says what to use.
+    run_ok(&[
+        "truth",
+        "--spp",
+        "2",
+        "--bounces",
+        "0",
+        "--out",
+        "d.exr",
+        "--quiet",
+    ]);
+    let out = run(&["compare", "--truth", "d.exr", "--bounces", "0"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("--disable indirect-diffuse"), "{stderr}");
 }

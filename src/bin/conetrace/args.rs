@@ -260,9 +260,9 @@ pub struct FrameArgs {
     #[arg(long)]
     pub voxelize: Option<VoxelizeMode>,
     /// Bounces of indirect light (1: direct light plus one bounce). VCT: 1..=4, default the
-    /// `bounces` setting (1); `truth`: default 8; `compare` and `sweep` give the truth the
-    /// VCT's, so that both render one transport.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    /// `bounces` setting (1); `truth`: default 8, 0 for direct light alone; `compare` and
+    /// `sweep` give the truth the VCT's, so that both render one transport.
+    #[arg(long)]
     pub bounces: Option<u32>,
     /// Supersampling: 1 (default), 4 or 16 samples per pixel at fixed points, averaged.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["1", "4", "16"])
