@@ -271,7 +271,7 @@ fn cli_reports_errors_without_panicking() {
         vec!["truth", "--samples-per-pixel", "4", "--quiet"],
         vec!["render", "--bounces", "5", "--quiet"],
         vec!["render", "--bounces", "0", "--quiet"],
-        vec!["truth", "--bounces", "0", "--quiet"],
+        vec!["truth", "--bounces", "-1", "--quiet"],
         vec!["compare", "--truth", "missing.exr", "--quiet"],
     ] {
         let out = Command::new(bin)
