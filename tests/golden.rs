@@ -61,33 +61,35 @@ fn hashes(scene: &str, voxelize: VoxelizeMode) -> [u64; 3] {
 
 #[test]
 fn the_reference_output_is_unchanged() {
+    // Images changed deliberately: a cone that leaves the volume or overshoots its maximum
+    // distance takes a last sample there.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x6679b0dae3bd0164, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0x26ee46cd95120931, 0x20aad113f044de08, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x22e1bb539539e00e, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            [0xd969b538952f453b, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0xa1a5b944c7b7e5b9, 0x2395179015d8bd01, 0x502291034c09ace9],
+            [0xb9c618bebcce604b, 0x2395179015d8bd01, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x5c50fc3bc8ed9b79, 0x70573112902c9c37, 0x642d0472f18c5817],
+            [0xea498f8e575ca0d3, 0x70573112902c9c37, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x1f5f12380da593f8, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
+            [0x0eca637c18a184cb, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

@@ -147,7 +147,9 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     var t = 0;
     var k = 0u;
     let cone_facing = facing(dir);
-    while (t < max_distance && acc.w < OPAQUE) {
+    // The last step, at the cone's end (cone.rs says why).
+    var ending = false;
+    while ((t < max_distance || ending) && acc.w < OPAQUE) {
         var q = origin + scale_unit(dir, t);
         var coarsest = 0x7fffffff;
         if (kind == CONE_DIFFUSE) {
@@ -167,11 +169,18 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
                 coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));
             }
         }
-        if (!in_volume(q)) {
-            break;
+        // Out of the volume: a last sample on its edge.
+        let leaving = !in_volume(q);
+        if (leaving) {
+            if (t == 0) {
+                break;
+            }
+            q = clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
         }
         var step: vec2<i32>;
-        if (shadow && 2 * t > max_distance) {
+        if (ending) {
+            step = step_at(aperture, params.cone_step, t);
+        } else if (shadow && 2 * t > max_distance) {
             // The step of a cone as wide as this one's remaining length.
             let rest = max_distance - t;
             step = step_at(aperture, params.cone_step, rest);
@@ -193,8 +202,16 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
         }
         acc.w += mul12(free, s.w);
+        if (leaving || ending) {
+            break;
+        }
         t = step.y;
         k++;
+        // A radiance or diffuse cone past its maximum distance: a last sample there.
+        if (t >= max_distance && !shadow) {
+            t = max_distance;
+            ending = true;
+        }
     }
     return acc;
 }

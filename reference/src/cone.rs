@@ -8,7 +8,10 @@
 //! to back: `acc += (1 - acc.a) · sample`. The next sample lies `max(1/2 voxel, step·d)` on.
 //! Each sample's opacity is corrected for the step length (`cones::opacity_scale`), so that
 //! the opacity a cone accumulates through a region does not depend on `cone_step`.
-//! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume.
+//! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume;
+//! its last sample then lies at its maximum distance or on the volume's edge (clamped there),
+//! where its steps would have jumped past a wall (a shadow cone's end is short of its light
+//! and takes none).
 //!
 //! In an anisotropic grid, each texel above level 0 is read as the blend of the three
 //! directional values the cone faces (by the sign of each component of its direction),
@@ -282,7 +285,9 @@ pub fn trace_cone<G: ConeTracing>(
     let mut t = 0;
     let mut k = 0;
     let facing = facing(dir);
-    while t < max_distance && acc[3] < OPAQUE {
+    // The last step, at the cone's end: see below.
+    let mut ending = false;
+    while (t < max_distance || ending) && acc[3] < OPAQUE {
         let mut q = grid.position(origin, dir, t);
         let mut coarsest = i32::MAX;
         if let ConeKind::Diffuse { n } = kind {
@@ -304,10 +309,19 @@ pub fn trace_cone<G: ConeTracing>(
                 coarsest = grid.log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
             }
         }
-        if !in_volume(p, q) {
-            break;
+        // A cone that steps out of the volume takes its last sample on the volume's edge,
+        // beside the walls of a room that fills the volume; the steps, half a diameter
+        // long, had jumped past them (a floor's cone toward a side wall ended 60-70% opaque).
+        let leaving = !in_volume(p, q);
+        if leaving {
+            if t == 0 {
+                break;
+            }
+            q = q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1));
         }
-        let (level, next) = if shadow && 2 * t > max_distance {
+        let (level, next) = if ending {
+            cone.step_by(|x| grid.log2_q8(x), t)
+        } else if shadow && 2 * t > max_distance {
             // The step of a cone as wide as this one's remaining length.
             let rest = max_distance - t;
             let (level, after) = cone.step_by(|x| grid.log2_q8(x), rest);
@@ -326,8 +340,17 @@ pub fn trace_cone<G: ConeTracing>(
             }
         }
         acc[3] += mul12(free, s[3]);
+        if leaving || ending {
+            break;
+        }
         t = next;
         k += 1;
+        // Likewise a radiance or diffuse cone whose steps overshoot its maximum distance
+        // samples once more at that distance (a shadow cone ends short of its light).
+        if t >= max_distance && !shadow {
+            t = max_distance;
+            ending = true;
+        }
     }
     acc
 }
@@ -527,6 +550,46 @@ mod tests {
         assert!(opacity > 0.9, "the wall 197 voxels ahead: {opacity}");
     }
 
+    /// A wall near the volume's edge (a room that fills the volume) is read whole by a cone
+    /// whose steps, half a diameter long, jump past it: the last sample lies on the edge.
+    /// Likewise a wall at a cone's maximum distance.
+    #[test]
+    fn a_cone_reads_the_wall_at_its_end() {
+        use conetrace_shared::cones::opacity_scale;
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 64u32;
+        let wall = pack_rgba16([ONE as u32; 4]);
+        let up = normalize3([-ONE, ONE, 0]);
+        // Measured: 0.82 and 0.91 (before the last samples 0.77 and 0.63).
+        let cases = [(2, [30, 4], up, 128), (40, [10, 32], [ONE, 0, 0], 30)];
+        for (wall_x, [x, y], dir, max_distance) in cases {
+            let level0: Vec<u64> = (0..side.pow(3))
+                .map(|i| if i % side == wall_x { wall } else { 0 })
+                .collect();
+            let grid = VoxelGrid {
+                resolution: side,
+                anisotropic: true,
+                levels: crate::mips::build_mips(level0, side, true),
+                sides: Vec::new(),
+            };
+            let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
+            let scale = opacity_scale(0.5);
+            let cone = ConeSchedule::new(&p, p.diffuse_aperture, &scale);
+            let origin = [x << 12, y << 12, 32 << 12];
+            let acc = trace_cone(
+                &TracedGrid::new(&grid),
+                &p,
+                origin,
+                dir,
+                &cone,
+                max_distance << 12,
+                ConeKind::Radiance,
+            );
+            let opacity = acc[3] as f64 / ONE as f64;
+            assert!(opacity > 0.8, "the wall at x = {wall_x}: {opacity}");
+        }
+    }
+
     /// A diffuse cone leaving an opaque wall along its normal, through empty space, should see
     /// nothing: uncapped (1.0) its samples read so much of the wall it leaves that it ends
     /// mostly opaque; capped at 2/3 (the default) the lower level of each sample no longer
@@ -562,11 +625,12 @@ mod tests {
             *out = acc[3] as f64 / ONE as f64;
         }
         let [footprint, capped] = opacity;
-        // Measured: 0.85 and 0.27 (the rest is the quadrilinear blend's coarser level).
+        // Measured: 0.92 and 0.36 (the rest is the quadrilinear blend's coarser level; 0.85
+        // and 0.27 before the cone's last sample at its end, 48 voxels out).
         assert!(
             footprint > 0.6,
             "the wall shows through uncapped: {footprint}"
         );
-        assert!(capped < 0.35, "capped at 2/3: {capped}");
+        assert!(capped < 0.45, "capped at 2/3: {capped}");
     }
 }
