@@ -186,7 +186,7 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 /// more, and so do more bounces, a little. (#9's target is 2%: met at 1.6% before the
 /// diffuse level cap, whose cones no longer stop on their own wall and so reach the light that
 /// coarse texels spread across the partition; README, "Where the bias comes from". Measured
-/// now: 4.5%, isotropic 7.4%, 5.9% and 6.8% with 2 and 3 bounces.)
+/// now: 4.7%, isotropic 8.0%, 6.3% and 7.4% with 2 and 3 bounces.)
 #[test]
 fn a_one_voxel_wall_holds_the_light() {
     let settings = Settings::default();
