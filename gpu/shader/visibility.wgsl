@@ -72,7 +72,8 @@ override WINNER_PASS: bool = false;
 // The back layer (`Layer::Back`): the farthest surface of the transparent triangles.
 override BACK_LAYER: bool = false;
 
-// One job of the CPU's `for_each_covered`: one row `y` of a triangle's bounding box.
+// One job: a span of RASTER_SPAN pixels of a row of a triangle's bounding box (the CPU's
+// `for_each_covered` walks whole rows; the pixels and what each does are the same).
 fn raster_job(job: u32) {
     if (job >= job_count()) {
         return;
@@ -84,8 +85,11 @@ fn raster_job(job: u32) {
         return;
     }
     let bounds = pixel_bounds(t);
-    let y = bounds.z + i32(j.y);
-    for (var x = bounds.x; x <= bounds.y; x++) {
+    let spans = u32(bounds.y - bounds.x) / RASTER_SPAN + 1u;
+    let y = bounds.z + i32(j.y / spans);
+    let first = bounds.x + i32((j.y % spans) * RASTER_SPAN);
+    let last = min(first + i32(RASTER_SPAN) - 1, bounds.y);
+    for (var x = first; x <= last; x++) {
         let cov = coverage(t, x, y, pixel_sample.point);
         if (cov.covered) {
             let px = u32(y) * params.width + u32(x);

@@ -1,6 +1,7 @@
-//! The GPU's job tables. Voxelization and rasterization run one invocation per row of a
-//! triangle's bounding box (rows along the grid's `u` axis, or pixel rows); triangle `i`'s
-//! rows are the jobs `starts[i]..starts[i + 1]`, an exclusive prefix sum of the row counts.
+//! The GPU's job tables. Voxelization runs one invocation per row of a triangle's bounding
+//! box (rows along the grid's `u` axis), rasterization one per span of [`RASTER_SPAN`] pixels
+//! of a pixel row of it; triangle `i`'s jobs are `starts[i]..starts[i + 1]`, an exclusive
+//! prefix sum of the counts.
 //! An invocation finds its triangle and row by binary search ([`find_job`], twin of
 //! `gpu/shader/jobs.wgsl`), so every invocation has a row to do, however small the triangles. (A grid of
 //! `triangles × N` invocations left most of them idle at 100k+ triangles.)
@@ -58,14 +59,19 @@ pub fn voxel_rows(tri: &VoxelTriangle, p: &FrameParams) -> u32 {
     }
 }
 
-/// Rasterization rows of a triangle: the pixel rows of its bounding box, or none when it
-/// covers no pixel column.
-pub fn pixel_rows(t: &RasterTriangle, p: &FrameParams) -> u32 {
+/// Pixels of one rasterization job: a short span of a row, so that a big triangle's rows
+/// (up to 1280 pixels, each one invocation's loop before) spread over many invocations.
+pub const RASTER_SPAN: u32 = 16;
+
+/// Rasterization jobs of a triangle: the `RASTER_SPAN`-pixel spans of its bounding box's
+/// pixel rows (`(x1 - x0) / RASTER_SPAN + 1` per row, as `visibility.wgsl`'s `raster_job`
+/// counts them), or none when it covers no pixel column.
+pub fn pixel_spans(t: &RasterTriangle, p: &FrameParams) -> u32 {
     let (x0, x1, y0, y1) = pixel_bounds(t, p);
     if x1 < x0 || y1 < y0 {
         0
     } else {
-        (y1 - y0 + 1) as u32
+        (y1 - y0 + 1) as u32 * ((x1 - x0) as u32 / RASTER_SPAN + 1)
     }
 }
 

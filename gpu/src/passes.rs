@@ -21,8 +21,8 @@ pub enum Work {
     /// One workgroup per 4×4×4 block of a parent level, once per `MIP_LEVELS_PER_PASS`
     /// levels (`mips.wgsl`'s `build_mip`).
     MipParents,
-    /// One per pixel row of a raster triangle's bounding box.
-    PixelRows,
+    /// One per span of `RASTER_SPAN` pixels of a pixel row of a raster triangle's bounding box.
+    PixelSpans,
     /// One per pixel.
     Pixels,
 }
@@ -136,7 +136,7 @@ pub const PASSES: [PassSpec; 15] = [
         label: "raster_depth",
         entry: "raster_pass",
         constants: &[("WINNER_PASS", 0.0)],
-        work: Work::PixelRows,
+        work: Work::PixelSpans,
         back_layer: false,
     },
     PassSpec {
@@ -144,7 +144,7 @@ pub const PASSES: [PassSpec; 15] = [
         label: "raster_winner",
         entry: "raster_pass",
         constants: &[("WINNER_PASS", 1.0)],
-        work: Work::PixelRows,
+        work: Work::PixelSpans,
         back_layer: false,
     },
     pass(
@@ -158,13 +158,13 @@ pub const PASSES: [PassSpec; 15] = [
         "raster_back_depth",
         "raster_pass",
         &[("WINNER_PASS", 0.0), ("BACK_LAYER", 1.0)],
-        Work::PixelRows,
+        Work::PixelSpans,
     ),
     back(
         "raster_back_winner",
         "raster_pass",
         &[("WINNER_PASS", 1.0), ("BACK_LAYER", 1.0)],
-        Work::PixelRows,
+        Work::PixelSpans,
     ),
     back(
         "resolve_back_pixels",

@@ -9,7 +9,7 @@ use conetrace_shared::Prepared;
 
 use crate::buffers::STILL_SUMS;
 use crate::error::GpuError;
-use crate::jobs::{pixel_rows, voxel_rows, JobTable};
+use crate::jobs::{pixel_spans, voxel_rows, JobTable};
 use crate::layout::{
     array, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle, GpuVoxelTriangle,
 };
@@ -53,7 +53,7 @@ pub struct Plan {
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub mip_levels_per_pass: u32,
-    pub pixel_rows: (u32, u32),
+    pub pixel_spans: (u32, u32),
     pub pixels_groups: (u32, u32),
 }
 
@@ -202,7 +202,7 @@ impl Plan {
             Work::Fragments => vec![Groups::Indirect],
             Work::Voxels => vec![direct(&self.voxels_groups)],
             Work::MipParents => self.mip_parents.iter().map(direct).collect(),
-            Work::PixelRows => vec![direct(&self.pixel_rows)],
+            Work::PixelSpans => vec![direct(&self.pixel_spans)],
             Work::Pixels => vec![direct(&self.pixels_groups)],
         }
     }
@@ -284,7 +284,7 @@ pub fn plan(
     };
     let coverage_jobs = coverage_table.as_ref().unwrap_or(&voxel_table).jobs();
     let raster_table = JobTable::new(
-        prep.raster_triangles.iter().map(|t| pixel_rows(t, p)),
+        prep.raster_triangles.iter().map(|t| pixel_spans(t, p)),
         "rasterization",
     )?;
     // One pass per `mip_levels_per_pass` levels, a workgroup per 4×4×4 block of its first.
@@ -308,7 +308,7 @@ pub fn plan(
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         mip_levels_per_pass,
-        pixel_rows: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
+        pixel_spans: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
         pixels_groups: workgroups(limits, pixels, "shading")?,
         voxels,
         pixels,

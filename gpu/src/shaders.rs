@@ -63,6 +63,7 @@ pub fn constants() -> String {
     u32c("DIFFUSE_CONES", DIFFUSE_CONES as u32);
     u32c("MAX_LEVELS", MAX_LEVELS as u32);
     u32c("WORKGROUP_SIZE", WORKGROUP_SIZE);
+    u32c("RASTER_SPAN", crate::jobs::RASTER_SPAN);
     u32c("NO_TRIANGLE", NO_TRIANGLE);
     for toggle in Toggle::ALL {
         u32c(&toggle.wgsl_flag(), toggle.flag());
