@@ -15,7 +15,14 @@ pub struct AdapterSummary {
     pub max_storage_buffers_per_shader_stage: u32,
     pub max_compute_workgroups_per_dimension: u32,
     pub timestamps: bool,
+    /// 64-bit integers and every 64-bit atomic in shaders, which a one-pass rasterizer (an
+    /// atomic minimum of `(depth, triangle)`, #14) needs; `conetrace adapters` says.
+    pub int64_atomics: bool,
 }
+
+/// 64-bit integers and all 64-bit atomic operations in shaders.
+pub const INT64_ATOMICS: wgpu::Features =
+    wgpu::Features::SHADER_INT64.union(wgpu::Features::SHADER_INT64_ATOMIC_ALL_OPS);
 
 impl AdapterSummary {
     fn of(adapter: &wgpu::Adapter) -> AdapterSummary {
@@ -33,6 +40,7 @@ impl AdapterSummary {
             max_storage_buffers_per_shader_stage: limits.max_storage_buffers_per_shader_stage,
             max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,
             timestamps: adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY),
+            int64_atomics: adapter.features().contains(INT64_ATOMICS),
         }
     }
 }
@@ -41,7 +49,7 @@ impl std::fmt::Display for AdapterSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} ({}, {}, driver {}): max storage binding {} MiB, max buffer {} MiB, {} storage buffers per stage, {} workgroups per dimension, timestamps {}",
+            "{} ({}, {}, driver {}): max storage binding {} MiB, max buffer {} MiB, {} storage buffers per stage, {} workgroups per dimension, timestamps {}, 64-bit atomics {}",
             self.name,
             self.backend,
             self.device_type,
@@ -50,7 +58,8 @@ impl std::fmt::Display for AdapterSummary {
             self.max_buffer_size >> 20,
             self.max_storage_buffers_per_shader_stage,
             self.max_compute_workgroups_per_dimension,
-            if self.timestamps { "yes" } else { "no" }
+            if self.timestamps { "yes" } else { "no" },
+            if self.int64_atomics { "yes" } else { "no" }
         )
     }
 }
