@@ -245,6 +245,33 @@ fn gpu_mips_built_several_levels_per_pass_match() {
     }
 }
 
+/// The nearest triangle of each pixel is kept alike in one raster pass of 64-bit atomics
+/// (the default where the adapter has them, as llvmpipe does, so every other test here runs
+/// it) and in two passes of 32-bit ones: the back layer, supersampling, and depth ties
+/// between triangles (the boxes' coplanar edges).
+#[test]
+fn gpu_rasterizes_alike_in_one_pass_and_in_two() {
+    use conetrace::gpu::shaders::Depth;
+    let packed = gpu().context.adapter.int64_atomics;
+    assert_eq!(gpu().depth == Depth::Packed, packed);
+    let mut depths = vec![Depth::Pairs];
+    if packed {
+        depths.push(Depth::Packed);
+    }
+    for depth in depths {
+        let gpu = GpuRenderer::with_depth(depth).unwrap();
+        for (scene, samples) in [("cornell", 4), ("glass", 1), ("emissive", 1)] {
+            let settings = Settings {
+                resolution: 32,
+                samples_per_pixel: samples,
+                ..Settings::default()
+            };
+            let v = verify(&small(scene, 97, 61, &settings), &gpu).unwrap();
+            assert!(v.report.is_match(), "{depth:?}, {scene}:\n{}", v.report);
+        }
+    }
+}
+
 /// Two frames in flight: the second is submitted before the first is read back, and each
 /// reads back its own image (through its own staging copies), the CPU's bytes; a third is
 /// refused until one is finished, and a frame dropped unread frees its slot.

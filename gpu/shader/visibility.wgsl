@@ -1,7 +1,10 @@
-// Twin of reference/src/visibility.rs, the visibility stage: the integer rasterizer and its
-// three passes (minimum depth, then minimum triangle index at that depth, then
-// perspective-correct attributes), at one sample point of every pixel: each sample of a
-// supersampled frame runs them again with its own `pixel_sample`.
+// Twin of reference/src/visibility.rs, the visibility stage: the integer rasterizer, which
+// keeps each pixel's minimum depth and, at that depth, the minimum triangle index, then the
+// perspective-correct attributes of that triangle, at one sample point of every pixel: each
+// sample of a supersampled frame runs it again with its own `pixel_sample`. How a pixel keeps
+// its (depth, triangle) is `keep`: two raster passes of 32-bit atomics
+// (visibility_pairs.wgsl), or one of a 64-bit atomic where the adapter has them
+// (visibility_packed.wgsl); the module has one of the two.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> raster_triangles: array<RasterTriangle>;
@@ -68,7 +71,6 @@ fn perspective_weights(t: RasterTriangle, b: vec3<i32>) -> vec3<i32> {
     return vec3<i32>(pc.x / sum, pc.y / sum, pc.z / sum);
 }
 
-override WINNER_PASS: bool = false;
 // The back layer (`Layer::Back`): the farthest surface of the transparent triangles.
 override BACK_LAYER: bool = false;
 
@@ -92,46 +94,14 @@ fn raster_job(job: u32) {
     for (var x = first; x <= last; x++) {
         let cov = coverage(t, x, y, pixel_sample.point);
         if (cov.covered) {
-            let px = u32(y) * params.width + u32(x);
-            let z = pixel_depth(t, cov.b);
-            if (BACK_LAYER) {
-                if (!WINNER_PASS) {
-                    atomicMax(&back_depth[px], z);
-                } else if (z == atomicLoad(&back_depth[px])) {
-                    atomicMin(&back_winner[px], tri);
-                }
-            } else if (!WINNER_PASS) {
-                atomicMin(&depth[px], z);
-            } else if (z == atomicLoad(&depth[px])) {
-                atomicMin(&winner[px], tri);
-            }
+            keep(u32(y) * params.width + u32(x), pixel_depth(t, cov.b), tri);
         }
     }
 }
 
-// Every pixel starts uncovered: the farthest depth and no triangle (the CPU's initial
-// values in `rasterize_twin`).
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn clear_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                @builtin(local_invocation_index) local: u32) {
-    let px = job_index(wg, groups, local);
-    if (px >= params.width * params.height) {
-        return;
-    }
-    atomicStore(&depth[px], 0xffffffffu);
-    atomicStore(&winner[px], NO_TRIANGLE);
-}
-
-// The back layer starts empty: the nearest depth and no triangle.
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn clear_back_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                     @builtin(local_invocation_index) local: u32) {
-    let px = job_index(wg, groups, local);
-    if (px >= params.width * params.height) {
-        return;
-    }
-    atomicStore(&back_depth[px], 0u);
-    atomicStore(&back_winner[px], NO_TRIANGLE);
+// Whether job `px` of a per-pixel pass is a pixel.
+fn is_pixel(px: u32) -> bool {
+    return px < params.width * params.height;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -170,7 +140,7 @@ fn resolve_pixel(tri: u32, px: u32) -> GPixel {
 fn resolve_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
                   @builtin(local_invocation_index) local: u32) {
     let px = job_index(wg, groups, local);
-    if (px >= params.width * params.height) {
+    if (!is_pixel(px)) {
         return;
     }
     if (!BACK_LAYER) {

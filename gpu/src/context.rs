@@ -118,11 +118,13 @@ impl GpuContext {
         }
         let limits = adapter.limits();
         let timestamps = summary.timestamps;
-        let features = if timestamps {
-            wgpu::Features::TIMESTAMP_QUERY
-        } else {
-            wgpu::Features::empty()
-        };
+        let mut features = wgpu::Features::empty();
+        if timestamps {
+            features |= wgpu::Features::TIMESTAMP_QUERY;
+        }
+        if summary.int64_atomics {
+            features |= INT64_ATOMICS;
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("conetrace"),
             required_features: features,

@@ -4,6 +4,8 @@
 
 use conetrace_shared::Stage;
 
+use crate::shaders::Depth;
+
 /// What the invocations of a pass stand for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Work {
@@ -60,6 +62,15 @@ pub struct PassSpec {
     pub work: Work,
     /// Runs only in a frame with a back layer (transparent materials, refraction on).
     pub back_layer: bool,
+    /// Runs only with this way of keeping the nearest triangle (`None`: with either).
+    pub depth: Option<Depth>,
+}
+
+impl PassSpec {
+    /// Whether the pass is one of a renderer that keeps the nearest triangle by `depth`.
+    pub fn runs_with(&self, depth: Depth) -> bool {
+        self.depth.is_none_or(|d| d == depth)
+    }
 }
 
 const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work) -> PassSpec {
@@ -70,15 +81,37 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
         constants: &[],
         work,
         back_layer: false,
+        depth: None,
     }
 }
 
-/// A pass of the back layer's rasterization (`visibility.wgsl` with `BACK_LAYER`).
+/// A pass of the front layer's rasterization, kept by `depth`.
+const fn front(
+    label: &'static str,
+    entry: &'static str,
+    constants: &'static [(&'static str, f64)],
+    work: Work,
+    depth: Depth,
+) -> PassSpec {
+    PassSpec {
+        stage: Stage::Visibility,
+        label,
+        entry,
+        constants,
+        work,
+        back_layer: false,
+        depth: Some(depth),
+    }
+}
+
+/// A pass of the back layer's rasterization (`visibility.wgsl` with `BACK_LAYER`), kept by
+/// `depth` (`None`: either).
 const fn back(
     label: &'static str,
     entry: &'static str,
     constants: &'static [(&'static str, f64)],
     work: Work,
+    depth: Option<Depth>,
 ) -> PassSpec {
     PassSpec {
         stage: Stage::Visibility,
@@ -87,12 +120,18 @@ const fn back(
         constants,
         work,
         back_layer: true,
+        depth,
     }
 }
 
+const PAIRS: Option<Depth> = Some(Depth::Pairs);
+const PACKED: Option<Depth> = Some(Depth::Packed);
+const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
+
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
-/// injection and mips once per bounce, then visibility and shading once per sample point.
-pub const PASSES: [PassSpec; 15] = [
+/// injection and mips once per bounce, then visibility and shading once per sample point. A
+/// renderer runs the visibility passes of its [`Depth`]: four either way.
+pub const PASSES: [PassSpec; 21] = [
     // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -125,52 +164,102 @@ pub const PASSES: [PassSpec; 15] = [
         Work::Voxels,
     ),
     pass(Stage::Mips, "build_mip", "build_mip", Work::MipParents),
-    pass(
-        Stage::Visibility,
+    front(
         "clear_pixels",
         "clear_pixels",
+        &[],
         Work::Pixels,
+        Depth::Pairs,
     ),
-    PassSpec {
-        stage: Stage::Visibility,
-        label: "raster_depth",
-        entry: "raster_pass",
-        constants: &[("WINNER_PASS", 0.0)],
-        work: Work::PixelSpans,
-        back_layer: false,
-    },
-    PassSpec {
-        stage: Stage::Visibility,
-        label: "raster_winner",
-        entry: "raster_pass",
-        constants: &[("WINNER_PASS", 1.0)],
-        work: Work::PixelSpans,
-        back_layer: false,
-    },
+    front(
+        "raster_depth",
+        "raster_pass",
+        &[("WINNER_PASS", 0.0)],
+        Work::PixelSpans,
+        Depth::Pairs,
+    ),
+    front(
+        "raster_winner",
+        "raster_pass",
+        &[("WINNER_PASS", 1.0)],
+        Work::PixelSpans,
+        Depth::Pairs,
+    ),
+    front(
+        "clear_packed",
+        "clear_packed",
+        &[],
+        Work::Pixels,
+        Depth::Packed,
+    ),
+    front(
+        "raster_packed",
+        "raster_pass",
+        &[],
+        Work::PixelSpans,
+        Depth::Packed,
+    ),
+    front(
+        "unpack_pixels",
+        "unpack_pixels",
+        &[],
+        Work::Pixels,
+        Depth::Packed,
+    ),
     pass(
         Stage::Visibility,
         "resolve_pixels",
         "resolve_pixels",
         Work::Pixels,
     ),
-    back("clear_back_pixels", "clear_back_pixels", &[], Work::Pixels),
+    back(
+        "clear_back_pixels",
+        "clear_back_pixels",
+        &[],
+        Work::Pixels,
+        PAIRS,
+    ),
     back(
         "raster_back_depth",
         "raster_pass",
         &[("WINNER_PASS", 0.0), ("BACK_LAYER", 1.0)],
         Work::PixelSpans,
+        PAIRS,
     ),
     back(
         "raster_back_winner",
         "raster_pass",
         &[("WINNER_PASS", 1.0), ("BACK_LAYER", 1.0)],
         Work::PixelSpans,
+        PAIRS,
+    ),
+    back(
+        "clear_back_packed",
+        "clear_packed",
+        BACK,
+        Work::Pixels,
+        PACKED,
+    ),
+    back(
+        "raster_back_packed",
+        "raster_pass",
+        BACK,
+        Work::PixelSpans,
+        PACKED,
+    ),
+    back(
+        "unpack_back_pixels",
+        "unpack_pixels",
+        BACK,
+        Work::Pixels,
+        PACKED,
     ),
     back(
         "resolve_back_pixels",
         "resolve_pixels",
-        &[("BACK_LAYER", 1.0)],
+        BACK,
         Work::Pixels,
+        None,
     ),
     pass(Stage::Shade, "shade_pass", "shade_pass", Work::Pixels),
 ];

@@ -14,7 +14,7 @@ use crate::layout::{
     array, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle, GpuVoxelTriangle,
 };
 use crate::passes::Work;
-use crate::shaders::WORKGROUP_SIZE;
+use crate::shaders::{Depth, WORKGROUP_SIZE};
 
 /// The buffers' contents and sizes and the dispatches' workgroups of one frame.
 pub struct Plan {
@@ -53,6 +53,9 @@ pub struct Plan {
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub mip_levels_per_pass: u32,
+    /// How the visibility stage keeps the nearest triangle: `Packed` has a 64-bit word per
+    /// pixel (and per back-layer pixel) besides the two 32-bit ones.
+    pub depth: Depth,
     pub pixel_spans: (u32, u32),
     pub pixels_groups: (u32, u32),
 }
@@ -169,6 +172,11 @@ impl Plan {
             samples: self.samples as usize,
             bounces: self.bounces as usize,
         };
+        // The packed (depth, triangle) of the one-pass rasterizer.
+        if self.depth == Depth::Packed {
+            shape.sizes.push(("nearest", self.pixels * 8));
+            shape.sizes.push(("farthest", self.layer_bytes(8)));
+        }
         // The coverage pass's own table and the still triangles' kept sums, only for the
         // frames of an animation.
         if let Some(table) = &self.coverage_table {
@@ -245,9 +253,10 @@ fn workgroups(
 /// Plans a frame: every buffer's contents or size and every dispatch's workgroups,
 /// checked against the adapter's limits; `coverage` says which triangles the coverage pass
 /// voxelizes.
+/// `modes`: the renderer's mip levels per pass and its way of keeping the nearest triangle.
 pub fn plan(
     limits: &wgpu::Limits,
-    mip_levels_per_pass: u32,
+    (mip_levels_per_pass, depth): (u32, Depth),
     prep: &Prepared,
     coverage: Coverage,
 ) -> Result<Plan, GpuError> {
@@ -308,6 +317,7 @@ pub fn plan(
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         mip_levels_per_pass,
+        depth,
         pixel_spans: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
         pixels_groups: workgroups(limits, pixels, "shading")?,
         voxels,
@@ -367,7 +377,9 @@ fn describe(name: &str) -> &str {
         | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "pixels" => "G-buffer",
-        "depth" | "winner" | "back_depth" | "back_winner" => "G-buffer depth buffer",
+        "depth" | "winner" | "back_depth" | "back_winner" | "nearest" | "farthest" => {
+            "G-buffer depth buffer"
+        }
         "back_pixels" => "G-buffer of the back layer",
         "image" => "image buffer",
         "sample_sums" => "supersampling buffer (three sums per pixel)",
@@ -428,7 +440,7 @@ mod tests {
             };
             plan(
                 &llvmpipe(),
-                1,
+                (1, Depth::Packed),
                 &prepare(&scene, &settings).unwrap(),
                 Coverage::All,
             )

@@ -23,7 +23,7 @@ use crate::error::GpuError;
 use crate::passes::{PassSpec, Repeat, Work, PASSES};
 use crate::plan::{plan, Coverage, Groups, Plan};
 use crate::readback::{GpuFrame, PendingFrame, Readback};
-use crate::shaders::{self, Access, Binding, MAX_MIP_LEVELS_PER_PASS};
+use crate::shaders::{self, Access, Binding, Depth, MAX_MIP_LEVELS_PER_PASS};
 
 /// What one frame did on the device.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -72,14 +72,17 @@ fn still_key(plan: &Plan, prep: &Prepared) -> u64 {
 pub struct GpuRenderer {
     pub context: GpuContext,
     kits: Vec<StageKit>,
-    /// One pipeline per entry of [`PASSES`], in the same order.
-    pipelines: Vec<wgpu::ComputePipeline>,
+    /// One pipeline per entry of [`PASSES`] that runs with `depth`, in the same order.
+    pipelines: Vec<Option<wgpu::ComputePipeline>>,
     /// The last frame's buffers and bind groups, reused while the shape stays the same.
     resources: Mutex<Option<Resources>>,
     /// Mip levels per dispatch of `build_mip`, up to `MAX_MIP_LEVELS_PER_PASS` (fewer
     /// dispatches) on a GPU, 1 on a CPU adapter: llvmpipe runs a workgroup barrier through
     /// coroutines, and three levels a pass made its mips stage 2.2× slower (BENCHMARKS.md).
     pub mip_levels_per_pass: u32,
+    /// How the visibility stage keeps each pixel's nearest triangle: in one pass of 64-bit
+    /// atomics where the adapter has them (`AdapterSummary::int64_atomics`), else in two.
+    pub depth: Depth,
 }
 
 fn wgpu_error<T>(during: &str, result: Option<wgpu::Error>, value: T) -> Result<T, GpuError> {
@@ -120,19 +123,26 @@ impl GpuRenderer {
     pub fn with_display(
         display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
     ) -> Result<GpuRenderer, GpuError> {
-        GpuRenderer::build(display, None)
+        GpuRenderer::build(display, None, None)
     }
 
     /// As [`GpuRenderer::new`], building `levels` mip levels per dispatch (1..=3) whatever the
     /// adapter: the tests check that every way gives the same bytes.
     pub fn with_mip_levels_per_pass(levels: u32) -> Result<GpuRenderer, GpuError> {
         assert!((1..=MAX_MIP_LEVELS_PER_PASS).contains(&levels));
-        GpuRenderer::build(None, Some(levels))
+        GpuRenderer::build(None, Some(levels), None)
+    }
+
+    /// As [`GpuRenderer::new`], keeping the nearest triangle by `depth` whatever the adapter
+    /// (`Packed` needs 64-bit atomics): the tests check that both give the same bytes.
+    pub fn with_depth(depth: Depth) -> Result<GpuRenderer, GpuError> {
+        GpuRenderer::build(None, None, Some(depth))
     }
 
     fn build(
         display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
         mip_levels_per_pass: Option<u32>,
+        depth: Option<Depth>,
     ) -> Result<GpuRenderer, GpuError> {
         let wgsl_error = |message: String| GpuError::Wgpu {
             during: "reading the WGSL bindings".into(),
@@ -147,6 +157,14 @@ impl GpuRenderer {
             false => MAX_MIP_LEVELS_PER_PASS,
         });
         let mip_constants = [("MIP_LEVELS_PER_PASS", mip_levels_per_pass as f64)];
+        let depth = depth.unwrap_or(match context.adapter.int64_atomics {
+            true => Depth::Packed,
+            false => Depth::Pairs,
+        });
+        let all_bindings = match depth {
+            Depth::Pairs => all_bindings,
+            Depth::Packed => shaders::all_bindings_with(depth).map_err(wgsl_error)?,
+        };
         let device = &context.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut kits = Vec::new();
@@ -159,7 +177,7 @@ impl GpuRenderer {
             });
             let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(stage.name()),
-                source: wgpu::ShaderSource::Wgsl(shaders::source(stage).into()),
+                source: wgpu::ShaderSource::Wgsl(shaders::source_with(stage, depth).into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(stage.name()),
@@ -176,21 +194,26 @@ impl GpuRenderer {
         let pipelines = PASSES
             .iter()
             .map(|spec| {
+                if !spec.runs_with(depth) {
+                    return None;
+                }
                 let (shader, layout) = &modules[spec.stage.index()];
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(spec.label),
-                    layout: Some(layout),
-                    module: shader,
-                    entry_point: Some(spec.entry),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: match spec.work {
-                            Work::MipParents => &mip_constants,
-                            _ => spec.constants,
+                Some(
+                    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(spec.label),
+                        layout: Some(layout),
+                        module: shader,
+                        entry_point: Some(spec.entry),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: match spec.work {
+                                Work::MipParents => &mip_constants,
+                                _ => spec.constants,
+                            },
+                            ..Default::default()
                         },
-                        ..Default::default()
-                    },
-                    cache: None,
-                })
+                        cache: None,
+                    }),
+                )
             })
             .collect();
         let error = pollster::block_on(scope.pop());
@@ -201,6 +224,7 @@ impl GpuRenderer {
             pipelines,
             resources: Mutex::new(None),
             mip_levels_per_pass,
+            depth,
         })
     }
 
@@ -209,7 +233,7 @@ impl GpuRenderer {
     pub fn check(&self, prep: &Prepared) -> Result<(), GpuError> {
         plan(
             &self.context.limits,
-            self.mip_levels_per_pass,
+            (self.mip_levels_per_pass, self.depth),
             prep,
             Coverage::All,
         )
@@ -245,7 +269,8 @@ impl GpuRenderer {
         counters: &mut FrameCounters,
     ) -> Result<(), GpuError> {
         let ctx = &self.context;
-        let still = plan(&ctx.limits, self.mip_levels_per_pass, prep, Coverage::Still)?;
+        let modes = (self.mip_levels_per_pass, self.depth);
+        let still = plan(&ctx.limits, modes, prep, Coverage::Still)?;
         counters.bytes_uploaded += upload(&ctx.queue, &res.buffers, &still, prep);
         let buffer = |name| res.buffers.get(name).expect("allocated");
         let mut encoder = ctx
@@ -265,7 +290,8 @@ impl GpuRenderer {
                 label: Some("still coverage"),
                 timestamp_writes: None,
             });
-            pass.set_pipeline(&self.pipelines[coverage]);
+            let pipeline = self.pipelines[coverage].as_ref();
+            pass.set_pipeline(pipeline.expect("the coverage pass runs with either depth"));
             pass.set_bind_group(0, &res.bind_groups[PASSES[coverage].stage.index()][0], &[]);
             let (x, y) = still.coverage_rows;
             pass.dispatch_workgroups(x, y, 1);
@@ -307,7 +333,12 @@ impl GpuRenderer {
         let (device, queue) = (&ctx.device, &ctx.queue);
         let p = &prep.params;
         let start = Instant::now();
-        let plan = plan(&ctx.limits, self.mip_levels_per_pass, prep, coverage)?;
+        let plan = plan(
+            &ctx.limits,
+            (self.mip_levels_per_pass, self.depth),
+            prep,
+            coverage,
+        )?;
         let shape = &plan.shape;
         let mut counters = FrameCounters::default();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -354,7 +385,11 @@ impl GpuRenderer {
         ];
         for (repeat, count) in rounds {
             for round in 0..count {
-                let passes = PASSES.iter().zip(&self.pipelines);
+                // The passes of this renderer's `depth` (the others have no pipeline).
+                let passes = PASSES
+                    .iter()
+                    .zip(&self.pipelines)
+                    .filter_map(|(spec, pipeline)| Some((spec, pipeline.as_ref()?)));
                 let runs = |spec: &PassSpec| {
                     Repeat::of(spec.stage) == repeat && (plan.back_layer || !spec.back_layer)
                 };

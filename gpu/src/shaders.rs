@@ -23,8 +23,9 @@ const _: () = assert!(WORKGROUP_SIZE == 64, "build_mip's blocks are 4×4×4");
 /// Mip levels the parameter block has room for: 512³ down to 1³.
 pub const MAX_LEVELS: usize = 10;
 
-/// The WGSL files, by stem (each the twin of the Rust file of the same stem).
-const FILES: [(&str, &str); 13] = [
+/// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
+/// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
+const FILES: [(&str, &str); 15] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -36,6 +37,14 @@ const FILES: [(&str, &str); 13] = [
     ("inject", include_str!("../shader/inject.wgsl")),
     ("mips", include_str!("../shader/mips.wgsl")),
     ("visibility", include_str!("../shader/visibility.wgsl")),
+    (
+        "visibility_pairs",
+        include_str!("../shader/visibility_pairs.wgsl"),
+    ),
+    (
+        "visibility_packed",
+        include_str!("../shader/visibility_packed.wgsl"),
+    ),
     ("cone", include_str!("../shader/cone.wgsl")),
     ("shade", include_str!("../shader/shade.wgsl")),
 ];
@@ -91,8 +100,18 @@ pub fn constants() -> String {
     out
 }
 
-/// The files of a stage's module after `fixed` and `types`, its own file last.
-fn parts(stage: Stage) -> &'static [&'static str] {
+/// Which way the visibility stage keeps each pixel's nearest (depth, triangle).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Depth {
+    /// Two raster passes of 32-bit atomics (`visibility_pairs.wgsl`): any adapter.
+    Pairs,
+    /// One raster pass of a 64-bit atomic (`visibility_packed.wgsl`): adapters with 64-bit
+    /// shader atomics.
+    Packed,
+}
+
+/// The files of a stage's module after `fixed` and `types`, its own files last.
+fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
     match stage {
         Stage::Voxelize => &["bounds", "sides", "jobs", "fragments", "voxelize"],
         Stage::Inject => &[
@@ -105,15 +124,23 @@ fn parts(stage: Stage) -> &'static [&'static str] {
             "inject",
         ],
         Stage::Mips => &["sides", "mips"],
-        Stage::Visibility => &["bounds", "jobs", "visibility"],
+        Stage::Visibility => match depth {
+            Depth::Pairs => &["bounds", "jobs", "visibility", "visibility_pairs"],
+            Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],
+        },
         Stage::Shade => &["sides", "light", "cone", "shade"],
     }
 }
 
-/// The complete WGSL source of a stage's module.
+/// The complete WGSL source of a stage's module, its visibility stage of `Depth::Pairs`.
 pub fn source(stage: Stage) -> String {
+    source_with(stage, Depth::Pairs)
+}
+
+/// The complete WGSL source of a stage's module, its visibility stage kept by `depth`.
+pub fn source_with(stage: Stage, depth: Depth) -> String {
     let mut src = constants();
-    for stem in ["fixed", "types"].iter().chain(parts(stage)) {
+    for stem in ["fixed", "types"].iter().chain(parts(stage, depth)) {
         src.push('\n');
         src.push_str(file(stem));
     }
@@ -122,7 +149,12 @@ pub fn source(stage: Stage) -> String {
 
 /// A stage's module as naga reads it.
 pub fn parse(stage: Stage) -> Result<naga::Module, String> {
-    let src = source(stage);
+    parse_with(stage, Depth::Pairs)
+}
+
+/// [`parse`] of [`source_with`].
+pub fn parse_with(stage: Stage, depth: Depth) -> Result<naga::Module, String> {
+    let src = source_with(stage, depth);
     naga::front::wgsl::parse_str(&src).map_err(|e| e.emit_to_string(&src))
 }
 
@@ -144,7 +176,12 @@ pub struct Binding {
 
 /// A stage's bindings in binding order, read from its WGSL.
 pub fn bindings(stage: Stage) -> Result<Vec<Binding>, String> {
-    let module = parse(stage)?;
+    bindings_with(stage, Depth::Pairs)
+}
+
+/// [`bindings`] of [`source_with`].
+pub fn bindings_with(stage: Stage, depth: Depth) -> Result<Vec<Binding>, String> {
+    let module = parse_with(stage, depth)?;
     let mut out = Vec::new();
     for (_, var) in module.global_variables.iter() {
         let Some(binding) = &var.binding else {
@@ -176,7 +213,15 @@ pub fn bindings(stage: Stage) -> Result<Vec<Binding>, String> {
 
 /// Every stage's bindings, in [`Stage::ALL`] order.
 pub fn all_bindings() -> Result<Vec<Vec<Binding>>, String> {
-    Stage::ALL.into_iter().map(bindings).collect()
+    all_bindings_with(Depth::Pairs)
+}
+
+/// [`all_bindings`] with the visibility stage kept by `depth`.
+pub fn all_bindings_with(depth: Depth) -> Result<Vec<Vec<Binding>>, String> {
+    Stage::ALL
+        .into_iter()
+        .map(|stage| bindings_with(stage, depth))
+        .collect()
 }
 
 /// The most storage buffers any of these stages binds: what the adapter's
@@ -202,8 +247,9 @@ mod tests {
     /// must be `0..n` with distinct names.
     #[test]
     fn bindings_are_dense_and_named_once() {
-        for stage in Stage::ALL {
-            let b = bindings(stage).unwrap();
+        let variants = Stage::ALL.into_iter().map(|s| (s, Depth::Pairs));
+        for (stage, depth) in variants.chain([(Stage::Visibility, Depth::Packed)]) {
+            let b = bindings_with(stage, depth).unwrap();
             let indices: Vec<u32> = b.iter().map(|b| b.index).collect();
             assert_eq!(indices, (0..b.len() as u32).collect::<Vec<_>>(), "{stage}");
             let mut names: Vec<&str> = b.iter().map(|b| b.name.as_str()).collect();
