@@ -85,6 +85,26 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
     }
 }
 
+/// A pass of the visibility stage: of the back layer (`visibility.wgsl` with `BACK_LAYER`)
+/// or the front one, kept by `depth` (`None`: either way).
+const fn visibility(
+    label: &'static str,
+    entry: &'static str,
+    constants: &'static [(&'static str, f64)],
+    work: Work,
+    (back_layer, depth): (bool, Option<Depth>),
+) -> PassSpec {
+    PassSpec {
+        stage: Stage::Visibility,
+        label,
+        entry,
+        constants,
+        work,
+        back_layer,
+        depth,
+    }
+}
+
 /// A pass of the front layer's rasterization, kept by `depth`.
 const fn front(
     label: &'static str,
@@ -93,19 +113,10 @@ const fn front(
     work: Work,
     depth: Depth,
 ) -> PassSpec {
-    PassSpec {
-        stage: Stage::Visibility,
-        label,
-        entry,
-        constants,
-        work,
-        back_layer: false,
-        depth: Some(depth),
-    }
+    visibility(label, entry, constants, work, (false, Some(depth)))
 }
 
-/// A pass of the back layer's rasterization (`visibility.wgsl` with `BACK_LAYER`), kept by
-/// `depth` (`None`: either).
+/// A pass of the back layer's rasterization, kept by `depth` (`None`: either way).
 const fn back(
     label: &'static str,
     entry: &'static str,
@@ -113,15 +124,7 @@ const fn back(
     work: Work,
     depth: Option<Depth>,
 ) -> PassSpec {
-    PassSpec {
-        stage: Stage::Visibility,
-        label,
-        entry,
-        constants,
-        work,
-        back_layer: true,
-        depth,
-    }
+    visibility(label, entry, constants, work, (true, depth))
 }
 
 const PAIRS: Option<Depth> = Some(Depth::Pairs);

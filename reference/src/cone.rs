@@ -508,6 +508,19 @@ mod tests {
         }
     }
 
+    /// An anisotropic grid of `side³` voxels, `wall` where `at(index)` says and empty elsewhere.
+    fn grid_with(side: u32, wall: u64, at: impl Fn(u32) -> bool) -> VoxelGrid {
+        let level0 = (0..side.pow(3))
+            .map(|i| if at(i) { wall } else { 0 })
+            .collect();
+        VoxelGrid {
+            resolution: side,
+            anisotropic: true,
+            levels: crate::mips::build_mips(level0, side, true),
+            sides: Vec::new(),
+        }
+    }
+
     /// Past 128 voxels from its surface a diffuse cone's height above it, `t·cos`, no longer
     /// fits a plain `Q12` product: it wrapped, the lift and the level cap went wild, and at
     /// 256³ and finer the cones that had come that far read the wrong level (0) and stepped
@@ -519,15 +532,7 @@ mod tests {
         use conetrace_shared::fixed::pack_rgba16;
         let side = 256u32;
         let wall = pack_rgba16([ONE as u32; 4]);
-        let level0: Vec<u64> = (0..side.pow(3))
-            .map(|i| if i / (side * side) == 200 { wall } else { 0 })
-            .collect();
-        let grid = VoxelGrid {
-            resolution: side,
-            anisotropic: true,
-            levels: crate::mips::build_mips(level0, side, true),
-            sides: Vec::new(),
-        };
+        let grid = grid_with(side, wall, |i| i / (side * side) == 200);
         let p = FrameParams {
             cone_max_distance: (side as i32) << 12,
             ..crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface)
@@ -563,15 +568,7 @@ mod tests {
         // Measured: 0.82 and 0.91 (before the last samples 0.77 and 0.63).
         let cases = [(2, [30, 4], up, 128), (40, [10, 32], [ONE, 0, 0], 30)];
         for (wall_x, [x, y], dir, max_distance) in cases {
-            let level0: Vec<u64> = (0..side.pow(3))
-                .map(|i| if i % side == wall_x { wall } else { 0 })
-                .collect();
-            let grid = VoxelGrid {
-                resolution: side,
-                anisotropic: true,
-                levels: crate::mips::build_mips(level0, side, true),
-                sides: Vec::new(),
-            };
+            let grid = grid_with(side, wall, |i| i % side == wall_x);
             let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
             let scale = opacity_scale(0.5);
             let cone = ConeSchedule::new(&p, p.diffuse_aperture, &scale);
@@ -600,15 +597,7 @@ mod tests {
         use conetrace_shared::fixed::pack_rgba16;
         let side = 64u32;
         let wall = pack_rgba16([0, 0, 0, ONE as u32]);
-        let level0: Vec<u64> = (0..side.pow(3))
-            .map(|i| if i / (side * side) == 2 { wall } else { 0 })
-            .collect();
-        let grid = VoxelGrid {
-            resolution: side,
-            anisotropic: true,
-            levels: crate::mips::build_mips(level0, side, true),
-            sides: Vec::new(),
-        };
+        let grid = grid_with(side, wall, |i| i / (side * side) == 2);
         let base = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
         let fast = TracedGrid::new(&grid);
         let scale = opacity_scale(0.5);
