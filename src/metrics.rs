@@ -36,6 +36,12 @@ pub struct Metrics {
     pub ssim: f64,
     /// Mean VCT luminance over mean truth luminance: brightness drift.
     pub brightness_ratio: f64,
+    /// The two means themselves (linear, on the display range), so that two comparisons
+    /// can be subtracted: VCT's direct light (`--disable indirect-diffuse`) against
+    /// `truth --bounces 0`, the rest against the one-bounce truth, splits an error between
+    /// the shadow cones and the diffuse cones.
+    pub vct_luminance: f64,
+    pub truth_luminance: f64,
 }
 
 /// Linear RGB of an 8-bit display image with the given gamma.
@@ -161,8 +167,17 @@ pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Result<Metrics> {
             truth.height as usize,
         )?,
         brightness_ratio: lv / lt,
+        vct_luminance: lv / v.len() as f64,
+        truth_luminance: lt / t.len() as f64,
     };
-    let all = [m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio];
+    let all = [
+        m.rmse,
+        m.rel_mse,
+        m.psnr_db,
+        m.ssim,
+        m.brightness_ratio,
+        m.vct_luminance,
+    ];
     if !all.iter().all(|v| v.is_finite()) {
         bail!("a metric is not finite: {m:?}");
     }

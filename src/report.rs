@@ -123,8 +123,8 @@ img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{borde
 <figure><img src="truth.png" alt="path traced truth"><figcaption>Path-traced truth ({label})</figcaption></figure>
 <figure><img src="error.png" alt="error heatmap"><div class="scale"></div><div class="ticks"><span>0</span><span>{half:.3}</span><span>{scale:.3}</span></div><figcaption>|luminance error|: white from the 99th percentile (at least 0.05) up</figcaption></figure>
 {z_figure}
-<table><tr><th>RMSE</th><th>relative MSE</th><th>PSNR</th><th>SSIM</th><th>brightness VCT/truth</th></tr>
-<tr><td>{rmse:.4}</td><td>{rel:.4}</td><td>{psnr:.2} dB</td><td>{ssim:.4}</td><td>{bright:.3}</td></tr></table>
+<table><tr><th>RMSE</th><th>relative MSE</th><th>PSNR</th><th>SSIM</th><th>brightness VCT/truth</th><th>mean luminance VCT / truth</th></tr>
+<tr><td>{rmse:.4}</td><td>{rel:.4}</td><td>{psnr:.2} dB</td><td>{ssim:.4}</td><td>{bright:.3}</td><td>{lv:.5} / {lt:.5}</td></tr></table>
 <p>{notes}</p>
 </body></html>
 "#,
@@ -138,6 +138,8 @@ img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{borde
         psnr = m.psnr_db,
         ssim = m.ssim,
         bright = m.brightness_ratio,
+        lv = m.vct_luminance,
+        lt = m.truth_luminance,
     );
     write_atomic(&dir.join("index.html"), html.as_bytes())
 }

@@ -215,6 +215,21 @@ fn cli_truth_compare_sweep_export() {
     ]
     .concat());
     assert!(out.contains("RMSE") && out.contains("SSIM"), "{out}");
+    // The mean luminances are printed, and their ratio is the brightness printed beside them.
+    let number_after = |label: &str| -> f64 {
+        let rest =
+            &out[out.find(label).unwrap_or_else(|| panic!("{label}: {out}")) + label.len()..];
+        rest.trim_start()
+            .split([' ', ')'])
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let ratio = number_after("brightness VCT/truth");
+    let (vct, truth) = (number_after("(mean luminance"), number_after("/ "));
+    assert!(vct > 0.0 && truth > 0.0, "{out}");
+    assert!((vct / truth - ratio).abs() < 0.002 + 1e-4 / truth, "{out}");
     let html = std::fs::read_to_string(dir.join("rep/index.html")).unwrap();
     // A truth read from a file is captioned from the provenance it carries, and its file.
     assert!(

@@ -33,8 +33,8 @@ fn load_scene_warn(name: &str) -> Result<(Scene, Option<Settings>)> {
 
 pub(crate) fn print_metrics(m: &Metrics) {
     println!(
-        "RMSE {:.4}  relative MSE {:.4}  PSNR {:.2} dB  SSIM {:.4}  brightness VCT/truth {:.3}",
-        m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio
+        "RMSE {:.4}  relative MSE {:.4}  PSNR {:.2} dB  SSIM {:.4}  brightness VCT/truth {:.3} (mean luminance {:.5} / {:.5})",
+        m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio, m.vct_luminance, m.truth_luminance
     );
 }
 
