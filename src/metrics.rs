@@ -177,6 +177,7 @@ pub fn metrics(vct: &[u32], truth: &TruthImage, gamma: f32) -> Result<Metrics> {
         m.ssim,
         m.brightness_ratio,
         m.vct_luminance,
+        m.truth_luminance,
     ];
     if !all.iter().all(|v| v.is_finite()) {
         bail!("a metric is not finite: {m:?}");

@@ -23,7 +23,7 @@ fn keep(px: u32, z: u32, tri: u32) {
 
 // Every pixel starts uncovered, the back layer empty, as in visibility_pairs.wgsl.
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn clear_packed(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+fn clear_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
                 @builtin(local_invocation_index) local: u32) {
     let px = job_index(wg, groups, local);
     if (!is_pixel(px)) {

@@ -19,7 +19,7 @@ fn keep(px: u32, z: u32, tri: u32) {
 }
 
 // Every pixel starts uncovered: the farthest depth and no triangle (the CPU's initial
-// values in `rasterize_twin`).
+// values in `rasterize_twin`); the back layer empty: the nearest depth and no triangle.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn clear_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
                 @builtin(local_invocation_index) local: u32) {
@@ -27,18 +27,11 @@ fn clear_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
     if (!is_pixel(px)) {
         return;
     }
-    atomicStore(&depth[px], 0xffffffffu);
-    atomicStore(&winner[px], NO_TRIANGLE);
-}
-
-// The back layer starts empty: the nearest depth and no triangle.
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn clear_back_pixels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-                     @builtin(local_invocation_index) local: u32) {
-    let px = job_index(wg, groups, local);
-    if (!is_pixel(px)) {
-        return;
+    if (BACK_LAYER) {
+        atomicStore(&back_depth[px], 0u);
+        atomicStore(&back_winner[px], NO_TRIANGLE);
+    } else {
+        atomicStore(&depth[px], 0xffffffffu);
+        atomicStore(&winner[px], NO_TRIANGLE);
     }
-    atomicStore(&back_depth[px], 0u);
-    atomicStore(&back_winner[px], NO_TRIANGLE);
 }

@@ -1,9 +1,10 @@
 // Twin of reference/src/voxelize.rs (`coverage_pass`), the voxelize stage: fragment counts,
 // opacity sums and normal sums per voxel with atomic adds (`emit_fragment`), then the
 // resolved opacity grid and each voxel's packed mean normal (`resolve_voxel`). The entry
-// points are fragments.wgsl's, and `fragment_dispatch`. Beside the sums, every fragment is appended to a list that the inject stage walks, one
-// invocation per fragment, instead of voxelizing again (the CPU voxelizes again: the sums do
-// not depend on the order of their adds).
+// points are fragments.wgsl's, and `fragment_dispatch`. Beside the sums, every fragment is
+// appended to a list that the inject stage walks, one invocation per fragment, instead of
+// voxelizing again (the CPU voxelizes again: the sums do not depend on the order of their
+// adds).
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;

@@ -105,15 +105,15 @@ const fn visibility(
     }
 }
 
-/// A pass of the front layer's rasterization, kept by `depth`.
+/// A pass of the front layer's rasterization, kept by `depth` (`None`: either way).
 const fn front(
     label: &'static str,
     entry: &'static str,
     constants: &'static [(&'static str, f64)],
     work: Work,
-    depth: Depth,
+    depth: Option<Depth>,
 ) -> PassSpec {
-    visibility(label, entry, constants, work, (false, Some(depth)))
+    visibility(label, entry, constants, work, (false, depth))
 }
 
 /// A pass of the back layer's rasterization, kept by `depth` (`None`: either way).
@@ -134,7 +134,7 @@ const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point. A
 /// renderer runs the visibility passes of its [`Depth`]: four either way.
-pub const PASSES: [PassSpec; 21] = [
+pub const PASSES: [PassSpec; 19] = [
     // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -167,60 +167,36 @@ pub const PASSES: [PassSpec; 21] = [
         Work::Voxels,
     ),
     pass(Stage::Mips, "build_mip", "build_mip", Work::MipParents),
-    front(
-        "clear_pixels",
-        "clear_pixels",
-        &[],
-        Work::Pixels,
-        Depth::Pairs,
-    ),
+    front("clear_pixels", "clear_pixels", &[], Work::Pixels, None),
     front(
         "raster_depth",
         "raster_pass",
         &[("WINNER_PASS", 0.0)],
         Work::PixelSpans,
-        Depth::Pairs,
+        PAIRS,
     ),
     front(
         "raster_winner",
         "raster_pass",
         &[("WINNER_PASS", 1.0)],
         Work::PixelSpans,
-        Depth::Pairs,
-    ),
-    front(
-        "clear_packed",
-        "clear_packed",
-        &[],
-        Work::Pixels,
-        Depth::Packed,
+        PAIRS,
     ),
     front(
         "raster_packed",
         "raster_pass",
         &[],
         Work::PixelSpans,
-        Depth::Packed,
+        PACKED,
     ),
-    front(
-        "unpack_pixels",
-        "unpack_pixels",
-        &[],
-        Work::Pixels,
-        Depth::Packed,
-    ),
-    pass(
-        Stage::Visibility,
-        "resolve_pixels",
-        "resolve_pixels",
-        Work::Pixels,
-    ),
+    front("unpack_pixels", "unpack_pixels", &[], Work::Pixels, PACKED),
+    front("resolve_pixels", "resolve_pixels", &[], Work::Pixels, None),
     back(
         "clear_back_pixels",
-        "clear_back_pixels",
-        &[],
+        "clear_pixels",
+        BACK,
         Work::Pixels,
-        PAIRS,
+        None,
     ),
     back(
         "raster_back_depth",
@@ -235,13 +211,6 @@ pub const PASSES: [PassSpec; 21] = [
         &[("WINNER_PASS", 1.0), ("BACK_LAYER", 1.0)],
         Work::PixelSpans,
         PAIRS,
-    ),
-    back(
-        "clear_back_packed",
-        "clear_packed",
-        BACK,
-        Work::Pixels,
-        PACKED,
     ),
     back(
         "raster_back_packed",

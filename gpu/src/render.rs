@@ -161,10 +161,13 @@ impl GpuRenderer {
             true => Depth::Packed,
             false => Depth::Pairs,
         });
-        let all_bindings = match depth {
-            Depth::Pairs => all_bindings,
-            Depth::Packed => shaders::all_bindings_with(depth).map_err(wgsl_error)?,
-        };
+        // The visibility stage's module, and so its bindings, are those of its `depth`
+        // (`all_bindings` has those of `Pairs`).
+        let mut all_bindings = all_bindings;
+        if depth == Depth::Packed {
+            all_bindings[Stage::Visibility.index()] =
+                shaders::bindings_with(Stage::Visibility, depth).map_err(wgsl_error)?;
+        }
         let device = &context.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut kits = Vec::new();

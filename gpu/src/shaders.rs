@@ -174,12 +174,7 @@ pub struct Binding {
     pub access: Access,
 }
 
-/// A stage's bindings in binding order, read from its WGSL.
-pub fn bindings(stage: Stage) -> Result<Vec<Binding>, String> {
-    bindings_with(stage, Depth::Pairs)
-}
-
-/// [`bindings`] of [`source_with`].
+/// A stage's bindings in binding order, read from its WGSL (of [`source_with`]).
 pub fn bindings_with(stage: Stage, depth: Depth) -> Result<Vec<Binding>, String> {
     let module = parse_with(stage, depth)?;
     let mut out = Vec::new();
@@ -211,16 +206,12 @@ pub fn bindings_with(stage: Stage, depth: Depth) -> Result<Vec<Binding>, String>
     Ok(out)
 }
 
-/// Every stage's bindings, in [`Stage::ALL`] order.
+/// Every stage's bindings, in [`Stage::ALL`] order, the visibility stage's of `Depth::Pairs`
+/// (a renderer of `Depth::Packed` reads that one's again).
 pub fn all_bindings() -> Result<Vec<Vec<Binding>>, String> {
-    all_bindings_with(Depth::Pairs)
-}
-
-/// [`all_bindings`] with the visibility stage kept by `depth`.
-pub fn all_bindings_with(depth: Depth) -> Result<Vec<Vec<Binding>>, String> {
     Stage::ALL
         .into_iter()
-        .map(|stage| bindings_with(stage, depth))
+        .map(|stage| bindings_with(stage, Depth::Pairs))
         .collect()
 }
 
