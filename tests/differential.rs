@@ -151,8 +151,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     let second = gpu.render(&prep, Readback::default()).unwrap();
     let c = second.counters;
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    // Every pass once, the mips pass once per level below the first, or per three.
-    let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass);
+    // Every pass once, the mips pass once per level below the first, or per three, then the
+    // footprint bits once.
+    let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass) + 1;
     assert_eq!(c.dispatches, 10 + mips, "{c:?}");
     let image_bytes = (64 * 36 * 4) as u64;
     let stamps = if gpu.context.timestamps {

@@ -1,13 +1,5 @@
 // Twin of reference/src/cone.rs: hand-written quadrilinear sampling and cone tracing.
 
-// Values per voxel of a level: FACES for an anisotropic mip level, else 1.
-fn level_faces(level: u32) -> u32 {
-    if (has_flag(FLAG_ANISOTROPIC) && level > 0u) {
-        return FACES;
-    }
-    return 1u;
-}
-
 struct Facing {
     face: vec3<u32>,
     weight: vec3<i32>,
@@ -59,12 +51,23 @@ fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32) -> vec4<i32> {
     return ((a << vec4<u32>(8u)) + (b - a) * f) >> vec4<u32>(8u);
 }
 
+// Whether the footprint of `level` whose first texel is `first` holds anything
+// (footprints.wgsl's bits; `first` is in -1..side for a position inside the volume).
+fn footprint_occupied(level: u32, side: i32, first: vec3<i32>) -> bool {
+    let n = u32(side) + 1u;
+    let f = u32(first.x + 1) + n * (u32(first.y + 1) + n * u32(first.z + 1));
+    return ((footprints[params.footprint_offsets[level] + f / 32u] >> (f % 32u)) & 1u) != 0u;
+}
+
 fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     let side = i32(params.resolution >> level);
     let offset = params.level_offsets[level];
     let faces = level_faces(level);
     let q = (p >> vec3<u32>(level)) - vec3<i32>(ONE / 2);
     let i = q >> vec3<u32>(12u);
+    if (!footprint_occupied(level, side, i)) {
+        return vec4<i32>(0);
+    }
     let f = (q & vec3<i32>(ONE - 1)) >> vec3<u32>(4u);
     var yz: array<vec4<i32>, 4>;
     for (var k = 0; k < 4; k++) {

@@ -14,6 +14,7 @@
 @group(0) @binding(11) var<storage, read> cone_steps: array<vec2<i32>>;
 @group(0) @binding(12) var<storage, read> back_pixels: array<GPixel>;
 @group(0) @binding(13) var<storage, read> normals: array<u32>;
+@group(0) @binding(14) var<storage, read> footprints: array<u32>;
 
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);

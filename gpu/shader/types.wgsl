@@ -30,6 +30,8 @@ struct FrameParams {
     level_offsets: array<u32, MAX_LEVELS>,
     samples_per_pixel: u32,
     diffuse_level_cap: i32,
+    // Word offset of each level's footprint bits (footprints.wgsl), then their total.
+    footprint_offsets: array<u32, MAX_LEVELS + 1u>,
 }
 
 // Which copy of a pass runs, a uniform: the child level of a mips pass (`job`), the bounce of
@@ -91,6 +93,14 @@ struct GPixel {
 
 fn has_flag(flag: u32) -> bool {
     return (params.flags & flag) != 0u;
+}
+
+// Values per voxel of a level: FACES for an anisotropic mip level, else 1.
+fn level_faces(level: u32) -> u32 {
+    if (has_flag(FLAG_ANISOTROPIC) && level > 0u) {
+        return FACES;
+    }
+    return 1u;
 }
 
 // Index of voxel (x, y, z) in a grid of side³ (twin of frame::voxel_index).

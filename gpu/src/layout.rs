@@ -25,8 +25,8 @@ fn padded(v: [i32; 3]) -> Vec3Padded {
     Vec3Padded { v, _pad: 0 }
 }
 
-/// `FrameParams` in WGSL: the shared parameters plus the light count and the word offset of
-/// each mip level in the grid buffer.
+/// `FrameParams` in WGSL: the shared parameters plus the light count, the word offset of
+/// each mip level in the grid buffer and of each level's footprint bits (`footprints.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuFrameParams {
@@ -56,14 +56,20 @@ pub struct GpuFrameParams {
     pub level_offsets: [u32; MAX_LEVELS],
     pub samples_per_pixel: u32,
     pub diffuse_level_cap: i32,
-    /// WGSL rounds the struct up to its 16-byte alignment.
-    pub _pad: [u32; 3],
+    pub footprint_offsets: [u32; MAX_LEVELS + 1],
 }
 
 impl GpuFrameParams {
-    pub fn new(p: &FrameParams, light_count: u32, level_offsets: &[u32]) -> Self {
+    pub fn new(
+        p: &FrameParams,
+        light_count: u32,
+        level_offsets: &[u32],
+        footprint_offsets: &[u32],
+    ) -> Self {
         let mut offsets = [0; MAX_LEVELS];
         offsets[..level_offsets.len()].copy_from_slice(level_offsets);
+        let mut footprints = [0; MAX_LEVELS + 1];
+        footprints[..footprint_offsets.len()].copy_from_slice(footprint_offsets);
         GpuFrameParams {
             resolution: p.resolution,
             levels: p.levels,
@@ -91,7 +97,7 @@ impl GpuFrameParams {
             level_offsets: offsets,
             samples_per_pixel: p.samples_per_pixel,
             diffuse_level_cap: p.diffuse_level_cap,
-            _pad: [0; 3],
+            footprint_offsets: footprints,
         }
     }
 }
@@ -291,6 +297,7 @@ mod tests {
                     level_offsets,
                     samples_per_pixel,
                     diffuse_level_cap,
+                    footprint_offsets,
                 }
             ),
             layout!(

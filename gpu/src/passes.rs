@@ -23,6 +23,8 @@ pub enum Work {
     /// One workgroup per 4×4×4 block of a parent level, once per `MIP_LEVELS_PER_PASS`
     /// levels (`mips.wgsl`'s `build_mip`).
     MipParents,
+    /// One per 32-bit word of the footprint bits of every level (`footprints.wgsl`).
+    FootprintWords,
     /// One per span of `RASTER_SPAN` pixels of a pixel row of a raster triangle's bounding box.
     PixelSpans,
     /// One per pixel.
@@ -134,7 +136,7 @@ const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point. A
 /// renderer runs the visibility passes of its [`Depth`]: four either way.
-pub const PASSES: [PassSpec; 19] = [
+pub const PASSES: [PassSpec; 20] = [
     // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -167,6 +169,12 @@ pub const PASSES: [PassSpec; 19] = [
         Work::Voxels,
     ),
     pass(Stage::Mips, "build_mip", "build_mip", Work::MipParents),
+    pass(
+        Stage::Mips,
+        "mark_footprints",
+        "mark_footprints",
+        Work::FootprintWords,
+    ),
     front("clear_pixels", "clear_pixels", &[], Work::Pixels, None),
     front(
         "raster_depth",

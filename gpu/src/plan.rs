@@ -3,7 +3,7 @@
 
 use conetrace_shared::bounds::fragment_bound;
 use conetrace_shared::cones::{step_table, step_table_apertures};
-use conetrace_shared::frame::faces;
+use conetrace_shared::frame::{faces, footprint_offsets};
 use conetrace_shared::types::flags;
 use conetrace_shared::Prepared;
 
@@ -28,6 +28,8 @@ pub struct Plan {
     pub back_layer: bool,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
+    /// Each level's first word of footprint bits, then their total (`frame::footprint_offsets`).
+    pub footprint_offsets: Vec<u32>,
     pub params: GpuFrameParams,
     pub voxel_triangles: Vec<GpuVoxelTriangle>,
     pub raster_triangles: Vec<GpuRasterTriangle>,
@@ -52,6 +54,7 @@ pub struct Plan {
     pub coverage_rows: (u32, u32),
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
+    pub footprint_groups: (u32, u32),
     pub mip_levels_per_pass: u32,
     /// How the visibility stage keeps the nearest triangle: `Packed` has a 64-bit word per
     /// pixel (and per back-layer pixel) besides the two 32-bit ones.
@@ -150,6 +153,7 @@ impl Plan {
                 ("sum_b", voxels),
                 ("grid_rg", self.grid_words * 4),
                 ("grid_ba", self.grid_words * 4),
+                ("footprints", self.footprint_words() as u64 * 4),
                 ("depth", self.pixels * 4),
                 ("winner", self.pixels * 4),
                 ("pixels", self.pixels * size_of::<GpuPixel>() as u64),
@@ -201,6 +205,11 @@ impl Plan {
         }
     }
 
+    /// Words of footprint bits, of every level.
+    pub fn footprint_words(&self) -> u32 {
+        *self.footprint_offsets.last().expect("a grid has a level")
+    }
+
     /// The dispatches of a kind of work: one, or one per mip pass.
     pub fn groups(&self, work: Work) -> Vec<Groups> {
         let direct = |g: &(u32, u32)| Groups::Direct(g.0, g.1);
@@ -210,6 +219,7 @@ impl Plan {
             Work::Fragments => vec![Groups::Indirect],
             Work::Voxels => vec![direct(&self.voxels_groups)],
             Work::MipParents => self.mip_parents.iter().map(direct).collect(),
+            Work::FootprintWords => vec![direct(&self.footprint_groups)],
             Work::PixelSpans => vec![direct(&self.pixel_spans)],
             Work::Pixels => vec![direct(&self.pixels_groups)],
         }
@@ -270,7 +280,14 @@ pub fn plan(
         level_offsets.push(grid_words as u32);
         grid_words += ((p.resolution >> l) as u64).pow(3) * faces(anisotropic, l as usize) as u64;
     }
-    let params = GpuFrameParams::new(p, prep.lights.len() as u32, &level_offsets);
+    let footprint_offsets = footprint_offsets(p.resolution, p.levels);
+    let params = GpuFrameParams::new(
+        p,
+        prep.lights.len() as u32,
+        &level_offsets,
+        &footprint_offsets,
+    );
+    let footprint_words = *footprint_offsets.last().expect("a grid has a level") as u64;
     let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);
     let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
     let materials: Vec<GpuMaterial> = array(&prep.materials);
@@ -316,6 +333,7 @@ pub fn plan(
         coverage_rows: workgroups(limits, coverage_jobs as u64, "voxelization")?,
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
+        footprint_groups: workgroups(limits, footprint_words, "footprint bits")?,
         mip_levels_per_pass,
         depth,
         pixel_spans: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
@@ -327,6 +345,7 @@ pub fn plan(
         back_layer: prep.has_back_layer(),
         level_offsets,
         grid_words,
+        footprint_offsets,
         params,
         voxel_triangles,
         raster_triangles,
@@ -376,6 +395,7 @@ fn describe(name: &str) -> &str {
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "normal_x"
         | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
         "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
+        "footprints" => "footprint bits (one per trilinear footprint, all mip levels)",
         "pixels" => "G-buffer",
         "depth" | "winner" | "back_depth" | "back_winner" | "nearest" | "farthest" => {
             "G-buffer depth buffer"

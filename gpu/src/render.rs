@@ -398,10 +398,11 @@ impl GpuRenderer {
                 };
                 for (spec, pipeline) in passes.filter(|(spec, _)| runs(spec)) {
                     for (level, groups) in plan.groups(spec.work).into_iter().enumerate() {
-                        let copy = if spec.work == Work::MipParents {
-                            level
-                        } else {
-                            round
+                        // The footprint pass reads no `job`: any copy of the mips stage's group.
+                        let copy = match spec.work {
+                            Work::MipParents => level,
+                            Work::FootprintWords => 0,
+                            _ => round,
                         };
                         let bind_group = &res.bind_groups[spec.stage.index()][copy];
                         dispatches.push((spec.stage, pipeline, spec.label, bind_group, groups));

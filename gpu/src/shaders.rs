@@ -25,7 +25,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 15] = [
+const FILES: [(&str, &str); 16] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -36,6 +36,7 @@ const FILES: [(&str, &str); 15] = [
     ("light", include_str!("../shader/light.wgsl")),
     ("inject", include_str!("../shader/inject.wgsl")),
     ("mips", include_str!("../shader/mips.wgsl")),
+    ("footprints", include_str!("../shader/footprints.wgsl")),
     ("visibility", include_str!("../shader/visibility.wgsl")),
     (
         "visibility_pairs",
@@ -123,7 +124,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "cone",
             "inject",
         ],
-        Stage::Mips => &["sides", "mips"],
+        Stage::Mips => &["sides", "mips", "footprints"],
         Stage::Visibility => match depth {
             Depth::Pairs => &["bounds", "jobs", "visibility", "visibility_pairs"],
             Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],

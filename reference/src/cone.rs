@@ -17,13 +17,14 @@
 //! directional values the cone faces (by the sign of each component of its direction),
 //! weighted by the squared components ([`Facing`], [`blend_faces`]), and then interpolated.
 //!
-//! Both take each aperture's steps from a table computed once per frame ([`ConeSchedule`])
-//! and weigh a one-sided grid's level-0 texels by their sides ([`side_weight`]). Two ways to
-//! read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl`
-//! (bounds-checked texel reads, `log2_q8` by its loop, step positions from `scale_unit`);
-//! [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in `traced_grid.rs`, reads a
-//! zero-bordered copy without checks, skips empty footprints and reads `log2_q8` from its
-//! table. The tests hold the two byte-equal.
+//! Both skip a sample whose footprint is empty (it interpolates to exactly zero), take each
+//! aperture's steps from a table computed once per frame ([`ConeSchedule`]) and weigh a
+//! one-sided grid's level-0 texels by their sides ([`side_weight`]). Two ways to read the
+//! grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl` (the footprint bits of
+//! `footprints.rs`, bounds-checked texel reads, `log2_q8` by its loop, step positions from
+//! `scale_unit`); [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in
+//! `traced_grid.rs`, reads a zero-bordered copy without checks, with a flag byte per
+//! footprint beside it, and reads `log2_q8` from its table. The tests hold the two byte-equal.
 
 use conetrace_shared::cones::{step_at, step_table, step_with};
 use conetrace_shared::fixed::{
@@ -31,6 +32,7 @@ use conetrace_shared::fixed::{
 };
 use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
 
+use crate::footprints::Footprints;
 use crate::grid::{voxel_index, VoxelGrid};
 use crate::mips::weighted;
 use conetrace_shared::sides::face_weight;
@@ -64,9 +66,20 @@ pub trait ConeTracing: Sync {
     fn log2_q8(&self, x: i32) -> i32;
 }
 
-/// The grid as `cone.wgsl` reads it: every texel through a bounds check (zero outside).
+/// The grid as `cone.wgsl` reads it: the footprint bits first, then every texel through a
+/// bounds check (zero outside).
 pub struct TwinGrid<'a> {
-    pub grid: &'a VoxelGrid,
+    grid: &'a VoxelGrid,
+    footprints: Footprints,
+}
+
+impl<'a> TwinGrid<'a> {
+    pub fn new(grid: &'a VoxelGrid) -> Self {
+        TwinGrid {
+            grid,
+            footprints: Footprints::new(grid),
+        }
+    }
 }
 
 /// The four channels of an `RGBA16` value.
@@ -143,6 +156,10 @@ impl ConeTracing for TwinGrid<'_> {
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
         let q = p.map(|c| (c >> level) - ONE / 2);
         let i = q.map(|c| c >> 12);
+        let side = self.grid.side(level as usize) as i32;
+        if !self.footprints.occupied(level, side, i) {
+            return [0; 4];
+        }
         let f = q.map(|c| (c & (ONE - 1)) >> 4);
         let yz: [[i32; 4]; 4] = std::array::from_fn(|k| {
             let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
@@ -427,7 +444,7 @@ mod tests {
                 levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
                 sides,
             };
-            let (twin, fast) = (TwinGrid { grid: &grid }, TracedGrid::new(&grid));
+            let (twin, fast) = (TwinGrid::new(&grid), TracedGrid::new(&grid));
             let n = (side as i32) << 12;
             for _ in 0..20_000 {
                 crate::grid::noise(&mut x);
@@ -543,7 +560,7 @@ mod tests {
         let origin = [128 << 12, 128 << 12, (3 << 12) + p.cone_start];
         let diffuse = ConeKind::Diffuse { n };
         let acc = trace_cone(
-            &TwinGrid { grid: &grid },
+            &TwinGrid::new(&grid),
             &p,
             origin,
             n,

@@ -140,7 +140,7 @@ pub fn radiance_pass_twin(
     coverage: &Coverage,
     last: Option<&VoxelGrid>,
 ) -> Vec<u64> {
-    radiance_by(prep, coverage, last.map(|grid| TwinGrid { grid }).as_ref())
+    radiance_by(prep, coverage, last.map(TwinGrid::new).as_ref())
 }
 
 fn radiance_by<G: ConeTracing>(prep: &Prepared, coverage: &Coverage, last: Option<&G>) -> Vec<u64> {

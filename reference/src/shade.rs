@@ -279,7 +279,7 @@ impl Shader<'_> {
     pub fn twin<'a>(prep: &'a Prepared, grid: &'a VoxelGrid) -> Shader<'a> {
         Shader {
             prep,
-            reader: Reader::Twin(TwinGrid { grid }),
+            reader: Reader::Twin(TwinGrid::new(grid)),
             cones: Cones::new(prep),
         }
     }

@@ -222,6 +222,7 @@ fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::footprints::Footprints;
 
     #[test]
     fn the_padded_copy_has_every_texel_inside_a_zero_border() {
@@ -242,6 +243,49 @@ mod tests {
                         0
                     };
                     assert_eq!(got, want, "({x}, {y}, {z})");
+                }
+            }
+        }
+    }
+
+    /// The fast path's flag bytes are the footprint bits the twin and the GPU read.
+    #[test]
+    fn the_flags_are_the_footprint_bits() {
+        let side = 16u32;
+        let mut x = 0x0dd_ba11u32;
+        let level0: Vec<u64> = (0..side.pow(3))
+            .map(|_| {
+                crate::grid::noise(&mut x);
+                if x.is_multiple_of(7) {
+                    (x as u64) << 24
+                } else {
+                    0
+                }
+            })
+            .collect();
+        for anisotropic in [false, true] {
+            let grid = VoxelGrid {
+                resolution: side,
+                anisotropic,
+                levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
+                sides: Vec::new(),
+            };
+            let (traced, bits) = (TracedGrid::new(&grid), Footprints::new(&grid));
+            for (l, padded) in traced.levels.iter().enumerate() {
+                let s = grid.side(l) as i32;
+                for z in -1..s {
+                    for y in -1..s {
+                        for x in -1..s {
+                            let stride = padded.stride;
+                            let base = (x + 1) as usize
+                                + stride * ((y + 1) as usize + stride * (z + 1) as usize);
+                            assert_eq!(
+                                padded.occupied[base],
+                                bits.occupied(l as u32, s, [x, y, z]),
+                                "level {l} at ({x}, {y}, {z})"
+                            );
+                        }
+                    }
                 }
             }
         }

@@ -52,6 +52,17 @@ pub fn faces(anisotropic: bool, level: usize) -> usize {
     }
 }
 
+/// Where each level's footprint bits start (`reference/src/footprints.rs`), in 32-bit words,
+/// then the total: level `l` of side `s` has `(s + 1)³` trilinear footprints, one bit each.
+pub fn footprint_offsets(resolution: u32, levels: u32) -> Vec<u32> {
+    let mut offsets = vec![0];
+    for l in 0..levels {
+        let footprints = ((resolution >> l) + 1).pow(3);
+        offsets.push(offsets[l as usize] + footprints.div_ceil(32));
+    }
+    offsets
+}
+
 /// Index of voxel `(x, y, z)` in a grid of `side³`.
 pub fn voxel_index(side: u32, x: u32, y: u32, z: u32) -> usize {
     (x + side * (y + side * z)) as usize
