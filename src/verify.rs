@@ -6,6 +6,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use conetrace_gpu::{GpuError, GpuRenderer, Readback};
+use conetrace_reference::footprints::Footprints;
 use conetrace_reference::{render, Frame};
 use conetrace_shared::fixed::{channel16, channel8};
 use conetrace_shared::frame::{GBuffer, VoxelGrid};
@@ -198,6 +199,28 @@ pub fn compare_grids(expected: &VoxelGrid, actual: &VoxelGrid) -> Report {
 /// The stage name of level 0's sides (`VoxelGrid::sides`).
 const SIDES_STAGE: &str = "voxel sides";
 
+/// The stage name of the footprint bits the GPU's cones read.
+const FOOTPRINTS_STAGE: &str = "footprint bits";
+
+/// The footprint bits the GPU made against those of the CPU's grid: a set bit the CPU lacks
+/// would cost only time, a missing one would skip light.
+pub fn compare_footprints(expected: &Footprints, actual: &[u32]) -> Option<Mismatch> {
+    let locate = |w: usize| {
+        let level = expected
+            .offsets
+            .iter()
+            .rposition(|&o| o as usize <= w)
+            .unwrap_or(0);
+        format!(
+            "word {} of level {level}",
+            w - expected.offsets[level] as usize
+        )
+    };
+    compare_shown(FOOTPRINTS_STAGE, &expected.words, actual, locate, |w| {
+        format!("{w:#034b}")
+    })
+}
+
 /// Every field of two G-buffers.
 pub fn compare_gbuffers(expected: &GBuffer, actual: &GBuffer) -> Report {
     let w = expected.width as usize;
@@ -292,11 +315,15 @@ pub fn verify_frame(
             keep_image: false,
         },
     )?;
-    let (grid, gbuffer) = match (&out.grid, &out.gbuffer) {
-        (Some(g), Some(b)) => (g, b),
-        _ => unreachable!("a readback of the grid and the G-buffer returns both"),
+    let (grid, footprints, gbuffer) = match (&out.grid, &out.footprints, &out.gbuffer) {
+        (Some(g), Some(f), Some(b)) => (g, f, b),
+        _ => unreachable!("a readback of the grid and the G-buffer returns all three"),
     };
+    let cpu_footprints = Footprints::new(&cpu.grid);
     let mut report = compare_grids(&cpu.grid, grid);
+    report
+        .0
+        .extend(compare_footprints(&cpu_footprints, footprints));
     report.0.extend(compare_gbuffers(&cpu.gbuffer, gbuffer).0);
     report
         .0
@@ -310,6 +337,7 @@ pub fn verify_frame(
         .map(|(l, level)| (level_stage(l), level.len()))
         .collect();
     compared.push((SIDES_STAGE.into(), cpu.grid.sides.len()));
+    compared.push((FOOTPRINTS_STAGE.into(), cpu_footprints.words.len()));
     compared.extend(GBUFFER_FIELDS.map(|f| (gbuffer_stage(f), pixels)));
     compared.push((IMAGE_STAGE.into(), pixels));
     Ok(Verification {

@@ -170,13 +170,13 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     );
     assert_eq!(first.image, second.image);
     assert_eq!(second.image, render(&prep).image);
-    // Asking for the grid as well makes its three staging copies once (its two halves and
-    // level 0's sides) for each of the two readback slots, then nothing again.
+    // Asking for the grid as well makes its four staging copies once (its two halves, level
+    // 0's sides and the footprint bits) for each of the two readback slots, then nothing again.
     let both = Readback {
         grid: true,
         ..Readback::default()
     };
-    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 6);
+    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 8);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
     // Four samples per pixel: the visibility and shade passes four times; two bounces:
     // injection and the mips twice, each later bounce's sums cleared by the resolve before;

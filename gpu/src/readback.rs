@@ -53,6 +53,8 @@ pub struct GpuFrame {
     /// Row-major RGBA8, red in the low byte: the same layout as the CPU's.
     pub image: Vec<u32>,
     pub grid: Option<VoxelGrid>,
+    /// With the grid, the footprint bits its cones read (`footprints.wgsl`).
+    pub footprints: Option<Vec<u32>>,
     pub gbuffer: Option<GBuffer>,
     /// GPU time of each stage and their sum (with timestamps), or the frame's total alone.
     pub timings: StageTimes,
@@ -155,13 +157,16 @@ impl GpuRenderer {
                 true => words.next().expect("the sides were read back"),
                 false => Vec::new(),
             };
-            VoxelGrid {
+            let bits = words.next().expect("the footprint bits were read back");
+            let grid = VoxelGrid {
                 resolution: p.resolution,
                 anisotropic,
                 levels,
                 sides,
-            }
+            };
+            (grid, bits)
         });
+        let (grid, footprints) = grid.unzip();
         let gbuffer = readback.gbuffer.then(|| {
             let depth = words.next().expect("depth was read back");
             let triangle = words.next().expect("winners were read back");
@@ -182,6 +187,7 @@ impl GpuRenderer {
             height: p.height,
             image,
             grid,
+            footprints,
             gbuffer,
             timings,
             upload: frame.upload,

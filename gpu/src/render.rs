@@ -457,6 +457,7 @@ impl GpuRenderer {
             if p.has(flags::ONE_SIDED) {
                 reads.push("normals");
             }
+            reads.push("footprints");
         }
         if readback.gbuffer {
             reads.extend(["depth", "winner", "pixels"]);
