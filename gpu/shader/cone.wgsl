@@ -28,11 +28,8 @@ fn side_weight(packed: u32, facing: Facing) -> i32 {
     return sum >> 12u;
 }
 
-fn texel(level: u32, level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
-    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
-        return vec4<i32>(0);
-    }
-    let voxel = voxel_index(u32(side), u32(x), u32(y), u32(z));
+// Voxel `voxel` of `level` (its index within the level) as a cone of `facing` sees it.
+fn voxel_texel(level: u32, level_offset: u32, faces: u32, facing: Facing, voxel: u32) -> vec4<i32> {
     let i = level_offset + voxel * faces;
     // A level-0 voxel of a one-sided grid, as far as it faces the cone.
     if (level == 0u && has_flag(FLAG_ONE_SIDED)) {
@@ -44,6 +41,15 @@ fn texel(level: u32, level_offset: u32, faces: u32, facing: Facing, side: i32, x
         return channels(i);
     }
     return blend_faces(i, facing);
+}
+
+// Texel (x, y, z) of `level`, zero outside it.
+fn texel(level: u32, level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
+    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
+        return vec4<i32>(0);
+    }
+    let voxel = voxel_index(u32(side), u32(x), u32(y), u32(z));
+    return voxel_texel(level, level_offset, faces, facing, voxel);
 }
 
 // (a·(256 - f) + b·f) >> 8, with one multiply.
@@ -69,12 +75,29 @@ fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
         return vec4<i32>(0);
     }
     let f = (q & vec3<i32>(ONE - 1)) >> vec3<u32>(4u);
+    // A footprint inside the level (all but those on its faces) reads its texels at fixed
+    // offsets from one index, without bounds checks; one on its border checks each texel.
+    // (The CPU's fast path pads each level with zeros instead; here that would change the
+    // indexing of every kernel that writes or reads the grid, for the same interior reads.)
+    let inside = all(i >= vec3<i32>(0)) && all(i < vec3<i32>(side - 1));
+    var base = 0u;
+    if (inside) {
+        base = voxel_index(u32(side), u32(i.x), u32(i.y), u32(i.z));
+    }
     var yz: array<vec4<i32>, 4>;
     for (var k = 0; k < 4; k++) {
         let dy = k & 1;
         let dz = k >> 1u;
-        let a = texel(level, offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
-        let b = texel(level, offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
+        var a: vec4<i32>;
+        var b: vec4<i32>;
+        if (inside) {
+            let voxel = base + u32(dy + side * dz) * u32(side);
+            a = voxel_texel(level, offset, faces, facing, voxel);
+            b = voxel_texel(level, offset, faces, facing, voxel + 1u);
+        } else {
+            a = texel(level, offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
+            b = texel(level, offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
+        }
         yz[k] = lerp8(a, b, f.x);
     }
     let z0 = lerp8(yz[0], yz[1], f.y);

@@ -20,11 +20,12 @@
 //! Both skip a sample whose footprint is empty (it interpolates to exactly zero), take each
 //! aperture's steps from a table computed once per frame ([`ConeSchedule`]) and weigh a
 //! one-sided grid's level-0 texels by their sides ([`side_weight`]). Two ways to read the
-//! grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl` (the footprint bits of
-//! `footprints.rs`, bounds-checked texel reads, `log2_q8` by its loop, step positions from
-//! `scale_unit`); [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in
-//! `traced_grid.rs`, reads a zero-bordered copy without checks, with a flag byte per
-//! footprint beside it, and reads `log2_q8` from its table. The tests hold the two byte-equal.
+//! grid implement [`ConeTracing`]: [`TwinGrid`] transcribes `cone.wgsl` (the footprint bits
+//! of `footprints.rs`, texel reads bounds-checked only on the border, `log2_q8` by its loop,
+//! step positions from `scale_unit`); [`TracedGrid`](crate::traced_grid::TracedGrid), the
+//! fast path in `traced_grid.rs`, reads a zero-bordered copy without checks, with a flag byte
+//! per footprint beside it, and reads `log2_q8` from its table. The tests hold the two
+//! byte-equal.
 
 use conetrace_shared::cones::{step_at, step_table, step_with};
 use conetrace_shared::fixed::{
@@ -66,8 +67,9 @@ pub trait ConeTracing: Sync {
     fn log2_q8(&self, x: i32) -> i32;
 }
 
-/// The grid as `cone.wgsl` reads it: the footprint bits first, then every texel through a
-/// bounds check (zero outside).
+/// The grid as `cone.wgsl` reads it: the footprint bits first, then the eight texels from one
+/// index where the footprint lies inside the level, each through a bounds check (zero
+/// outside) where it touches the level's border.
 pub struct TwinGrid<'a> {
     grid: &'a VoxelGrid,
     footprints: Footprints,
@@ -129,13 +131,8 @@ pub fn side_weight(sides: u32, facing: &Facing) -> i32 {
 }
 
 impl TwinGrid<'_> {
-    /// Twin of `texel`.
-    fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
-        let side = self.grid.side(level as usize) as i32;
-        if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
-            return [0; 4];
-        }
-        let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
+    /// Twin of `voxel_texel`: voxel `voxel` of `level` (its index within the level).
+    fn voxel_texel(&self, level: u32, facing: &Facing, voxel: usize) -> [i32; 4] {
         let faces = self.grid.faces(level as usize);
         let values = &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces];
         // A level-0 voxel of a one-sided grid, as far as it faces the cone.
@@ -144,6 +141,16 @@ impl TwinGrid<'_> {
             return channels(weighted(values[0], weight));
         }
         voxel_value(values, facing)
+    }
+
+    /// Twin of `texel`: texel `(x, y, z)` of `level`, zero outside it.
+    fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
+        let side = self.grid.side(level as usize) as i32;
+        if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
+            return [0; 4];
+        }
+        let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
+        self.voxel_texel(level, facing, voxel)
     }
 }
 
@@ -161,10 +168,22 @@ impl ConeTracing for TwinGrid<'_> {
             return [0; 4];
         }
         let f = q.map(|c| (c & (ONE - 1)) >> 4);
+        // A footprint inside the level: its texels at fixed offsets from one index.
+        let inside = i.iter().all(|&c| c >= 0 && c < side - 1);
+        let base = match inside {
+            true => voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32),
+            false => 0,
+        };
         let yz: [[i32; 4]; 4] = std::array::from_fn(|k| {
             let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-            let a = self.texel(level, facing, i[0], i[1] + dy, i[2] + dz);
-            let b = self.texel(level, facing, i[0] + 1, i[1] + dy, i[2] + dz);
+            let (a, b) = if inside {
+                let voxel = base + ((dy + side * dz) * side) as usize;
+                let a = self.voxel_texel(level, facing, voxel);
+                (a, self.voxel_texel(level, facing, voxel + 1))
+            } else {
+                let a = self.texel(level, facing, i[0], i[1] + dy, i[2] + dz);
+                (a, self.texel(level, facing, i[0] + 1, i[1] + dy, i[2] + dz))
+            };
             lerp8(a, b, f[0])
         });
         let z0 = lerp8(yz[0], yz[1], f[1]);
