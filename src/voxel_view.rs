@@ -9,8 +9,9 @@ use rayon::prelude::*;
 use conetrace_shared::fixed::{add3, channel16, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
 use conetrace_shared::Prepared;
 
-use conetrace_reference::cone::{facing, voxel_value, OPAQUE};
+use conetrace_reference::cone::OPAQUE;
 use conetrace_reference::grid::{voxel_index, VoxelGrid};
+use conetrace_reference::sampler::{facing, voxel_value};
 use conetrace_reference::shade::encode_pixel;
 
 /// Unit camera ray through the centre of pixel `(x, y)`, `Q12`.

@@ -15,16 +15,18 @@
 //! | `light.wgsl` | `reference/src/light.rs` |
 //! | `inject.wgsl` | `reference/src/inject.rs` (stage 2) |
 //! | `mips.wgsl` | `reference/src/mips.rs` (stage 3) |
-//! | `visibility.wgsl` | `reference/src/visibility.rs` (stage 4) |
-//! | `cone.wgsl` | `reference/src/cone.rs` |
+//! | `footprints.wgsl` | `reference/src/footprints.rs` (which cone samples can be skipped) |
+//! | `visibility.wgsl` | `reference/src/visibility.rs` (stage 4; `visibility_pairs.wgsl` and `visibility_packed.wgsl` are its two ways of keeping depth) |
+//! | `sampler.wgsl` | `reference/src/sampler.rs` (one sample of a cone) |
+//! | `cone.wgsl` | `reference/src/cone.rs` (cone marching) |
 //! | `shade.wgsl` | `reference/src/shade.rs` (stage 5) |
 //!
 //! Where Rust passes a slice, WGSL reads the binding of the same name. Three stages also have
 //! a fast CPU path beside the plain twin in the same file, held byte-equal to it by the tests
 //! (`tests/twins.rs`): `mips.rs` (`build_mips_twin`; the fast path sums two channels per
 //! word), `visibility.rs` (`rasterize_twin`; the fast path fuses the two depth passes into one
-//! 64-bit atomic) and `cone.rs` (`TwinGrid`; the fast path, in `traced_grid.rs`, pads the
-//! grid, skips empty footprints and precomputes each aperture's steps).
+//! 64-bit atomic) and `sampler.rs` (`TwinGrid`; the fast path, in `traced_grid.rs`, pads the
+//! grid and keeps its footprint flags as bytes).
 //! `conetrace_reference::render_twin` runs the twins end to end, and the GPU is compared with
 //! both. One difference of schedule, not of result: the GPU's coverage pass appends every
 //! fragment to a list, and injection runs one invocation per listed fragment, where the CPU

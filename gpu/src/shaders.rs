@@ -25,7 +25,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 16] = [
+const FILES: [(&str, &str); 17] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -46,14 +46,10 @@ const FILES: [(&str, &str); 16] = [
         "visibility_packed",
         include_str!("../shader/visibility_packed.wgsl"),
     ),
+    ("sampler", include_str!("../shader/sampler.wgsl")),
     ("cone", include_str!("../shader/cone.wgsl")),
     ("shade", include_str!("../shader/shade.wgsl")),
 ];
-
-/// Every WGSL file stem, for the twin-pair test.
-pub fn file_stems() -> impl Iterator<Item = &'static str> {
-    FILES.iter().map(|(stem, _)| *stem)
-}
 
 fn file(stem: &str) -> &'static str {
     FILES
@@ -121,6 +117,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "jobs",
             "fragments",
             "light",
+            "sampler",
             "cone",
             "inject",
         ],
@@ -129,7 +126,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             Depth::Pairs => &["bounds", "jobs", "visibility", "visibility_pairs"],
             Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],
         },
-        Stage::Shade => &["sides", "light", "cone", "shade"],
+        Stage::Shade => &["sides", "light", "sampler", "cone", "shade"],
     }
 }
 
@@ -248,6 +245,32 @@ mod tests {
             names.sort();
             names.dedup();
             assert_eq!(names.len(), b.len(), "{stage}: a name is bound twice");
+        }
+    }
+
+    /// Every WGSL file opens by naming its Rust twin, which has the same stem and exists (the
+    /// two ways of keeping a pixel's nearest triangle are both `visibility.rs`'s).
+    #[test]
+    fn every_wgsl_file_names_its_rust_twin_of_the_same_stem() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        for (stem, text) in FILES {
+            let first = text.lines().next().unwrap_or("");
+            let twin = first
+                .strip_prefix("// Twin of ")
+                .and_then(|rest| rest.split([' ', ':', ',']).next());
+            let (twin, own) = match stem.strip_prefix("visibility_") {
+                Some(_) => (Some("reference/src/visibility.rs"), "visibility"),
+                None => (twin, stem),
+            };
+            let twin = twin.unwrap_or_else(|| panic!("{stem}.wgsl names no twin: {first}"));
+            assert!(
+                twin.ends_with(&format!("/{own}.rs")),
+                "{stem}.wgsl's twin {twin} has another stem"
+            );
+            assert!(
+                root.join(twin).is_file(),
+                "{stem}.wgsl's twin {twin} is missing"
+            );
         }
     }
 

@@ -23,10 +23,11 @@ use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX}
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
 use conetrace_shared::Prepared;
 
-use crate::cone::{diffuse_cones, ConeSchedule, ConeTracing, TwinGrid};
+use crate::cone::{diffuse_cones, ConeSchedule};
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index, VoxelGrid};
 use crate::light::{incoming, light_ray, reflected, voxel_albedo, voxel_reflectance};
+use crate::sampler::{ConeTracing, TwinGrid};
 use crate::traced_grid::TracedGrid;
 use crate::voxelize::Coverage;
 

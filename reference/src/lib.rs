@@ -4,8 +4,8 @@
 //! One module per [`Stage`], named after it, each the twin of `gpu/shader/<stage>.wgsl`:
 //! [`voxelize`] → [`inject`] → [`mips`] → [`visibility`] → [`shade`]. The helpers they share
 //! have twins of the same stem too: [`fragments`] (which voxels a triangle covers), [`light`]
-//! (Blinn-Phong of a point light), [`footprints`] (which cone samples can be skipped), [`cone`]
-//! (sampling and cone marching). The path tracer that gives the ground truth (floating
+//! (Blinn-Phong of a point light), [`footprints`] (which cone samples can be skipped),
+//! [`sampler`] (one sample of a cone), [`cone`] (cone marching). The path tracer that gives the ground truth (floating
 //! point: the yardstick, not part of the bit-exact pipeline) is the module tree [`truth`].
 
 // Kernels are written with index loops and explicit checks so that they read the same as
@@ -20,6 +20,7 @@ pub mod inject;
 pub mod mips;
 pub mod visibility;
 pub mod footprints;
+pub mod sampler;
 pub mod cone;
 pub mod traced_grid;
 pub mod shade;

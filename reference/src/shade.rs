@@ -21,9 +21,10 @@ use conetrace_shared::samples::{resolve, SAMPLE_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial};
 use conetrace_shared::Prepared;
 
-use crate::cone::{diffuse_cones, trace_cone, ConeKind, ConeSchedule, ConeTracing, TwinGrid};
+use crate::cone::{diffuse_cones, trace_cone, ConeKind, ConeSchedule};
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
+use crate::sampler::{ConeTracing, TwinGrid};
 use crate::traced_grid::TracedGrid;
 use crate::visibility::{GBuffer, NO_TRIANGLE};
 

@@ -1,14 +1,14 @@
 //! The cone tracer's fast path (see [`crate::cone`]): the grid copied inside a border of
 //! transparent texels, so that every footprint is read without bounds checks, a flag per
 //! footprint that says whether it is empty, and trilinear samples as wide lerps that
-//! vectorize. The tests in `cone.rs` hold it byte-equal to the twin, [`crate::cone::TwinGrid`].
+//! vectorize. The tests in `sampler.rs` hold it byte-equal to the twin, [`crate::sampler::TwinGrid`].
 
 use conetrace_shared::fixed::{add3, log2_q8_table, scale_wide, ONE};
 use rayon::prelude::*;
 
-use crate::cone::{lerp8, side_weight, ConeTracing, Facing};
 use crate::grid::{four_rows, voxel_index, VoxelGrid};
 use crate::mips::weighted;
+use crate::sampler::{lerp8, side_weight, ConeTracing, Facing};
 
 /// The 16-bit channels of four `RGBA16` voxels, in order.
 #[inline(always)]

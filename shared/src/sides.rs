@@ -1,6 +1,6 @@
 //! Which way a voxel's surfaces face: the mean normal of its fragments, and the weight it
 //! gives each face of an anisotropic parent (`reference/src/mips.rs`) and, blended by a
-//! cone's facing, each texel of level 0 a cone reads (`cone::side_weight`). A voxel held no
+//! cone's facing, each texel of level 0 a cone reads (`sampler::side_weight`). A voxel held no
 //! side of its own, so a cone met a floor's voxels from above and below alike, and the far half of
 //! a glowing ball as well as its near half; weighted, a voxel whose surfaces face away from a
 //! cone's direction is empty along it (its light and its opacity), one seen face on or edge on

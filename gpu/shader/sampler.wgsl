@@ -1,0 +1,139 @@
+// Twin of reference/src/sampler.rs: one quadrilinear sample of a cone, by hand.
+
+struct Facing {
+    face: vec3<u32>,
+    weight: vec3<i32>,
+}
+
+fn channels(i: u32) -> vec4<i32> {
+    let rg = grid_rg[i];
+    let ba = grid_ba[i];
+    return vec4<i32>(i32(half16(rg, 0u)), i32(half16(rg, 1u)), i32(half16(ba, 0u)), i32(half16(ba, 1u)));
+}
+
+// The faces the cone travels along, weighted: the texel's six values start at `first`.
+fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
+    let sum = facing.weight.x * channels(first + facing.face.x)
+        + facing.weight.y * channels(first + facing.face.y)
+        + facing.weight.z * channels(first + facing.face.z);
+    return sum >> vec4<u32>(12u);
+}
+
+// Twin of cone::side_weight: a level-0 voxel's face weights (sides.wgsl) blended as the cone
+// blends faces.
+fn side_weight(packed: u32, facing: Facing) -> i32 {
+    let sum = facing.weight.x * face_weight(packed, facing.face.x)
+        + facing.weight.y * face_weight(packed, facing.face.y)
+        + facing.weight.z * face_weight(packed, facing.face.z);
+    return sum >> 12u;
+}
+
+// Voxel `voxel` of `level` (its index within the level) as a cone of `facing` sees it.
+fn voxel_texel(level: u32, level_offset: u32, faces: u32, facing: Facing, voxel: u32) -> vec4<i32> {
+    let i = level_offset + voxel * faces;
+    // A level-0 voxel of a one-sided grid, as far as it faces the cone.
+    if (level == 0u && has_flag(FLAG_ONE_SIDED)) {
+        let c = channels(i);
+        let w = side_weight(normals[voxel], facing);
+        return vec4<i32>(mul12(c.x, w), mul12(c.y, w), mul12(c.z, w), mul12(c.w, w));
+    }
+    if (faces == 1u) {
+        return channels(i);
+    }
+    return blend_faces(i, facing);
+}
+
+// Texel (x, y, z) of `level`, zero outside it.
+fn texel(level: u32, level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
+    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
+        return vec4<i32>(0);
+    }
+    let voxel = voxel_index(u32(side), u32(x), u32(y), u32(z));
+    return voxel_texel(level, level_offset, faces, facing, voxel);
+}
+
+// (a·(256 - f) + b·f) >> 8, with one multiply.
+fn lerp8(a: vec4<i32>, b: vec4<i32>, f: i32) -> vec4<i32> {
+    return ((a << vec4<u32>(8u)) + (b - a) * f) >> vec4<u32>(8u);
+}
+
+// Whether the footprint of `level` whose first texel is `first` holds anything
+// (footprints.wgsl's bits; `first` is in -1..side for a position inside the volume).
+fn footprint_occupied(level: u32, side: i32, first: vec3<i32>) -> bool {
+    let n = u32(side) + 1u;
+    let f = u32(first.x + 1) + n * (u32(first.y + 1) + n * u32(first.z + 1));
+    return ((footprints[params.footprint_offsets[level] + f / 32u] >> (f % 32u)) & 1u) != 0u;
+}
+
+fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
+    let side = i32(params.resolution >> level);
+    let offset = params.level_offsets[level];
+    let faces = level_faces(level);
+    let q = (p >> vec3<u32>(level)) - vec3<i32>(ONE / 2);
+    let i = q >> vec3<u32>(12u);
+    if (!footprint_occupied(level, side, i)) {
+        return vec4<i32>(0);
+    }
+    let f = (q & vec3<i32>(ONE - 1)) >> vec3<u32>(4u);
+    // A footprint inside the level (all but those on its faces) reads its texels at fixed
+    // offsets from one index, without bounds checks; one on its border checks each texel.
+    // (The CPU's fast path pads each level with zeros instead; here that would change the
+    // indexing of every kernel that writes or reads the grid, for the same interior reads.)
+    let inside = all(i >= vec3<i32>(0)) && all(i < vec3<i32>(side - 1));
+    var base = 0u;
+    if (inside) {
+        base = voxel_index(u32(side), u32(i.x), u32(i.y), u32(i.z));
+    }
+    var yz: array<vec4<i32>, 4>;
+    for (var k = 0; k < 4; k++) {
+        let dy = k & 1;
+        let dz = k >> 1u;
+        var a: vec4<i32>;
+        var b: vec4<i32>;
+        if (inside) {
+            let voxel = base + u32(dy + side * dz) * u32(side);
+            a = voxel_texel(level, offset, faces, facing, voxel);
+            b = voxel_texel(level, offset, faces, facing, voxel + 1u);
+        } else {
+            a = texel(level, offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
+            b = texel(level, offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
+        }
+        yz[k] = lerp8(a, b, f.x);
+    }
+    let z0 = lerp8(yz[0], yz[1], f.y);
+    let z1 = lerp8(yz[2], yz[3], f.y);
+    return lerp8(z0, z1, f.z);
+}
+
+fn facing(dir: vec3<i32>) -> Facing {
+    var face = vec3<u32>(0u, 2u, 4u);
+    for (var a = 0u; a < 3u; a++) {
+        if (dir[a] < 0) {
+            face[a] += 1u;
+        }
+    }
+    var weight = vec3<i32>(mul12(dir.x, dir.x), mul12(dir.y, dir.y), mul12(dir.z, dir.z));
+    var largest = 2u;
+    if (weight.x >= weight.y && weight.x >= weight.z) {
+        largest = 0u;
+    } else if (weight.y >= weight.z) {
+        largest = 1u;
+    }
+    let others = weight.x + weight.y + weight.z - weight[largest];
+    weight[largest] = ONE - others;
+    return Facing(face, weight);
+}
+
+fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
+    let last = i32(params.levels) - 1;
+    let lv = clamp(level_q8, 0, last * 256);
+    let l0 = lv >> 8u;
+    let f = lv & 255;
+    let s0 = sample_level(u32(l0), facing, p);
+    var s = s0;
+    if (f != 0) {
+        let s1 = sample_level(u32(l0 + 1), facing, p);
+        s = s0 + (((s1 - s0) * f) >> vec4<u32>(8u));
+    }
+    return s;
+}

@@ -1,0 +1,299 @@
+//! One sample of a cone: quadrilinear, done by hand (hardware filtering never matches
+//! across devices): trilinear within a level, linear between two levels. Each lerp keeps the
+//! voxels' `Q12` channels, flooring; a sample is premultiplied RGBA in `Q12`.
+//!
+//! In an anisotropic grid, each texel above level 0 is read as the blend of the three
+//! directional values the cone faces (by the sign of each component of its direction),
+//! weighted by the squared components ([`Facing`], [`blend_faces`]), and then interpolated; a
+//! one-sided grid's level-0 texels are weighed by their sides ([`side_weight`]). A sample
+//! whose footprint is empty (it interpolates to exactly zero) reads nothing.
+//!
+//! Two ways to read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes
+//! `sampler.wgsl` (the footprint bits of `footprints.rs`, texel reads bounds-checked only on
+//! the border, `log2_q8` by its loop, step positions from `scale_unit`);
+//! [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in `traced_grid.rs`, reads a
+//! zero-bordered copy without checks, with a flag byte per footprint beside it, and reads
+//! `log2_q8` from its table. The tests hold the two byte-equal.
+
+use conetrace_shared::fixed::{add3, channel16, log2_q8, mul12, scale_unit, ONE};
+use conetrace_shared::sides::face_weight;
+
+use crate::footprints::Footprints;
+use crate::grid::{voxel_index, VoxelGrid};
+use crate::mips::weighted;
+
+/// Premultiplied RGBA in `Q12`.
+pub type Rgba = [i32; 4];
+
+/// `(a·(256 - f) + b·f) >> 8` lane by lane, written `(256·a + (b - a)·f) >> 8`: the same
+/// integer, with one multiply (below 2^24 for 16-bit lanes).
+#[inline(always)]
+pub(crate) fn lerp8<const N: usize>(a: [i32; N], b: [i32; N], f: i32) -> [i32; N] {
+    let mut out = [0; N];
+    for k in 0..N {
+        out[k] = ((a[k] << 8) + (b[k] - a[k]) * f) >> 8;
+    }
+    out
+}
+
+/// How a cone tracer reads the grid: the twin's way or the fast path's.
+pub trait ConeTracing: Sync {
+    /// Mip levels of the grid.
+    fn levels(&self) -> usize;
+    /// Trilinear sample of integer `level` at grid position `p` (`Q12`, level-0 voxel units)
+    /// as a cone of `facing` sees it: premultiplied RGBA in `Q12`.
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
+    /// The position `origin + dir·t` of a step (`dir` a unit vector).
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
+    /// `fixed::log2_q8` (a level), computed or read from its table.
+    fn log2_q8(&self, x: i32) -> i32;
+}
+
+/// The grid as `sampler.wgsl` reads it: the footprint bits first, then the eight texels from one
+/// index where the footprint lies inside the level, each through a bounds check (zero
+/// outside) where it touches the level's border.
+pub struct TwinGrid<'a> {
+    grid: &'a VoxelGrid,
+    footprints: Footprints,
+}
+
+impl<'a> TwinGrid<'a> {
+    pub fn new(grid: &'a VoxelGrid) -> Self {
+        TwinGrid {
+            grid,
+            footprints: Footprints::new(grid),
+        }
+    }
+}
+
+/// The four channels of an `RGBA16` value.
+#[inline(always)]
+fn channels(v: u64) -> [i32; 4] {
+    [0, 1, 2, 3].map(|c| channel16(v, c) as i32)
+}
+
+/// One texel of an anisotropic level as a cone of `facing` sees it, from `faces`, its six
+/// values: `Σ weight·value >> 12` per channel (weights sum to 1.0 and channels are below 2^16,
+/// so the sums stay below 2^28); a zero weight reads nothing.
+#[inline(always)]
+pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
+    let mut sum = [0; 4];
+    for a in 0..3 {
+        let w = facing.weight[a];
+        if w != 0 {
+            let v = channels(faces[facing.face[a] as usize]);
+            for c in 0..4 {
+                sum[c] += w * v[c];
+            }
+        }
+    }
+    sum.map(|v| v >> 12)
+}
+
+/// A voxel's value as a cone of `facing` sees it, from its `values` (one, or six faces).
+#[inline(always)]
+pub fn voxel_value(values: &[u64], facing: &Facing) -> [i32; 4] {
+    if values.len() == 1 {
+        channels(values[0])
+    } else {
+        blend_faces(values, facing)
+    }
+}
+
+/// The weight (`Q12`) of a level-0 voxel whose packed normal is `sides` to a cone of
+/// `facing`: its face weights (`sides::face_weight`) blended as the cone blends faces (the
+/// weights sum to 1.0, each product is below 2^25).
+#[inline(always)]
+pub fn side_weight(sides: u32, facing: &Facing) -> i32 {
+    let mut sum = 0;
+    for a in 0..3 {
+        sum += facing.weight[a] * face_weight(sides, facing.face[a] as usize);
+    }
+    sum >> 12
+}
+
+impl TwinGrid<'_> {
+    /// Twin of `voxel_texel`: voxel `voxel` of `level` (its index within the level).
+    fn voxel_texel(&self, level: u32, facing: &Facing, voxel: usize) -> [i32; 4] {
+        let faces = self.grid.faces(level as usize);
+        let values = &self.grid.levels[level as usize][voxel * faces..(voxel + 1) * faces];
+        // A level-0 voxel of a one-sided grid, as far as it faces the cone.
+        if level == 0 && !self.grid.sides.is_empty() {
+            let weight = side_weight(self.grid.sides[voxel], facing);
+            return channels(weighted(values[0], weight));
+        }
+        voxel_value(values, facing)
+    }
+
+    /// Twin of `texel`: texel `(x, y, z)` of `level`, zero outside it.
+    fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
+        let side = self.grid.side(level as usize) as i32;
+        if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
+            return [0; 4];
+        }
+        let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
+        self.voxel_texel(level, facing, voxel)
+    }
+}
+
+impl ConeTracing for TwinGrid<'_> {
+    fn levels(&self) -> usize {
+        self.grid.levels.len()
+    }
+
+    /// Twin of `sample_level`: four lerps along x, one per (y, z) row, then y, then z.
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+        let q = p.map(|c| (c >> level) - ONE / 2);
+        let i = q.map(|c| c >> 12);
+        let side = self.grid.side(level as usize) as i32;
+        if !self.footprints.occupied(level, side, i) {
+            return [0; 4];
+        }
+        let f = q.map(|c| (c & (ONE - 1)) >> 4);
+        // A footprint inside the level: its texels at fixed offsets from one index.
+        let inside = i.iter().all(|&c| c >= 0 && c < side - 1);
+        let base = match inside {
+            true => voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32),
+            false => 0,
+        };
+        let yz: [[i32; 4]; 4] = std::array::from_fn(|k| {
+            let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
+            let (a, b) = if inside {
+                let voxel = base + ((dy + side * dz) * side) as usize;
+                let a = self.voxel_texel(level, facing, voxel);
+                (a, self.voxel_texel(level, facing, voxel + 1))
+            } else {
+                let a = self.texel(level, facing, i[0], i[1] + dy, i[2] + dz);
+                (a, self.texel(level, facing, i[0] + 1, i[1] + dy, i[2] + dz))
+            };
+            lerp8(a, b, f[0])
+        });
+        let z0 = lerp8(yz[0], yz[1], f[1]);
+        let z1 = lerp8(yz[2], yz[3], f[1]);
+        lerp8(z0, z1, f[2])
+    }
+
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
+        add3(origin, scale_unit(dir, t))
+    }
+
+    fn log2_q8(&self, x: i32) -> i32 {
+        log2_q8(x)
+    }
+}
+
+/// The directional values a cone reads and their weights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Facing {
+    /// Per axis, the face the cone travels along: `2·axis`, plus 1 when that component of
+    /// its direction is negative.
+    pub face: [u32; 3],
+    /// Per axis, the squared component (`Q12`); the largest takes the rounding, so that the
+    /// three sum to exactly 1.0.
+    pub weight: [i32; 3],
+}
+
+/// The [`Facing`] of a cone along the unit vector `dir`.
+pub fn facing(dir: [i32; 3]) -> Facing {
+    let face = [0, 1, 2].map(|a| 2 * a as u32 + (dir[a] < 0) as u32);
+    let mut weight = dir.map(|c| mul12(c, c));
+    let largest = if weight[0] >= weight[1] && weight[0] >= weight[2] {
+        0
+    } else if weight[1] >= weight[2] {
+        1
+    } else {
+        2
+    };
+    let others = weight[0] + weight[1] + weight[2] - weight[largest];
+    weight[largest] = ONE - others;
+    Facing { face, weight }
+}
+
+/// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12`.
+#[inline(always)]
+pub fn sample_grid<G: ConeTracing>(grid: &G, level_q8: i32, facing: &Facing, p: [i32; 3]) -> Rgba {
+    let last = grid.levels() as i32 - 1;
+    let lv = level_q8.clamp(0, last * 256);
+    let l0 = lv >> 8;
+    let f = lv & 255;
+    let s0 = grid.sample_level(l0 as u32, facing, p);
+    let mut s = s0;
+    if f != 0 {
+        let s1 = grid.sample_level((l0 + 1) as u32, facing, p);
+        for c in 0..4 {
+            s[c] = s0[c] + (((s1[c] - s0[c]) * f) >> 8);
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::traced_grid::TracedGrid;
+    use conetrace_shared::fixed::normalize3;
+
+    /// The fast path's sampler equals the twin's at positions all over and around a random
+    /// sparse grid, at every level, including the border texels the padding stands for.
+    #[test]
+    fn the_fast_sampler_is_the_twin() {
+        let side = 16u32;
+        let mut x = 0x1234_5678u32;
+        let level0: Vec<u64> = (0..side.pow(3))
+            .map(|_| {
+                let lo = crate::grid::noise(&mut x) as u64;
+                if x.is_multiple_of(3) {
+                    lo | ((crate::grid::noise(&mut x) as u64) << 32)
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let random_sides: Vec<u32> = (0..side.pow(3))
+            .map(|i| i.wrapping_mul(0x9e37_79b9))
+            .collect();
+        for (anisotropic, sides) in [(false, vec![]), (true, vec![]), (true, random_sides)] {
+            let grid = VoxelGrid {
+                resolution: side,
+                anisotropic,
+                levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
+                sides,
+            };
+            let (twin, fast) = (TwinGrid::new(&grid), TracedGrid::new(&grid));
+            let n = (side as i32) << 12;
+            for _ in 0..20_000 {
+                crate::grid::noise(&mut x);
+                let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
+                let level = x % 5;
+                let dir = normalize3([x >> 5, x >> 9, x >> 13].map(|c| (c % 8192) as i32 - 4096));
+                let f = facing(dir);
+                assert_eq!(
+                    twin.sample_level(level, &f, p),
+                    fast.sample_level(level, &f, p),
+                    "level {level} {f:?} at {p:?}"
+                );
+                let lq8 = (x >> 3) as i32 % (5 * 256);
+                assert_eq!(
+                    sample_grid(&twin, lq8, &f, p),
+                    sample_grid(&fast, lq8, &f, p)
+                );
+            }
+        }
+    }
+
+    /// Facing weights sum to exactly 1.0 and pick the face the cone travels along.
+    #[test]
+    fn facing_weights_sum_to_one() {
+        let f = facing([0, -ONE, 0]);
+        assert_eq!(f.face, [0, 3, 4]);
+        assert_eq!(f.weight, [0, ONE, 0]);
+        let mut x = 0x0bad_cafeu32;
+        for _ in 0..1000 {
+            crate::grid::noise(&mut x);
+            let dir = normalize3([x, x >> 11, x >> 21].map(|c| (c % 2048) as i32 - 1024));
+            let f = facing(dir);
+            assert_eq!(f.weight.iter().sum::<i32>(), ONE, "{dir:?}");
+            assert!(f.weight.iter().all(|&w| w >= 0));
+        }
+    }
+}
