@@ -7,6 +7,7 @@
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{add3, channel16, mul12, mul_shr, normalize3, scale_wide, sub3, ONE};
+use conetrace_shared::types::flags;
 use conetrace_shared::Prepared;
 
 use conetrace_reference::cone::OPAQUE;
@@ -32,7 +33,7 @@ pub fn voxel_view_pixel(prep: &Prepared, grid: &VoxelGrid, level: u32, x: u32, y
     let side = grid.side(level as usize) as i32;
     let data = &grid.levels[level as usize];
     let faces = grid.faces(level as usize);
-    let facing = facing(dir);
+    let facing = facing(dir, p.has(flags::OCCLUDING_FACES));
     let n = (p.resolution as i32) << 12;
     // From the eye to past the far side of the volume.
     let center = [n / 2, n / 2, n / 2];

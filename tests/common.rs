@@ -2,7 +2,9 @@
 #![allow(dead_code)]
 
 use conetrace::reference::{render, Frame};
-use conetrace::shared::{builtin_scene, prepare, LightFalloff, Prepared, Settings, Toggle};
+use conetrace::shared::{
+    builtin_scene, prepare, FaceBlend, LightFalloff, Prepared, Settings, Toggle,
+};
 
 /// A built-in scene prepared at a small size, with `settings`.
 pub fn small(name: &str, width: u32, height: u32, settings: &Settings) -> Prepared {
@@ -39,6 +41,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
         "one_sided_voxels = false".into(),
         Settings {
             one_sided_voxels: false,
+            ..base.clone()
+        },
+    ));
+    out.push((
+        "face_blend = occluding".into(),
+        Settings {
+            face_blend: FaceBlend::Occluding,
             ..base.clone()
         },
     ));

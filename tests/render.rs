@@ -6,7 +6,7 @@ mod common;
 use common::small;
 use conetrace::reference::{render, visibility::NO_TRIANGLE, Frame};
 use conetrace::shared::fixed::{channel16, channel8};
-use conetrace::shared::{Settings, Toggle, BUILTIN_SCENES};
+use conetrace::shared::{FaceBlend, Settings, Toggle, BUILTIN_SCENES};
 
 /// Cornell materials, by index in `builtin.rs`.
 const WHITE_WALLS: u32 = 0;
@@ -186,7 +186,8 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 /// more, and so do more bounces, a little. (#9's target is 2%: met at 1.6% before the
 /// diffuse level cap, whose cones no longer stop on their own wall and so reach the light that
 /// coarse texels spread across the partition; README, "Where the bias comes from". Measured
-/// now: 4.7%, isotropic 8.0%, 6.3% and 7.4% with 2 and 3 bounces.)
+/// now: 4.7%, isotropic 8.0%, 6.3% and 7.4% with 2 and 3 bounces.) With `face_blend =
+/// "occluding"`, where the 45° cones that crossed the wall about half opaque stop at it: 2.1%.
 #[test]
 fn a_one_voxel_wall_holds_the_light() {
     let settings = Settings::default();
@@ -196,9 +197,21 @@ fn a_one_voxel_wall_holds_the_light() {
         ..settings
     });
     let (ratio, iso_ratio) = (dark / lit, iso_dark / iso_lit);
-    eprintln!("leak at 64³: anisotropic {ratio:.4}, isotropic {iso_ratio:.4}");
+    let (occ_lit, occ_dark) = leak_rooms(&Settings {
+        face_blend: FaceBlend::Occluding,
+        ..settings.clone()
+    });
+    let occluding = occ_dark / occ_lit;
+    eprintln!(
+        "leak at 64³: anisotropic {ratio:.4}, isotropic {iso_ratio:.4}, occluding faces {occluding:.4}"
+    );
     assert!(ratio <= 0.05, "dark/lit = {ratio}");
     assert!(iso_ratio > 1.4 * ratio, "isotropic {iso_ratio} vs {ratio}");
+    // Measured 0.0209 (the linear blend's 0.0474): #9's target is 0.02.
+    assert!(
+        occluding <= 0.022,
+        "occluding faces: dark/lit = {occluding}"
+    );
     for bounces in [2, 3] {
         let (lit, dark) = leak_rooms(&Settings {
             bounces,

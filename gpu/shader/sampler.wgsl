@@ -3,6 +3,8 @@
 struct Facing {
     face: vec3<u32>,
     weight: vec3<i32>,
+    // With the occluding face blend, how much of its opacity a face read alone keeps.
+    full: vec3<i32>,
 }
 
 fn channels(i: u32) -> vec4<i32> {
@@ -16,7 +18,18 @@ fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
     let sum = facing.weight.x * channels(first + facing.face.x)
         + facing.weight.y * channels(first + facing.face.y)
         + facing.weight.z * channels(first + facing.face.z);
-    return sum >> vec4<u32>(12u);
+    var best = sum >> vec4<u32>(12u);
+    // The occluding blend: a face alone, at its `full` fraction, where more opaque.
+    for (var a = 0u; a < 3u; a++) {
+        let s = facing.full[a];
+        if (s != 0) {
+            let v = channels(first + facing.face[a]);
+            if (mul12(v.w, s) > best.w) {
+                best = vec4<i32>(mul12(v.x, s), mul12(v.y, s), mul12(v.z, s), mul12(v.w, s));
+            }
+        }
+    }
+    return best;
 }
 
 // Twin of cone::side_weight: a level-0 voxel's face weights (sides.wgsl) blended as the cone
@@ -121,7 +134,11 @@ fn facing(dir: vec3<i32>) -> Facing {
     }
     let others = weight.x + weight.y + weight.z - weight[largest];
     weight[largest] = ONE - others;
-    return Facing(face, weight);
+    var full = vec3<i32>(0);
+    if (has_flag(FLAG_OCCLUDING_FACES)) {
+        full = min(weight << vec3<u32>(2u), vec3<i32>(ONE));
+    }
+    return Facing(face, weight, full);
 }
 
 fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {

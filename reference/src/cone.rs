@@ -17,7 +17,7 @@ use conetrace_shared::cones::{step_at, step_table, step_with};
 use conetrace_shared::fixed::{
     add3, cross12, dot12, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
 };
-use conetrace_shared::types::{FrameParams, DIFFUSE_CONES};
+use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
 
 use crate::sampler::{facing, sample_grid, ConeTracing, Rgba};
 
@@ -98,7 +98,7 @@ pub fn trace_cone<G: ConeTracing>(
     let mut acc = [0; 4];
     let mut t = 0;
     let mut k = 0;
-    let facing = facing(dir);
+    let facing = facing(dir, p.has(flags::OCCLUDING_FACES));
     // The last step, at the cone's end: see below.
     let mut ending = false;
     while (t < max_distance || ending) && acc[3] < OPAQUE {

@@ -74,7 +74,8 @@ fn channels(v: u64) -> [i32; 4] {
 
 /// One texel of an anisotropic level as a cone of `facing` sees it, from `faces`, its six
 /// values: `Σ weight·value >> 12` per channel (weights sum to 1.0 and channels are below 2^16,
-/// so the sums stay below 2^28); a zero weight reads nothing.
+/// so the sums stay below 2^28); a zero weight reads nothing. With the occluding blend
+/// ([`Facing::full`]), a face alone where that is more opaque.
 #[inline(always)]
 pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
     let mut sum = [0; 4];
@@ -87,7 +88,19 @@ pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
             }
         }
     }
-    sum.map(|v| v >> 12)
+    let mut best = sum.map(|v| v >> 12);
+    // The occluding blend: a face alone, at its `full` fraction, where more opaque (the
+    // first of equals in axis order). Each product is below 2^28.
+    for a in 0..3 {
+        let s = facing.full[a];
+        if s != 0 {
+            let v = channels(faces[facing.face[a] as usize]);
+            if mul12(v[3], s) > best[3] {
+                best = v.map(|c| mul12(c, s));
+            }
+        }
+    }
+    best
 }
 
 /// A voxel's value as a cone of `facing` sees it, from its `values` (one, or six faces).
@@ -191,10 +204,17 @@ pub struct Facing {
     /// Per axis, the squared component (`Q12`); the largest takes the rounding, so that the
     /// three sum to exactly 1.0.
     pub weight: [i32; 3],
+    /// Per axis, with `face_blend = "occluding"`, how much of its opacity the face keeps when
+    /// read alone: `min(1, 4·weight)`, all of it from a quarter of the way along; zero with the
+    /// linear blend (`settings::FaceBlend`).
+    pub full: [i32; 3],
+    /// Whether `full` is non-zero anywhere: the occluding blend.
+    pub occluding: bool,
 }
 
-/// The [`Facing`] of a cone along the unit vector `dir`.
-pub fn facing(dir: [i32; 3]) -> Facing {
+/// The [`Facing`] of a cone along the unit vector `dir`, for the occluding face blend or the
+/// linear one.
+pub fn facing(dir: [i32; 3], occluding: bool) -> Facing {
     let face = [0, 1, 2].map(|a| 2 * a as u32 + (dir[a] < 0) as u32);
     let mut weight = dir.map(|c| mul12(c, c));
     let largest = if weight[0] >= weight[1] && weight[0] >= weight[2] {
@@ -206,7 +226,16 @@ pub fn facing(dir: [i32; 3]) -> Facing {
     };
     let others = weight[0] + weight[1] + weight[2] - weight[largest];
     weight[largest] = ONE - others;
-    Facing { face, weight }
+    let full = match occluding {
+        true => weight.map(|w| (w << 2).min(ONE)),
+        false => [0; 3],
+    };
+    Facing {
+        face,
+        weight,
+        full,
+        occluding,
+    }
 }
 
 /// Quadrilinear sample at fractional level `level_q8` (`Q8`), in `Q12`.
@@ -266,7 +295,7 @@ mod tests {
                 let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
                 let level = x % 5;
                 let dir = normalize3([x >> 5, x >> 9, x >> 13].map(|c| (c % 8192) as i32 - 4096));
-                let f = facing(dir);
+                let f = facing(dir, x.is_multiple_of(2));
                 assert_eq!(
                     twin.sample_level(level, &f, p),
                     fast.sample_level(level, &f, p),
@@ -281,17 +310,39 @@ mod tests {
         }
     }
 
+    /// A texel holding a wall one voxel thick across x: opaque to a cone travelling along x,
+    /// an eighth opaque edge on (along y and z). A cone at 45° between x and y reads it half
+    /// opaque with the linear blend, whole with the occluding one; a texel whose faces agree
+    /// reads the same either way.
+    #[test]
+    fn the_occluding_blend_reads_a_thin_wall_whole() {
+        use conetrace_shared::fixed::pack_rgba16;
+        let face_on = pack_rgba16([ONE as u32, 0, 0, ONE as u32]);
+        let edge_on = pack_rgba16([ONE as u32 / 8, 0, 0, ONE as u32 / 8]);
+        let wall = [face_on, face_on, edge_on, edge_on, edge_on, edge_on];
+        let dir = normalize3([-ONE, ONE, 0]);
+        let linear = blend_faces(&wall, &facing(dir, false));
+        let occluding = blend_faces(&wall, &facing(dir, true));
+        assert!((linear[3] - 9 * ONE / 16).abs() < 8, "linear: {linear:?}");
+        assert_eq!(occluding, [ONE, 0, 0, ONE]);
+        let fog = [pack_rgba16([100, 200, 300, 400]); 6];
+        assert_eq!(
+            blend_faces(&fog, &facing(dir, true)),
+            blend_faces(&fog, &facing(dir, false))
+        );
+    }
+
     /// Facing weights sum to exactly 1.0 and pick the face the cone travels along.
     #[test]
     fn facing_weights_sum_to_one() {
-        let f = facing([0, -ONE, 0]);
+        let f = facing([0, -ONE, 0], false);
         assert_eq!(f.face, [0, 3, 4]);
         assert_eq!(f.weight, [0, ONE, 0]);
         let mut x = 0x0bad_cafeu32;
         for _ in 0..1000 {
             crate::grid::noise(&mut x);
             let dir = normalize3([x, x >> 11, x >> 21].map(|c| (c % 2048) as i32 - 1024));
-            let f = facing(dir);
+            let f = facing(dir, false);
             assert_eq!(f.weight.iter().sum::<i32>(), ONE, "{dir:?}");
             assert!(f.weight.iter().all(|&w| w >= 0));
         }

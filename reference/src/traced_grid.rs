@@ -22,7 +22,8 @@ fn unpack(v: [u64; 4]) -> [i32; 16] {
     out
 }
 
-/// [`blend_faces`] packed back into an `RGBA16` value, two channels per multiply: red and blue
+/// [`blend_faces`] packed back into an `RGBA16` value (the occluding blend's face alone too),
+/// the linear blend two channels per multiply: red and blue
 /// in the 32-bit halves of one `u64`, green and alpha in another (a channel times a weight is
 /// below 2^28, and so is the sum, so no carry crosses a half; the shift's stray fraction bits
 /// fall in the masked-off gap).
@@ -36,7 +37,31 @@ fn blend_packed(faces: &[u64], facing: &Facing) -> u64 {
         red_blue += (v & LANES) * w;
         green_alpha += ((v >> 16) & LANES) * w;
     }
-    ((red_blue >> 12) & LANES) | (((green_alpha >> 12) & LANES) << 16)
+    let linear = ((red_blue >> 12) & LANES) | (((green_alpha >> 12) & LANES) << 16);
+    match facing.occluding {
+        true => occlude_packed(faces, facing, linear),
+        false => linear,
+    }
+}
+
+/// The occluding blend of `blend_faces` on packed values: `linear`, or a face alone at its
+/// `full` fraction where more opaque. Kept out of line, so that the linear blend's loop
+/// stays as small as it was (inlined, it cost the default 12% of the shade stage).
+fn occlude_packed(faces: &[u64], facing: &Facing, linear: u64) -> u64 {
+    let mut best = linear;
+    for a in 0..3 {
+        let s = facing.full[a] as u64;
+        if s != 0 {
+            let v = faces[facing.face[a] as usize];
+            if ((v >> 48) * s) >> 12 > best >> 48 {
+                best = 0;
+                for c in 0..4 {
+                    best |= ((((v >> (16 * c)) & 0xffff) * s) >> 12) << (16 * c);
+                }
+            }
+        }
+    }
+    best
 }
 
 /// The voxel grid as the CPU cone tracer's fast path reads it. Each level is copied inside a border of

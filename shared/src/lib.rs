@@ -40,5 +40,5 @@ pub use builtin::{builtin_scene, BUILTIN_SCENES};
 pub use error::SceneError;
 pub use prepare::{prepare, Prepared};
 pub use scene::{Camera, Material, Mesh, PointLight, Scene, Volume};
-pub use settings::{LightFalloff, Named, Settings, Toggle, VoxelizeMode};
+pub use settings::{FaceBlend, LightFalloff, Named, Settings, Toggle, VoxelizeMode};
 pub use stage::{Stage, StageTimes};

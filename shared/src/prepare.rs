@@ -11,7 +11,7 @@ use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
 use crate::material::{aperture, kernel_material, q12_color};
 use crate::scene::{PointLight, Scene, Volume};
-use crate::settings::{LightFalloff, Settings, Toggle, VoxelizeMode};
+use crate::settings::{FaceBlend, LightFalloff, Settings, Toggle, VoxelizeMode};
 use crate::snap::{grid_q12, push_voxel_triangles, voxel_coord_bits};
 use crate::types::{
     flags, FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle, MAX_LIGHT_COLOR,
@@ -170,6 +170,10 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             | flag(
                 settings.anisotropic && settings.one_sided_voxels,
                 flags::ONE_SIDED,
+            )
+            | flag(
+                settings.anisotropic && settings.face_blend == FaceBlend::Occluding,
+                flags::OCCLUDING_FACES,
             ),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),

@@ -100,6 +100,40 @@ impl std::str::FromStr for LightFalloff {
     }
 }
 
+/// How a cone reads the three directional values of an anisotropic texel that it faces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaceBlend {
+    /// Crassin et al. 2011: the faces weighted by the squared components of the cone's
+    /// direction. A wall one voxel thick, opaque face on but edge on a few percent, reads
+    /// about half opaque to a cone at 45° in every texel it crosses, so light leaks through it.
+    #[default]
+    Linear,
+    /// The linear blend, or, where it is more opaque, the face the cone travels at least a
+    /// quarter along (squared component `>= 1/4`) that is most opaque, at its full opacity:
+    /// the thin wall stops the 45° cone. Cones then also stop at the walls they used to leak
+    /// through, which brightens rooms (measured in BENCHMARKS.md).
+    Occluding,
+}
+
+impl Named for FaceBlend {
+    const WHAT: &'static str = "face blend";
+    const ALL: &'static [Self] = &[FaceBlend::Linear, FaceBlend::Occluding];
+    fn name(self) -> &'static str {
+        match self {
+            FaceBlend::Linear => "linear",
+            FaceBlend::Occluding => "occluding",
+        }
+    }
+}
+
+impl std::str::FromStr for FaceBlend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::from_name(s)
+    }
+}
+
 /// A lighting term that can be switched off: one table for the settings field, the kernels'
 /// flag bit (`FrameParams::flags`), the WGSL constant and the command line's `--disable`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -215,6 +249,8 @@ pub struct Settings {
     /// (`shared/src/sides.rs`), so that a cone leaving a floor does not see the floor's own
     /// voxels and a glowing ball's far half neither shines nor occludes.
     pub one_sided_voxels: bool,
+    /// With `anisotropic`: how a cone blends the directional values it faces ([`FaceBlend`]).
+    pub face_blend: FaceBlend,
 
     /// Constant ambient radiance (times the diffuse albedo and the ambient occlusion).
     pub ambient: f32,
@@ -282,6 +318,7 @@ impl Default for Settings {
             bounces: 1,
             anisotropic: true,
             one_sided_voxels: true,
+            face_blend: FaceBlend::Linear,
             ambient: 0.0,
             indirect_diffuse_strength: 1.0,
             indirect_specular_strength: 1.0,

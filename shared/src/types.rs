@@ -48,6 +48,8 @@ pub mod flags {
     pub const ANISOTROPIC: u32 = INVERSE_SQUARE << 1;
     /// `one_sided_voxels = true` with `anisotropic`: level 0's voxels weighed by their sides.
     pub const ONE_SIDED: u32 = ANISOTROPIC << 1;
+    /// `face_blend = "occluding"` with `anisotropic`.
+    pub const OCCLUDING_FACES: u32 = ONE_SIDED << 1;
 }
 
 /// Per-frame constants of every kernel.
