@@ -45,10 +45,14 @@ for n in 1 16; do
   convert "/tmp/docs-aa-$n.png" -crop 110x70+100+100 +repage -scale 400% "docs/crops/aa-$n.png"
 done
 
-# The leak scene with isotropic voxels, beside the default anisotropic ones.
+# The leak scene three ways: the default anisotropic voxels, the same with the occluding face
+# blend, isotropic voxels.
 printf 'anisotropic = false\n' > /tmp/docs-iso.toml
+printf 'face_blend = "occluding"\n' > /tmp/docs-occluding.toml
 "$ct" render --scene leak --settings /tmp/docs-iso.toml --out /tmp/docs-leak-iso.png --quiet
-convert docs/leak.png /tmp/docs-leak-iso.png -resize 50% +append docs/crops/leak-aniso-iso.png
+"$ct" render --scene leak --settings /tmp/docs-occluding.toml --out /tmp/docs-leak-occluding.png --quiet
+convert docs/leak.png /tmp/docs-leak-occluding.png /tmp/docs-leak-iso.png -resize 50% +append \
+  docs/crops/leak-faces.png
 
 # The animation example: every other frame of 12 in a strip (the APNG is not committed).
 "$ct" animate --scene examples/animation.toml --frames 12 --out-dir "$work/animation" --quiet >/dev/null
@@ -66,6 +70,16 @@ for scene in cornell glossy glass emissive leak; do
   cp "$work/$scene/sweep.json" "docs/accuracy/$scene.json"
   cat "$work/$scene/sweep.md" >> "$table"
   echo >> "$table"
+done
+
+# The same table with `face_blend = "occluding"` (README, "Light through thin walls").
+occluding=docs/accuracy/occluding.md
+: > "$occluding"
+for scene in cornell glossy glass emissive leak; do
+  "$ct" sweep --scene "$scene" --truth "$work/truth/$scene.exr" --settings /tmp/docs-occluding.toml \
+    --resolutions 32,64,128,256 --out-dir "$work/occluding-$scene" --quiet
+  cat "$work/occluding-$scene/sweep.md" >> "$occluding"
+  echo >> "$occluding"
 done
 convert "$work/glass/vct64.png" "$work/truth/glass.png" -scale 200% +append docs/crops/glass-vct-truth.png
 
