@@ -112,24 +112,8 @@ mod tests {
     #[test]
     fn a_bit_says_whether_any_of_eight_texels_is_non_zero() {
         let side = 16u32;
-        let mut x = 0x5eed_1234u32;
-        let level0: Vec<u64> = (0..side.pow(3))
-            .map(|_| {
-                crate::grid::noise(&mut x);
-                if x.is_multiple_of(13) {
-                    (x as u64) << 20
-                } else {
-                    0
-                }
-            })
-            .collect();
         for anisotropic in [false, true] {
-            let grid = VoxelGrid {
-                resolution: side,
-                anisotropic,
-                levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
-                sides: Vec::new(),
-            };
+            let grid = crate::grid::sparse_grid(side, 0x5eed_1234, 13, 20, anisotropic);
             let footprints = Footprints::new(&grid);
             let (mut empty, mut full) = (0, 0);
             for level in 0..grid.levels.len() {

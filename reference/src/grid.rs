@@ -43,3 +43,33 @@ pub(crate) fn noise(x: &mut u32) -> u32 {
     *x ^= *x << 5;
     *x
 }
+
+/// A sparse random grid for the tests, mips built: of `side³` level-0 voxels, those where the
+/// noise is a multiple of `one_in` hold it shifted up by `shift` bits (opacity and colour),
+/// the rest are empty.
+#[cfg(test)]
+pub(crate) fn sparse_grid(
+    side: u32,
+    seed: u32,
+    one_in: u32,
+    shift: u32,
+    anisotropic: bool,
+) -> VoxelGrid {
+    let mut x = seed;
+    let level0: Vec<u64> = (0..side.pow(3))
+        .map(|_| {
+            noise(&mut x);
+            if x.is_multiple_of(one_in) {
+                (x as u64) << shift
+            } else {
+                0
+            }
+        })
+        .collect();
+    VoxelGrid {
+        resolution: side,
+        anisotropic,
+        levels: crate::mips::build_mips(level0, side, anisotropic),
+        sides: Vec::new(),
+    }
+}

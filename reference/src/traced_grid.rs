@@ -277,24 +277,8 @@ mod tests {
     #[test]
     fn the_flags_are_the_footprint_bits() {
         let side = 16u32;
-        let mut x = 0x0dd_ba11u32;
-        let level0: Vec<u64> = (0..side.pow(3))
-            .map(|_| {
-                crate::grid::noise(&mut x);
-                if x.is_multiple_of(7) {
-                    (x as u64) << 24
-                } else {
-                    0
-                }
-            })
-            .collect();
         for anisotropic in [false, true] {
-            let grid = VoxelGrid {
-                resolution: side,
-                anisotropic,
-                levels: crate::mips::build_mips(level0.clone(), side, anisotropic),
-                sides: Vec::new(),
-            };
+            let grid = crate::grid::sparse_grid(side, 0x0dd_ba11, 7, 24, anisotropic);
             let (traced, bits) = (TracedGrid::new(&grid), Footprints::new(&grid));
             for (l, padded) in traced.levels.iter().enumerate() {
                 let s = grid.side(l) as i32;
