@@ -34,7 +34,8 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     var acc = vec4<i32>(0);
     var t = 0;
     var k = 0u;
-    let cone_facing = facing(dir);
+    var cone_facing = facing(dir);
+    cone_facing.opacity_only = shadow;
     // The last step, at the cone's end (cone.rs says why).
     var ending = false;
     while ((t < max_distance || ending) && acc.w < OPAQUE) {

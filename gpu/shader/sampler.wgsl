@@ -5,25 +5,32 @@ struct Facing {
     weight: vec3<i32>,
     // With the occluding face blend, how much of its opacity a face read alone keeps.
     full: vec3<i32>,
+    // A shadow cone's: opacity alone (the colour channels read as zero).
+    opacity_only: bool,
 }
 
-fn channels(i: u32) -> vec4<i32> {
-    let rg = grid_rg[i];
+// Texel word `i` as the cone reads it: a cone that keeps opacity alone loads only the half
+// that holds it.
+fn channels(i: u32, facing: Facing) -> vec4<i32> {
     let ba = grid_ba[i];
+    if (facing.opacity_only) {
+        return vec4<i32>(0, 0, 0, i32(half16(ba, 1u)));
+    }
+    let rg = grid_rg[i];
     return vec4<i32>(i32(half16(rg, 0u)), i32(half16(rg, 1u)), i32(half16(ba, 0u)), i32(half16(ba, 1u)));
 }
 
 // The faces the cone travels along, weighted: the texel's six values start at `first`.
 fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
-    let sum = facing.weight.x * channels(first + facing.face.x)
-        + facing.weight.y * channels(first + facing.face.y)
-        + facing.weight.z * channels(first + facing.face.z);
+    let sum = facing.weight.x * channels(first + facing.face.x, facing)
+        + facing.weight.y * channels(first + facing.face.y, facing)
+        + facing.weight.z * channels(first + facing.face.z, facing);
     var best = sum >> vec4<u32>(12u);
     // The occluding blend: a face alone, at its `full` fraction, where more opaque.
     for (var a = 0u; a < 3u; a++) {
         let s = facing.full[a];
         if (s != 0) {
-            let v = channels(first + facing.face[a]);
+            let v = channels(first + facing.face[a], facing);
             if (mul12(v.w, s) > best.w) {
                 best = vec4<i32>(mul12(v.x, s), mul12(v.y, s), mul12(v.z, s), mul12(v.w, s));
             }
@@ -46,12 +53,12 @@ fn voxel_texel(level: u32, level_offset: u32, faces: u32, facing: Facing, voxel:
     let i = level_offset + voxel * faces;
     // A level-0 voxel of a one-sided grid, as far as it faces the cone.
     if (level == 0u && has_flag(FLAG_ONE_SIDED)) {
-        let c = channels(i);
+        let c = channels(i, facing);
         let w = side_weight(normals[voxel], facing);
         return vec4<i32>(mul12(c.x, w), mul12(c.y, w), mul12(c.z, w), mul12(c.w, w));
     }
     if (faces == 1u) {
-        return channels(i);
+        return channels(i, facing);
     }
     return blend_faces(i, facing);
 }
@@ -138,7 +145,7 @@ fn facing(dir: vec3<i32>) -> Facing {
     if (has_flag(FLAG_OCCLUDING_FACES)) {
         full = min(weight << vec3<u32>(2u), vec3<i32>(ONE));
     }
-    return Facing(face, weight, full);
+    return Facing(face, weight, full, false);
 }
 
 fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {

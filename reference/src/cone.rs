@@ -19,7 +19,7 @@ use conetrace_shared::fixed::{
 };
 use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
 
-use crate::sampler::{facing, sample_grid, ConeTracing, Rgba};
+use crate::sampler::{facing, sample_grid, ConeTracing, Facing, Rgba};
 
 pub use conetrace_shared::fixed::OPAQUE;
 
@@ -98,7 +98,10 @@ pub fn trace_cone<G: ConeTracing>(
     let mut acc = [0; 4];
     let mut t = 0;
     let mut k = 0;
-    let facing = facing(dir, p.has(flags::OCCLUDING_FACES));
+    let facing = Facing {
+        opacity_only: shadow,
+        ..facing(dir, p.has(flags::OCCLUDING_FACES))
+    };
     // The last step, at the cone's end: see below.
     let mut ending = false;
     while (t < max_distance || ending) && acc[3] < OPAQUE {

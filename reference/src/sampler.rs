@@ -66,10 +66,14 @@ impl<'a> TwinGrid<'a> {
     }
 }
 
-/// The four channels of an `RGBA16` value.
+/// The four channels of an `RGBA16` value as a cone of `facing` reads them (twin of
+/// `channels`, which loads only the opacity's half for a cone that keeps opacity alone).
 #[inline(always)]
-fn channels(v: u64) -> [i32; 4] {
-    [0, 1, 2, 3].map(|c| channel16(v, c) as i32)
+fn channels(v: u64, facing: &Facing) -> [i32; 4] {
+    match facing.opacity_only {
+        true => [0, 0, 0, channel16(v, 3) as i32],
+        false => [0, 1, 2, 3].map(|c| channel16(v, c) as i32),
+    }
 }
 
 /// One texel of an anisotropic level as a cone of `facing` sees it, from `faces`, its six
@@ -82,7 +86,7 @@ pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
     for a in 0..3 {
         let w = facing.weight[a];
         if w != 0 {
-            let v = channels(faces[facing.face[a] as usize]);
+            let v = channels(faces[facing.face[a] as usize], facing);
             for c in 0..4 {
                 sum[c] += w * v[c];
             }
@@ -94,7 +98,7 @@ pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
     for a in 0..3 {
         let s = facing.full[a];
         if s != 0 {
-            let v = channels(faces[facing.face[a] as usize]);
+            let v = channels(faces[facing.face[a] as usize], facing);
             if mul12(v[3], s) > best[3] {
                 best = v.map(|c| mul12(c, s));
             }
@@ -107,7 +111,7 @@ pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
 #[inline(always)]
 pub fn voxel_value(values: &[u64], facing: &Facing) -> [i32; 4] {
     if values.len() == 1 {
-        channels(values[0])
+        channels(values[0], facing)
     } else {
         blend_faces(values, facing)
     }
@@ -133,7 +137,7 @@ impl TwinGrid<'_> {
         // A level-0 voxel of a one-sided grid, as far as it faces the cone.
         if level == 0 && !self.grid.sides.is_empty() {
             let weight = side_weight(self.grid.sides[voxel], facing);
-            return channels(weighted(values[0], weight));
+            return channels(weighted(values[0], weight), facing);
         }
         voxel_value(values, facing)
     }
@@ -210,6 +214,10 @@ pub struct Facing {
     pub full: [i32; 3],
     /// Whether `full` is non-zero anywhere: the occluding blend.
     pub occluding: bool,
+    /// A shadow cone's: it keeps opacity alone, and the twin's samples' colour channels read
+    /// as zero, as the GPU's, which then load half of each texel (the fast path reads them
+    /// all: no load is saved on the CPU, where a texel is one word).
+    pub opacity_only: bool,
 }
 
 /// The [`Facing`] of a cone along the unit vector `dir`, for the occluding face blend or the
@@ -235,6 +243,7 @@ pub fn facing(dir: [i32; 3], occluding: bool) -> Facing {
         weight,
         full,
         occluding,
+        opacity_only: false,
     }
 }
 
@@ -295,16 +304,25 @@ mod tests {
                 let p = [x % n as u32, (x >> 7) % n as u32, (x >> 14) % n as u32].map(|c| c as i32);
                 let level = x % 5;
                 let dir = normalize3([x >> 5, x >> 9, x >> 13].map(|c| (c % 8192) as i32 - 4096));
-                let f = facing(dir, x.is_multiple_of(2));
+                let f = Facing {
+                    opacity_only: x.is_multiple_of(3),
+                    ..facing(dir, x.is_multiple_of(2))
+                };
+                // A cone that keeps opacity alone: the twin reads no colour, the fast path
+                // reads it and nobody uses it.
+                let seen = |s: [i32; 4]| match f.opacity_only {
+                    true => [0, 0, 0, s[3]],
+                    false => s,
+                };
                 assert_eq!(
                     twin.sample_level(level, &f, p),
-                    fast.sample_level(level, &f, p),
+                    seen(fast.sample_level(level, &f, p)),
                     "level {level} {f:?} at {p:?}"
                 );
                 let lq8 = (x >> 3) as i32 % (5 * 256);
                 assert_eq!(
                     sample_grid(&twin, lq8, &f, p),
-                    sample_grid(&fast, lq8, &f, p)
+                    seen(sample_grid(&fast, lq8, &f, p))
                 );
             }
         }
