@@ -51,7 +51,8 @@ printf 'anisotropic = false\n' > /tmp/docs-iso.toml
 printf 'face_blend = "occluding"\n' > /tmp/docs-occluding.toml
 "$ct" render --scene leak --settings /tmp/docs-iso.toml --out /tmp/docs-leak-iso.png --quiet
 "$ct" render --scene leak --settings /tmp/docs-occluding.toml --out /tmp/docs-leak-occluding.png --quiet
-convert docs/leak.png /tmp/docs-leak-occluding.png /tmp/docs-leak-iso.png -resize 50% +append \
+convert docs/leak.png /tmp/docs-leak-occluding.png /tmp/docs-leak-iso.png \
+  -crop 690x690+295+15 +repage -resize 50% -bordercolor white -border 6x0 +append \
   docs/crops/leak-faces.png
 
 # The animation example: every other frame of 12 in a strip (the APNG is not committed).
