@@ -118,6 +118,7 @@ fn scene_with_overrides(
     }
     let mut warnings = loaded.warnings;
     warnings.extend(facing_out_warnings(&scene));
+    warnings.extend(settings.without_effect());
     Ok((scene, settings, loaded.animation, warnings))
 }
 

@@ -550,3 +550,26 @@ fn an_outward_room_around_the_camera_is_warned_about() {
     );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
 }
+
+/// A setting that the others make do nothing is warned about, naming both; the same setting
+/// where it acts gives no warning.
+#[test]
+fn the_occluding_blend_without_anisotropic_voxels_is_warned_about() {
+    let dir = scratch_dir("occluding-isotropic");
+    let small = [
+        "--width", "32", "--height", "18", "--voxels", "16", "--out", "x.png",
+    ];
+    for (settings, warned) in [
+        ("face_blend = \"occluding\"\nanisotropic = false\n", true),
+        ("face_blend = \"occluding\"\n", false),
+    ] {
+        std::fs::write(dir.join("s.toml"), settings).unwrap();
+        let args = ["render", "--scene", "cornell", "--settings", "s.toml"];
+        let out = conetrace_in(&dir, &[&args[..], &small].concat());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        let says = stderr
+            .contains("`face_blend = \"occluding\"` has no effect with `anisotropic = false`");
+        assert_eq!(says, warned, "{settings}: {stderr}");
+    }
+}

@@ -340,6 +340,20 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// Settings that the others make do nothing, each as a warning: a user who asks for the
+    /// occluding face blend with isotropic voxels would otherwise get the same image unawares.
+    pub fn without_effect(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.face_blend == FaceBlend::Occluding && !self.anisotropic {
+            out.push(
+                "settings: `face_blend = \"occluding\"` has no effect with `anisotropic = false` \
+                 (isotropic voxels hold one value per texel, not faces to blend)"
+                    .into(),
+            );
+        }
+        out
+    }
+
     /// Checks every field's range, naming the first one out of it.
     pub fn validate(&self) -> Result<(), SceneError> {
         validate_resolution(self.resolution)?;
