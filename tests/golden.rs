@@ -61,30 +61,31 @@ fn hashes(scene: &str, voxelize: VoxelizeMode) -> [u64; 3] {
 
 #[test]
 fn the_reference_output_is_unchanged() {
-    // Images changed deliberately: a cone that leaves the volume or overshoots its maximum
-    // distance takes a last sample there.
+    // Images changed deliberately: the shadow cone's half-angle went from 6° to 3° (the
+    // truth's point lights cast hard shadows; the wider penumbra darkened lit floor beside
+    // every occluder: PSNR +0.1–0.9 dB on every point-lit scene at 32³–256³).
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x26ee46cd95120931, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0xc58abe2f6f9534ac, 0x20aad113f044de08, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0xd969b538952f453b, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            [0x9a56b554c221976a, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0xb9c618bebcce604b, 0x2395179015d8bd01, 0x502291034c09ace9],
+            [0xdb0ca494c4e7ea02, 0x2395179015d8bd01, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0xea498f8e575ca0d3, 0x70573112902c9c37, 0x642d0472f18c5817],
+            [0xfafca474e0b11c2b, 0x70573112902c9c37, 0x642d0472f18c5817],
         ),
         (
             "emissive",

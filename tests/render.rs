@@ -182,32 +182,53 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 }
 
 /// At 64³ the dark room of `leak` gets at most 5% of the lit room's brightness (the truth's is
-/// 0) through a wall one voxel thick, with the default anisotropic voxels; isotropic ones leak
-/// more, and so do more bounces, a little. (#9's target is 2%: met at 1.6% before the
-/// diffuse level cap, whose cones no longer stop on their own wall and so reach the light that
-/// coarse texels spread across the partition; README, "Where the bias comes from". Measured
-/// now: 4.7%, isotropic 8.0%, 6.3% and 7.4% with 2 and 3 bounces.) With `face_blend =
-/// "occluding"`, where the 45° cones that crossed the wall about half opaque stop at it: 2.1%.
+/// 0) through a wall one voxel thick, with the default anisotropic voxels, and more bounces a
+/// little more. (#9's target is 2%: met at 1.6% before the diffuse level cap, whose cones no
+/// longer stop on their own wall and so reach the light that coarse texels spread across the
+/// partition; README, "Where the bias comes from". Measured now: 4.4%, 6.0% and 7.1% with 2
+/// and 3 bounces.) Nearly all of it comes through the diffuse cones: the shadow cones let 0.3%
+/// of the lit room's light through as direct light, isotropic voxels' 1.6 times as much
+/// (0.30% against 0.48%; with 6° shadow cones 0.65% against 4.7%, most of isotropic voxels'
+/// 8.0% then). Isotropic voxels' dark room, 3.8% of their lit room's, is no win: every
+/// surface of theirs is 20–35% too dark (README, "Accuracy against the truth"). With
+/// `face_blend = "occluding"`, where the 45° cones that crossed the wall about half opaque stop
+/// at it: 2.1%.
 #[test]
 fn a_one_voxel_wall_holds_the_light() {
     let settings = Settings::default();
     let (lit, dark) = leak_rooms(&settings);
-    let (iso_lit, iso_dark) = leak_rooms(&Settings {
-        anisotropic: false,
-        ..settings
-    });
-    let (ratio, iso_ratio) = (dark / lit, iso_dark / iso_lit);
+    // The direct light that shadow cones let through the wall, anisotropic and isotropic, as
+    // a fraction of the lit room's whole light in the same voxels.
+    let direct_only = |anisotropic| {
+        let with = Settings {
+            anisotropic,
+            ..settings.clone()
+        };
+        let (lit, _) = leak_rooms(&with);
+        let (_, dark) = leak_rooms(&Settings {
+            indirect_diffuse: false,
+            ..with
+        });
+        dark / lit
+    };
+    let ratio = dark / lit;
+    let (direct, iso_direct) = (direct_only(true), direct_only(false));
     let (occ_lit, occ_dark) = leak_rooms(&Settings {
         face_blend: FaceBlend::Occluding,
         ..settings.clone()
     });
     let occluding = occ_dark / occ_lit;
     eprintln!(
-        "leak at 64³: anisotropic {ratio:.4}, isotropic {iso_ratio:.4}, occluding faces {occluding:.4}"
+        "leak at 64³: {ratio:.4} (direct light {direct:.4}, isotropic voxels' {iso_direct:.4}), \
+         occluding faces {occluding:.4}"
     );
     assert!(ratio <= 0.05, "dark/lit = {ratio}");
-    assert!(iso_ratio > 1.4 * ratio, "isotropic {iso_ratio} vs {ratio}");
-    // Measured 0.0209 (the linear blend's 0.0474): #9's target is 0.02.
+    assert!(direct <= 0.005, "direct light through the wall: {direct}");
+    assert!(
+        iso_direct > 1.4 * direct,
+        "isotropic voxels' direct light {iso_direct} vs {direct}"
+    );
+    // Measured 0.0208 (the linear blend's 0.0439): #9's target is 0.02.
     assert!(
         occluding <= 0.022,
         "occluding faces: dark/lit = {occluding}"

@@ -261,7 +261,10 @@ pub struct Settings {
     pub diffuse_cone_half_angle_deg: f32,
     /// Angle between the normal and each of the 8 outer diffuse cones.
     pub diffuse_cone_tilt_deg: f32,
-    /// Half-angle of the shadow cone: the angular radius of the soft shadow's penumbra.
+    /// Half-angle of the shadow cone: the angular radius of the soft shadow's penumbra. 3° by
+    /// default: the truth's point lights cast hard shadows, and at 6° (the default before) the
+    /// penumbra darkened the lit surfaces beside every occluder (README, "Accuracy against the
+    /// truth").
     pub shadow_cone_half_angle_deg: f32,
     /// Specular cone half-angle at specular diffusion 0 (mirror) …
     pub specular_cone_min_half_angle_deg: f32,
@@ -324,7 +327,7 @@ impl Default for Settings {
             indirect_specular_strength: 1.0,
             diffuse_cone_half_angle_deg: 30.0,
             diffuse_cone_tilt_deg: 45.0,
-            shadow_cone_half_angle_deg: 6.0,
+            shadow_cone_half_angle_deg: 3.0,
             specular_cone_min_half_angle_deg: 0.6,
             specular_cone_max_half_angle_deg: 25.0,
             cone_start_offset: 2.0,
