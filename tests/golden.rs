@@ -63,34 +63,36 @@ fn hashes(scene: &str, voxelize: VoxelizeMode) -> [u64; 3] {
 fn the_reference_output_is_unchanged() {
     // Images changed deliberately: the shadow cone's half-angle went from 6° to 3° (the
     // truth's point lights cast hard shadows; the wider penumbra darkened lit floor beside
-    // every occluder: PSNR +0.1–0.9 dB on every point-lit scene at 32³–256³).
+    // every occluder: PSNR +0.1–0.9 dB on every point-lit scene at 32³–256³), then the
+    // diffuse cones' tilt from 45° to 60°, where they tile the hemisphere (PSNR +0.2–1.7 dB
+    // on every scene).
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xc58abe2f6f9534ac, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0x57d6c0d2c36e58f9, 0x20aad113f044de08, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x9a56b554c221976a, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            [0xec29d7ec306f670b, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0xdb0ca494c4e7ea02, 0x2395179015d8bd01, 0x502291034c09ace9],
+            [0x2ac49264a4558cc4, 0x2395179015d8bd01, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
-            [0xfafca474e0b11c2b, 0x70573112902c9c37, 0x642d0472f18c5817],
+            [0x884d9427d71788b1, 0x70573112902c9c37, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x0eca637c18a184cb, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
+            [0x60aa7106b60b3e68, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

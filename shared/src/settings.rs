@@ -1,8 +1,10 @@
 //! Every tunable of the pipeline in one struct. Defaults follow the report where it states a
-//! value (attenuation factor 1.1, 9 diffuse cones, 45° tilt, gamma 2.2), the path tracer's
-//! physics where one exists (inverse-square light, indirect diffuse at strength 1.0 — a
-//! Lambertian surface reflects `kd` times the cosine-weighted mean of the incoming radiance —
-//! and no ambient term), and were chosen by eye on the built-in Cornell room elsewhere.
+//! value (attenuation factor 1.1, 9 diffuse cones, gamma 2.2), the path tracer's physics
+//! where one exists (inverse-square light, indirect diffuse at strength 1.0 — a Lambertian
+//! surface reflects `kd` times the cosine-weighted mean of the incoming radiance — and no
+//! ambient term), the error against the truth where it was measured (the diffuse cones'
+//! tilt, the shadow cone's half-angle), and were chosen by eye on the built-in Cornell room
+//! elsewhere.
 
 use serde::Deserialize;
 
@@ -259,7 +261,11 @@ pub struct Settings {
 
     /// Half-angle of each of the 9 diffuse cones.
     pub diffuse_cone_half_angle_deg: f32,
-    /// Angle between the normal and each of the 8 outer diffuse cones.
+    /// Angle between the normal and each of the 8 outer diffuse cones. 60° by default, where
+    /// 30° cones tile the hemisphere (the outer ring touches the central cone and reaches the
+    /// horizon); the report's 45° overlapped the central cone and left the last 15° above
+    /// the surface unseen, 0.2–1.7 dB PSNR worse on every scene (README, "Accuracy against
+    /// the truth").
     pub diffuse_cone_tilt_deg: f32,
     /// Half-angle of the shadow cone: the angular radius of the soft shadow's penumbra. 3° by
     /// default: the truth's point lights cast hard shadows, and at 6° (the default before) the
@@ -326,7 +332,7 @@ impl Default for Settings {
             indirect_diffuse_strength: 1.0,
             indirect_specular_strength: 1.0,
             diffuse_cone_half_angle_deg: 30.0,
-            diffuse_cone_tilt_deg: 45.0,
+            diffuse_cone_tilt_deg: 60.0,
             shadow_cone_half_angle_deg: 3.0,
             specular_cone_min_half_angle_deg: 0.6,
             specular_cone_max_half_angle_deg: 25.0,
