@@ -184,26 +184,32 @@ pub fn tangent_frame(n: [i32; 3]) -> ([i32; 3], [i32; 3]) {
     (t, b)
 }
 
+/// The directions (unit, `Q12`) of the 9 diffuse cones around the unit normal `n`: the
+/// frame's `diffuse_dirs` in `n`'s tangent frame.
+pub fn diffuse_directions(p: &FrameParams, n: [i32; 3]) -> [[i32; 3]; DIFFUSE_CONES] {
+    let (t, b) = tangent_frame(n);
+    p.diffuse_dirs.map(|d| {
+        normalize3([0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])))
+    })
+}
+
 /// Indirect diffuse radiance (`Q12` RGB, before albedo) and occlusion (`Q12`) from the 9
 /// cosine-weighted diffuse cones around the unit normal `n`: a pixel's, or in a later bounce
-/// a voxel fragment's.
+/// a voxel fragment's. Cone `k` reads `grids[k]`: one grid for all, or (the fast path) each
+/// cone's with the texels of its direction blended beforehand
+/// ([`crate::diffuse_blends::DiffuseBlends`]).
 pub fn diffuse_cones<G: ConeTracing>(
-    grid: &G,
+    grids: [&G; DIFFUSE_CONES],
     p: &FrameParams,
     cone: &ConeSchedule<'_>,
     origin: [i32; 3],
     n: [i32; 3],
 ) -> ([i32; 3], i32) {
-    let (t, b) = tangent_frame(n);
     let mut radiance = [0; 3];
     let mut occlusion = 0;
-    for k in 0..DIFFUSE_CONES {
-        let d = p.diffuse_dirs[k];
-        let dir = normalize3(
-            [0, 1, 2].map(|c| mul12(t[c], d[0]) + mul12(b[c], d[1]) + mul12(n[c], d[2])),
-        );
+    for (k, dir) in diffuse_directions(p, n).into_iter().enumerate() {
         let diffuse = ConeKind::Diffuse { n };
-        let r = trace_cone(grid, p, origin, dir, cone, p.cone_max_distance, diffuse);
+        let r = trace_cone(grids[k], p, origin, dir, cone, p.cone_max_distance, diffuse);
         let w = p.diffuse_weights[k];
         for c in 0..3 {
             radiance[c] += mul12(w, r[c]);

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use rayon::prelude::*;
 
 use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
-use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
+use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
 use crate::cone::{diffuse_cones, ConeSchedule};
@@ -112,7 +112,7 @@ pub fn fragment_radiance<G: ConeTracing>(
     if let Some(last) = last.filter(|_| albedo != [0; 3] && m.transparency < ONE) {
         // The cones leave from `cone_start` off the voxel centre along the normal, as a pixel's.
         let origin = add3(center, n.map(|c| mul12(c, p.cone_start)));
-        let (indirect, _) = diffuse_cones(last.grid, p, &last.cone, origin, n);
+        let (indirect, _) = diffuse_cones([last.grid; DIFFUSE_CONES], p, &last.cone, origin, n);
         for c in 0..3 {
             radiance[c] += mul12(mul12(albedo[c], indirect[c]), p.indirect_diffuse_strength);
         }

@@ -23,6 +23,7 @@ pub mod footprints;
 pub mod sampler;
 pub mod cone;
 pub mod traced_grid;
+pub mod diffuse_blends;
 pub mod shade;
 pub mod truth;
 

@@ -18,14 +18,15 @@ use conetrace_shared::fixed::{
 };
 use conetrace_shared::gamma::quantize;
 use conetrace_shared::samples::{resolve, SAMPLE_MAX};
-use conetrace_shared::types::{flags, FrameParams, KernelMaterial};
+use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
 use crate::cone::{diffuse_cones, trace_cone, ConeKind, ConeSchedule};
+use crate::diffuse_blends::DiffuseBlends;
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
 use crate::sampler::{ConeTracing, TwinGrid};
-use crate::traced_grid::TracedGrid;
+use crate::traced_grid::{Directed, TracedGrid};
 use crate::visibility::{GBuffer, NO_TRIANGLE};
 
 /// `v` mirrored about the unit normal `n`: `v - 2(n·v)n`.
@@ -121,11 +122,11 @@ fn refraction_exit(
 }
 
 /// Linear `Q12` radiance of one pixel; `back` is the back layer, in a frame with transparent
-/// materials.
+/// materials. Its diffuse cones read `diffuse` (one reader per cone), the others `grid`.
 pub fn shade_pixel<G: ConeTracing>(
     prep: &Prepared,
     cones: &Cones<'_>,
-    grid: &G,
+    (grid, diffuse): (&G, [&G; DIFFUSE_CONES]),
     g: &GBuffer,
     back: Option<&GBuffer>,
     px: usize,
@@ -153,7 +154,7 @@ pub fn shade_pixel<G: ConeTracing>(
     let wants_ao = p.has(flags::AMBIENT_OCCLUSION) && p.ambient > 0;
     let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
     if diffuse_surface && (p.has(flags::INDIRECT_DIFFUSE) || wants_ao) {
-        let (radiance, occlusion) = diffuse_cones(grid, p, &cones.diffuse, origin, n);
+        let (radiance, occlusion) = diffuse_cones(diffuse, p, &cones.diffuse, origin, n);
         if p.has(flags::INDIRECT_DIFFUSE) {
             for c in 0..3 {
                 color[c] += mul12(
@@ -287,27 +288,40 @@ impl Shader<'_> {
 
     /// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` and
     /// back layer `back` are), clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by
-    /// pixel in parallel.
+    /// pixel in parallel. The fast path first blends the grid for the diffuse cones of the
+    /// sample's common normals.
     pub fn add_sample(&self, g: &GBuffer, back: Option<&GBuffer>, sums: &mut [[i32; 3]]) {
-        match &self.reader {
-            Reader::Fast(grid) => self.add_with(grid, g, back, sums),
-            Reader::Twin(grid) => self.add_with(grid, g, back, sums),
-        }
-    }
-
-    fn add_with<G: ConeTracing>(
-        &self,
-        grid: &G,
-        g: &GBuffer,
-        back: Option<&GBuffer>,
-        sums: &mut [[i32; 3]],
-    ) {
-        sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
-            let color = shade_pixel(self.prep, &self.cones, grid, g, back, px);
+        let (prep, cones) = (self.prep, &self.cones);
+        let add = |sum: &mut [i32; 3], color: [i32; 3]| {
             for c in 0..3 {
                 sum[c] += color[c].clamp(0, SAMPLE_MAX);
             }
-        });
+        };
+        match &self.reader {
+            Reader::Fast(traced) => {
+                let blends = DiffuseBlends::new(&prep.params, traced, g);
+                let plain = Directed::plain(traced);
+                sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
+                    // A pixel without blends reads the grid itself, as fast as before them.
+                    let color = match blends.directed(traced, g.normal[px]) {
+                        Some(diffuse) => {
+                            shade_pixel(prep, cones, (&plain, diffuse.each_ref()), g, back, px)
+                        }
+                        None => {
+                            let readers = (traced, [traced; DIFFUSE_CONES]);
+                            shade_pixel(prep, cones, readers, g, back, px)
+                        }
+                    };
+                    add(sum, color);
+                });
+            }
+            Reader::Twin(twin) => {
+                sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
+                    let readers = (twin, [twin; DIFFUSE_CONES]);
+                    add(sum, shade_pixel(prep, cones, readers, g, back, px));
+                });
+            }
+        }
     }
 }
 

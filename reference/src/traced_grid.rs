@@ -2,6 +2,9 @@
 //! transparent texels, so that every footprint is read without bounds checks, a flag per
 //! footprint that says whether it is empty, and trilinear samples as wide lerps that
 //! vectorize. The tests in `sampler.rs` hold it byte-equal to the twin, [`crate::sampler::TwinGrid`].
+//! A [`Directed`] reader reads the levels above 0 as blended beforehand for one cone
+//! direction ([`Blended`], one value per texel instead of three of six), which the diffuse
+//! cones of the frame's common normals use (`diffuse_blends.rs`).
 
 use conetrace_shared::fixed::{add3, log2_q8_table, scale_wide, ONE};
 use rayon::prelude::*;
@@ -175,7 +178,7 @@ impl ConeTracing for TracedGrid {
 
     #[inline(always)]
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
-        sample_padded(self, level, facing, p)
+        sample_padded(self, level, facing, p, None)
     }
 
     /// One `i64` product per component: the same integers as the twin's `scale_unit`.
@@ -191,11 +194,116 @@ impl ConeTracing for TracedGrid {
     }
 }
 
+/// The anisotropic levels of a grid as one cone direction reads them: each texel of every
+/// level above 0 the `blend_packed` of its six faces for the direction's [`Facing`], in
+/// the padded layout of [`TracedGrid`] (level 0, whose texels keep one value, is not copied).
+pub struct Blended {
+    facing: Facing,
+    /// Indexed by level; level 0's is empty.
+    levels: Vec<Vec<u64>>,
+}
+
+impl TracedGrid {
+    /// Whether the levels above 0 hold six faces per texel, which [`Blended`] pays off for.
+    pub fn anisotropic(&self) -> bool {
+        self.levels.iter().any(|l| l.faces > 1)
+    }
+
+    /// The bytes of one [`Blended`] of this grid.
+    pub fn blended_bytes(&self) -> usize {
+        let texels: usize = self.levels.iter().skip(1).map(|l| l.stride.pow(3)).sum();
+        texels * size_of::<u64>()
+    }
+
+    /// The levels above 0 blended for cones of `facing` (sequential: callers blend several
+    /// directions in parallel).
+    pub fn blend(&self, facing: &Facing) -> Blended {
+        let levels = self
+            .levels
+            .iter()
+            .enumerate()
+            .map(|(l, level)| match l {
+                0 => Vec::new(),
+                _ => level
+                    .texels
+                    .chunks_exact(level.faces)
+                    .map(|faces| blend_packed(faces, facing))
+                    .collect(),
+            })
+            .collect();
+        Blended {
+            facing: *facing,
+            levels,
+        }
+    }
+}
+
+/// The fast path's reader for the cones of one direction: the levels above 0 from its
+/// [`Blended`] where it has one (the [`Facing`] each sample is given must be the one they were
+/// blended for), else as [`TracedGrid`] reads them.
+#[derive(Clone, Copy)]
+pub struct Directed<'a> {
+    traced: &'a TracedGrid,
+    blended: Option<&'a Blended>,
+}
+
+impl<'a> Directed<'a> {
+    /// Reads the grid as [`TracedGrid`] does, for cones of any direction.
+    pub fn plain(traced: &'a TracedGrid) -> Self {
+        Directed {
+            traced,
+            blended: None,
+        }
+    }
+
+    /// Reads the levels above 0 from `blended`, for cones of its direction only.
+    pub fn blended(traced: &'a TracedGrid, blended: &'a Blended) -> Self {
+        Directed {
+            traced,
+            blended: Some(blended),
+        }
+    }
+}
+
+impl ConeTracing for Directed<'_> {
+    fn levels(&self) -> usize {
+        self.traced.levels.len()
+    }
+
+    #[inline(always)]
+    fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+        let blended = self.blended.and_then(|b| {
+            debug_assert_eq!(
+                &b.facing, facing,
+                "a blended grid read by a cone of another direction"
+            );
+            Some(b.levels[level as usize].as_slice()).filter(|l| !l.is_empty())
+        });
+        sample_padded(self.traced, level, facing, p, blended)
+    }
+
+    #[inline(always)]
+    fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
+        self.traced.position(origin, dir, t)
+    }
+
+    #[inline(always)]
+    fn log2_q8(&self, x: i32) -> i32 {
+        log2_q8_table(x)
+    }
+}
+
 /// The fast path's trilinear sample: the twin's four lerps along x, two along y and one
 /// along z as one 16-lane, one 8-lane and one 4-lane lerp, which vectorize, from the padded
-/// copy, and nothing at all for an empty footprint.
+/// copy (or `blended`, this level of a [`Blended`]), and nothing at all for an empty footprint.
 #[inline(always)]
-fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+fn sample_padded(
+    traced: &TracedGrid,
+    level: u32,
+    facing: &Facing,
+    p: [i32; 3],
+    blended: Option<&[u64]>,
+) -> [i32; 4] {
     let padded = &traced.levels[level as usize];
     // Texel coordinates of this level, relative to texel centres.
     let q = [
@@ -227,7 +335,10 @@ fn sample_padded(traced: &TracedGrid, level: u32, facing: &Facing, p: [i32; 3]) 
         _ => None,
     };
     for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
-        if let Some(sides) = sides {
+        if let Some(blended) = blended {
+            left[k] = blended[base + row];
+            right[k] = blended[base + row + 1];
+        } else if let Some(sides) = sides {
             left[k] = weighted(footprint[row], side_weight(sides[row], facing));
             right[k] = weighted(footprint[row + 1], side_weight(sides[row + 1], facing));
         } else if n == 1 {
@@ -294,6 +405,47 @@ mod tests {
                                 "level {l} at ({x}, {y}, {z})"
                             );
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A grid blended for one direction samples as the grid itself does for cones of that
+    /// direction, at every level, with either face blend and with level 0's sides or not.
+    #[test]
+    fn a_blended_grid_samples_as_the_grid() {
+        use crate::sampler::facing;
+        use conetrace_shared::fixed::normalize3;
+        let side = 16u32;
+        let mut grid = crate::grid::sparse_grid(side, 0x5eed_1e55, 5, 20, true);
+        let mut x = 0x0123_4567u32;
+        for sides in [false, true] {
+            if sides {
+                grid.sides = (0..side.pow(3))
+                    .map(|i| i.wrapping_mul(0x9e37_79b9))
+                    .collect();
+            }
+            let traced = TracedGrid::new(&grid);
+            for occluding in [false, true] {
+                for _ in 0..8 {
+                    crate::grid::noise(&mut x);
+                    let dir =
+                        normalize3([x >> 3, x >> 11, x >> 19].map(|c| (c % 8192) as i32 - 4096));
+                    let f = facing(dir, occluding);
+                    let blended = traced.blend(&f);
+                    let directed = Directed::blended(&traced, &blended);
+                    let n = (side as i32) << 12;
+                    for _ in 0..2000 {
+                        crate::grid::noise(&mut x);
+                        let p = [x % n as u32, (x >> 5) % n as u32, (x >> 10) % n as u32]
+                            .map(|c| c as i32);
+                        let level = x % grid.levels.len() as u32;
+                        assert_eq!(
+                            directed.sample_level(level, &f, p),
+                            traced.sample_level(level, &f, p),
+                            "level {level} {f:?} at {p:?}"
+                        );
                     }
                 }
             }
