@@ -198,21 +198,21 @@ fn a_one_voxel_wall_holds_the_light() {
     let settings = Settings::default();
     let (lit, dark) = leak_rooms(&settings);
     // The direct light that shadow cones let through the wall, anisotropic and isotropic, as
-    // a fraction of the lit room's whole light in the same voxels.
-    let direct_only = |anisotropic| {
-        let with = Settings {
-            anisotropic,
-            ..settings.clone()
-        };
-        let (lit, _) = leak_rooms(&with);
+    // a fraction of the lit room's whole light (`lit`) in the same voxels.
+    let direct_only = |with: &Settings, lit: f64| {
         let (_, dark) = leak_rooms(&Settings {
             indirect_diffuse: false,
-            ..with
+            ..with.clone()
         });
         dark / lit
     };
     let ratio = dark / lit;
-    let (direct, iso_direct) = (direct_only(true), direct_only(false));
+    let isotropic = Settings {
+        anisotropic: false,
+        ..settings.clone()
+    };
+    let direct = direct_only(&settings, lit);
+    let iso_direct = direct_only(&isotropic, leak_rooms(&isotropic).0);
     let (occ_lit, occ_dark) = leak_rooms(&Settings {
         face_blend: FaceBlend::Occluding,
         ..settings.clone()

@@ -289,7 +289,7 @@ impl ConeTracing for Directed<'_> {
 
     #[inline(always)]
     fn log2_q8(&self, x: i32) -> i32 {
-        log2_q8_table(x)
+        self.traced.log2_q8(x)
     }
 }
 
