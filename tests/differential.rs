@@ -134,6 +134,38 @@ fn gpu_matches_the_plain_twin() {
     }
 }
 
+/// The diffuse cones of blended normals read the same through the GPU's blended levels as
+/// through none (and as the plain twin, which has none), at every sample point.
+#[test]
+fn gpu_blended_levels_read_the_same() {
+    for samples_per_pixel in [1, 4] {
+        let settings = Settings {
+            resolution: 32,
+            samples_per_pixel,
+            ..Settings::default()
+        };
+        let blended = small("cornell", 64, 36, &settings);
+        assert!(
+            blended.blend_normals.len() > 3,
+            "{:?}",
+            blended.blend_normals
+        );
+        let plain = Prepared {
+            blend_normals: Vec::new(),
+            ..blended.clone()
+        };
+        let twin = conetrace::reference::render_twin(&plain);
+        for prep in [&blended, &plain] {
+            let v = verify_frame(twin.clone(), prep, gpu()).unwrap();
+            assert!(
+                v.report.is_match(),
+                "{samples_per_pixel} spp:\n{}",
+                v.report
+            );
+        }
+    }
+}
+
 /// A frame of the last one's shape makes nothing on the device (no buffer, bind group or
 /// query set), submits once, uploads only its inputs and reads back only what was asked for;
 /// and it renders the same bytes as a fresh one. (Its own renderer: the shared one's kept
@@ -151,10 +183,11 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     let second = gpu.render(&prep, Readback::default()).unwrap();
     let c = second.counters;
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    // Every pass once, the mips pass once per level below the first, or per three, then the
-    // footprint bits once.
+    // Every pass once (the blended levels' too), the mips pass once per level below the
+    // first, or per three, then the footprint bits once.
+    assert!(!prep.blend_normals.is_empty());
     let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass) + 1;
-    assert_eq!(c.dispatches, 10 + mips, "{c:?}");
+    assert_eq!(c.dispatches, 11 + mips, "{c:?}");
     let image_bytes = (64 * 36 * 4) as u64;
     let stamps = if gpu.context.timestamps {
         2 * 8 * c.dispatches as u64
@@ -178,7 +211,8 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     };
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 8);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
-    // Four samples per pixel: the visibility and shade passes four times; two bounces:
+    // Four samples per pixel: the visibility and shade passes four times (the blended
+    // levels' pass too, which works only at the first); two bounces:
     // injection and the mips twice, each later bounce's sums cleared by the resolve before;
     // glass: the back layer's four passes. Still one submission and nothing made once the
     // shape is known; the CPU's bytes.
@@ -189,7 +223,7 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 samples_per_pixel: 4,
                 ..settings.clone()
             },
-            5 + mips + 4 * 5,
+            5 + mips + 4 * 6,
         ),
         (
             "cornell",
@@ -197,9 +231,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 bounces: 2,
                 ..settings.clone()
             },
-            3 + 2 * (2 + mips) + 5,
+            3 + 2 * (2 + mips) + 6,
         ),
-        ("glass", settings.clone(), 5 + mips + 5 + 4),
+        ("glass", settings.clone(), 5 + mips + 6 + 4),
     ] {
         let prep = small(scene, 64, 36, &more);
         gpu.render(&prep, Readback::default()).unwrap();

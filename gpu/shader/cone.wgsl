@@ -29,13 +29,17 @@ const CONE_RADIANCE: u32 = 0u;
 const CONE_DIFFUSE: u32 = 1u;
 const CONE_SHADOW: u32 = 2u;
 
-fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_distance: i32, kind: u32, n: vec3<i32>) -> vec4<i32> {
+// `blended`, `blend`: a diffuse cone's Facing.blended and Facing.blend (sampler.wgsl), false
+// and 0 for any other.
+fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_distance: i32, kind: u32, n: vec3<i32>, blended: bool, blend: u32) -> vec4<i32> {
     let shadow = kind == CONE_SHADOW;
     var acc = vec4<i32>(0);
     var t = 0;
     var k = 0u;
     var cone_facing = facing(dir);
     cone_facing.opacity_only = shadow;
+    cone_facing.blended = blended;
+    cone_facing.blend = blend;
     // The last step, at the cone's end (cone.rs says why).
     var ending = false;
     while ((t < max_distance || ending) && acc.w < OPAQUE) {
@@ -121,19 +125,26 @@ fn tangent_frame(n: vec3<i32>) -> Frame {
     return Frame(t, b);
 }
 
-// Radiance in xyz, occlusion in w.
-fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>) -> vec4<i32> {
+// Diffuse cone `k`'s direction about the unit normal n of tangent frame f.
+fn diffuse_direction(f: Frame, n: vec3<i32>, k: u32) -> vec3<i32> {
+    let d = params.diffuse_dirs[k];
+    var dir = vec3<i32>(0);
+    for (var c = 0u; c < 3u; c++) {
+        dir[c] = mul12(f.t[c], d.x) + mul12(f.b[c], d.y) + mul12(n[c], d.z);
+    }
+    return normalize3(dir);
+}
+
+// Radiance in xyz, occlusion in w. `blended` (always a literal, see Facing.blended): n is
+// blended normal `normal`, whose cones read blended levels (shade.wgsl's `blend_levels`).
+fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>, blended: bool, normal: u32) -> vec4<i32> {
     let f = tangent_frame(n);
     var radiance = vec3<i32>(0);
     var occlusion = 0;
     for (var k = 0u; k < DIFFUSE_CONES; k++) {
-        let d = params.diffuse_dirs[k];
-        var dir = vec3<i32>(0);
-        for (var c = 0u; c < 3u; c++) {
-            dir[c] = mul12(f.t[c], d.x) + mul12(f.b[c], d.y) + mul12(n[c], d.z);
-        }
-        dir = normalize3(dir);
-        let r = trace_cone(origin, dir, params.diffuse_aperture, DIFFUSE_STEPS, params.cone_max_distance, CONE_DIFFUSE, n);
+        let dir = diffuse_direction(f, n, k);
+        let blend = normal * DIFFUSE_CONES + k;
+        let r = trace_cone(origin, dir, params.diffuse_aperture, DIFFUSE_STEPS, params.cone_max_distance, CONE_DIFFUSE, n, blended, blend);
         let w = params.diffuse_weights[k];
         for (var c = 0u; c < 3u; c++) {
             radiance[c] += mul12(w, r[c]);

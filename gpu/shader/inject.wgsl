@@ -74,7 +74,7 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     let albedo = voxel_albedo(m);
     if (bounce.index > 0u && any(albedo != vec3<i32>(0)) && m.transparency < ONE) {
         let origin = center + vec3<i32>(mul12(n.x, params.cone_start), mul12(n.y, params.cone_start), mul12(n.z, params.cone_start));
-        let indirect = diffuse_cones(origin, n);
+        let indirect = diffuse_cones(origin, n, false, 0u);
         for (var c = 0u; c < 3u; c++) {
             radiance[c] += mul12(mul12(albedo[c], indirect[c]), params.indirect_diffuse_strength);
         }

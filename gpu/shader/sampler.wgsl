@@ -7,6 +7,12 @@ struct Facing {
     full: vec3<i32>,
     // A shadow cone's: opacity alone (the colour channels read as zero).
     opacity_only: bool,
+    // A diffuse cone of a blended normal's: it reads the levels above 0 as blended for its
+    // direction (shade.wgsl's `blend_levels`), the `blend`th copy. `blended` comes from a
+    // literal at every call (cone.wgsl's `diffuse_cones`), so that the code of each way is
+    // compiled apart: a CPU adapter runs both sides of a branch its lanes take apart.
+    blended: bool,
+    blend: u32,
 }
 
 // Texel word `i` as the cone reads it: a cone that keeps opacity alone loads only the half
@@ -87,8 +93,18 @@ fn footprint_occupied(level: u32, side: i32, first: vec3<i32>) -> bool {
 
 fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     let side = i32(params.resolution >> level);
-    let offset = params.level_offsets[level];
-    let faces = level_faces(level);
+    var offset = params.level_offsets[level];
+    var faces = level_faces(level);
+    // A cone with blended levels reads one value a texel, above level 0 from its copy: after
+    // the grid, the copies in order, in each the levels above 0 in order (those before this
+    // one hold FACES words a texel in the grid).
+    if (facing.blended) {
+        if (level > 0u) {
+            let levels_before = (offset - params.level_offsets[1]) / FACES;
+            offset = params.blend_offset + facing.blend * params.blend_stride + levels_before;
+        }
+        faces = 1u;
+    }
     let q = (p >> vec3<u32>(level)) - vec3<i32>(ONE / 2);
     let i = q >> vec3<u32>(12u);
     if (!footprint_occupied(level, side, i)) {
@@ -145,7 +161,7 @@ fn facing(dir: vec3<i32>) -> Facing {
     if (has_flag(FLAG_OCCLUDING_FACES)) {
         full = min(weight << vec3<u32>(2u), vec3<i32>(ONE));
     }
-    return Facing(face, weight, full, false);
+    return Facing(face, weight, full, false, false, 0u);
 }
 
 fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {

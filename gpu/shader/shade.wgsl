@@ -3,8 +3,9 @@
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> materials: array<KernelMaterial>;
 @group(0) @binding(2) var<storage, read> lights: array<KernelLight>;
-@group(0) @binding(3) var<storage, read> grid_rg: array<u32>;
-@group(0) @binding(4) var<storage, read> grid_ba: array<u32>;
+// Read-write for `blend_levels`, which writes the blended levels after the grid.
+@group(0) @binding(3) var<storage, read_write> grid_rg: array<u32>;
+@group(0) @binding(4) var<storage, read_write> grid_ba: array<u32>;
 @group(0) @binding(5) var<storage, read> pixels: array<GPixel>;
 @group(0) @binding(6) var<storage, read> gamma_lut: array<u32>;
 @group(0) @binding(7) var<storage, read> opacity_scale: array<u32>;
@@ -73,6 +74,16 @@ fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, offset: v
     return Exit(exit - start, out);
 }
 
+// 1 + the index of `n` among the blended normals, or 0.
+fn blended_normal(n: vec3<i32>) -> u32 {
+    for (var i = 0u; i < params.blend_count; i++) {
+        if (all(params.blend_normals[i] == n)) {
+            return i + 1u;
+        }
+    }
+    return 0u;
+}
+
 fn any_positive(c: vec3<i32>) -> bool {
     return c.x > 0 || c.y > 0 || c.z > 0;
 }
@@ -95,7 +106,14 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     let wants_ao = has_flag(FLAG_AMBIENT_OCCLUSION) && params.ambient > 0;
     let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
     if (diffuse_surface && (has_flag(FLAG_INDIRECT_DIFFUSE) || wants_ao)) {
-        let cones = diffuse_cones(origin, n);
+        // Each way a call of its own, `blended` a literal (sampler.wgsl's Facing says why).
+        let blended = blended_normal(n);
+        var cones: vec4<i32>;
+        if (blended != 0u) {
+            cones = diffuse_cones(origin, n, true, blended - 1u);
+        } else {
+            cones = diffuse_cones(origin, n, false, 0u);
+        }
         if (has_flag(FLAG_INDIRECT_DIFFUSE)) {
             for (var c = 0u; c < 3u; c++) {
                 color[c] += mul12(mul12(m.diffuse[c], cones[c]), params.indirect_diffuse_strength);
@@ -114,7 +132,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
         }
     }
     if (has_flag(FLAG_INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0) {
-        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n);
+        let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n, false, 0u);
         for (var c = 0u; c < 3u; c++) {
             color[c] += mul12(mul12(m.specular[c], r[c]), params.indirect_specular_strength);
         }
@@ -122,7 +140,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     color += m.emission;
     if (has_flag(FLAG_REFRACTION) && m.transparency > 0) {
         let exit = refraction_exit(m, view, pos, offset, refract_dir(view, n, m.eta), px);
-        let r = trace_cone(exit.origin, exit.dir, m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n);
+        let r = trace_cone(exit.origin, exit.dir, m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n, false, 0u);
         for (var c = 0u; c < 3u; c++) {
             color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);
         }
@@ -138,7 +156,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
             var visibility = ONE;
             if (has_flag(FLAG_SHADOWS)) {
                 let reach = ray.distance - params.cone_start - ONE;
-                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, SHADOW_STEPS, reach, CONE_SHADOW, n).w;
+                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, SHADOW_STEPS, reach, CONE_SHADOW, n, false, 0u).w;
             }
             for (var c = 0u; c < 3u; c++) {
                 color[c] += mul_shr(lit[c], visibility, 12u);
@@ -167,6 +185,25 @@ fn encode_pixel(color: vec3<i32>, px: u32) -> u32 {
     let y = px / params.width;
     return pack_rgba8(quantize(gamma_lut[c.x], x, y), quantize(gamma_lut[c.y], x, y),
                       quantize(gamma_lut[c.z], x, y), 255u);
+}
+
+// Twin of reference/src/diffuse_blends.rs: texel `i % blend_stride` of the levels above 0
+// blended for diffuse cone `dir % DIFFUSE_CONES` of blended normal `dir / DIFFUSE_CONES`
+// (`dir = i / blend_stride`), as `blend_faces` blends it when a cone samples it. Once a frame:
+// the sample points after the first read the first's.
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn blend_levels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                @builtin(local_invocation_index) local: u32) {
+    let i = job_index(wg, groups, local);
+    if (pixel_sample.index > 0u || i >= params.blend_count * DIFFUSE_CONES * params.blend_stride) {
+        return;
+    }
+    let dir = i / params.blend_stride;
+    let n = params.blend_normals[dir / DIFFUSE_CONES];
+    let f = facing(diffuse_direction(tangent_frame(n), n, dir % DIFFUSE_CONES));
+    let v = blend_faces(params.level_offsets[1] + (i % params.blend_stride) * FACES, f);
+    grid_rg[params.blend_offset + i] = pack16(u32(v.x), u32(v.y));
+    grid_ba[params.blend_offset + i] = pack16(u32(v.z), u32(v.w));
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

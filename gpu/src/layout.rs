@@ -7,6 +7,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use conetrace_shared::blend_normals::{blended_texels, MAX_BLEND_NORMALS};
 use conetrace_shared::types::{
     FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
 };
@@ -26,7 +27,9 @@ fn padded(v: [i32; 3]) -> Vec3Padded {
 }
 
 /// `FrameParams` in WGSL: the shared parameters plus the light count, the word offset of
-/// each mip level in the grid buffer and of each level's footprint bits (`footprints.wgsl`).
+/// each mip level in the grid buffer and of each level's footprint bits (`footprints.wgsl`),
+/// and the blended normals (`Prepared::blend_normals`) with where their blended levels lie
+/// in the grid buffers (`blend_levels` in `shade.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuFrameParams {
@@ -57,15 +60,24 @@ pub struct GpuFrameParams {
     pub samples_per_pixel: u32,
     pub diffuse_level_cap: i32,
     pub footprint_offsets: [u32; MAX_LEVELS + 1],
+    pub blend_count: u32,
+    pub blend_stride: u32,
+    pub blend_offset: u32,
+    pub _pad: u32,
+    pub blend_normals: [Vec3Padded; MAX_BLEND_NORMALS],
 }
 
 impl GpuFrameParams {
     pub fn new(
         p: &FrameParams,
         light_count: u32,
-        level_offsets: &[u32],
-        footprint_offsets: &[u32],
+        (level_offsets, footprint_offsets, grid_words): (&[u32], &[u32], u32),
+        blend_normals: &[[i32; 3]],
     ) -> Self {
+        let mut normals = [padded([0; 3]); MAX_BLEND_NORMALS];
+        for (slot, &n) in normals.iter_mut().zip(blend_normals) {
+            *slot = padded(n);
+        }
         let mut offsets = [0; MAX_LEVELS];
         offsets[..level_offsets.len()].copy_from_slice(level_offsets);
         let mut footprints = [0; MAX_LEVELS + 1];
@@ -98,6 +110,11 @@ impl GpuFrameParams {
             samples_per_pixel: p.samples_per_pixel,
             diffuse_level_cap: p.diffuse_level_cap,
             footprint_offsets: footprints,
+            blend_count: blend_normals.len() as u32,
+            blend_stride: blended_texels(p) as u32,
+            blend_offset: grid_words,
+            _pad: 0,
+            blend_normals: normals,
         }
     }
 }
@@ -298,6 +315,10 @@ mod tests {
                     samples_per_pixel,
                     diffuse_level_cap,
                     footprint_offsets,
+                    blend_count,
+                    blend_stride,
+                    blend_offset,
+                    blend_normals,
                 }
             ),
             layout!(

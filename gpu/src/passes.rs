@@ -25,6 +25,9 @@ pub enum Work {
     MipParents,
     /// One per 32-bit word of the footprint bits of every level (`footprints.wgsl`).
     FootprintWords,
+    /// One per texel of every blended direction's levels above 0 (`shade.wgsl`'s
+    /// `blend_levels`).
+    BlendTexels,
     /// One per span of `RASTER_SPAN` pixels of a pixel row of a raster triangle's bounding box.
     PixelSpans,
     /// One per pixel.
@@ -136,7 +139,7 @@ const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point. A
 /// renderer runs the visibility passes of its [`Depth`]: four either way.
-pub const PASSES: [PassSpec; 20] = [
+pub const PASSES: [PassSpec; 21] = [
     // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -240,6 +243,12 @@ pub const PASSES: [PassSpec; 20] = [
         BACK,
         Work::Pixels,
         None,
+    ),
+    pass(
+        Stage::Shade,
+        "blend_levels",
+        "blend_levels",
+        Work::BlendTexels,
     ),
     pass(Stage::Shade, "shade_pass", "shade_pass", Work::Pixels),
 ];

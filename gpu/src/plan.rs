@@ -4,7 +4,7 @@
 use conetrace_shared::bounds::fragment_bound;
 use conetrace_shared::cones::{step_table, step_table_apertures};
 use conetrace_shared::frame::{faces, footprint_offsets};
-use conetrace_shared::types::flags;
+use conetrace_shared::types::{flags, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
 use crate::buffers::STILL_SUMS;
@@ -55,6 +55,9 @@ pub struct Plan {
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub footprint_groups: (u32, u32),
+    /// Texels of every blended direction's levels, and their workgroups (at least one).
+    pub blend_groups: (u32, u32),
+    pub blend_texels: u64,
     pub mip_levels_per_pass: u32,
     /// How the visibility stage keeps the nearest triangle: `Packed` has a 64-bit word per
     /// pixel (and per back-layer pixel) besides the two 32-bit ones.
@@ -151,8 +154,8 @@ impl Plan {
                 ("sum_r", voxels),
                 ("sum_g", voxels),
                 ("sum_b", voxels),
-                ("grid_rg", self.grid_words * 4),
-                ("grid_ba", self.grid_words * 4),
+                ("grid_rg", (self.grid_words + self.blend_texels) * 4),
+                ("grid_ba", (self.grid_words + self.blend_texels) * 4),
                 ("footprints", self.footprint_words() as u64 * 4),
                 ("depth", self.pixels * 4),
                 ("winner", self.pixels * 4),
@@ -220,6 +223,7 @@ impl Plan {
             Work::Voxels => vec![direct(&self.voxels_groups)],
             Work::MipParents => self.mip_parents.iter().map(direct).collect(),
             Work::FootprintWords => vec![direct(&self.footprint_groups)],
+            Work::BlendTexels => vec![direct(&self.blend_groups)],
             Work::PixelSpans => vec![direct(&self.pixel_spans)],
             Work::Pixels => vec![direct(&self.pixels_groups)],
         }
@@ -284,9 +288,13 @@ pub fn plan(
     let params = GpuFrameParams::new(
         p,
         prep.lights.len() as u32,
-        &level_offsets,
-        &footprint_offsets,
+        (&level_offsets, &footprint_offsets, grid_words as u32),
+        &prep.blend_normals,
     );
+    // Every blended direction's copy of the levels above 0, one word a texel in each half of
+    // the grid after its own words, and one invocation a texel.
+    let blend_texels =
+        (params.blend_count as usize * DIFFUSE_CONES) as u64 * params.blend_stride as u64;
     let footprint_words = *footprint_offsets.last().expect("a grid has a level") as u64;
     let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);
     let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
@@ -334,6 +342,8 @@ pub fn plan(
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         footprint_groups: workgroups(limits, footprint_words, "footprint bits")?,
+        blend_groups: workgroups(limits, blend_texels.max(1), "blended levels")?,
+        blend_texels,
         mip_levels_per_pass,
         depth,
         pixel_spans: workgroups(limits, raster_table.jobs() as u64, "rasterization")?,
@@ -394,7 +404,9 @@ fn describe(name: &str) -> &str {
         "fragments" => "fragment list (8 bytes per voxel fragment)",
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "normal_x"
         | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
-        "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
+        "grid_rg" | "grid_ba" => {
+            "voxel grid buffer (half of each voxel, all mip levels, and the blended levels)"
+        }
         "footprints" => "footprint bits (one per trilinear footprint, all mip levels)",
         "pixels" => "G-buffer",
         "depth" | "winner" | "back_depth" | "back_winner" | "nearest" | "farthest" => {

@@ -4,6 +4,7 @@
 //! definitions, so the two sides cannot drift; bindings come from the WGSL, read by naga, so
 //! they are written once.
 
+use conetrace_shared::blend_normals::MAX_BLEND_NORMALS;
 use conetrace_shared::cones::{DIFFUSE_STEPS, SHADOW_STEPS, SPECULAR_STEPS};
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::{FACES, NO_TRIANGLE};
@@ -68,6 +69,7 @@ pub fn constants() -> String {
     u32c("SUBPIXEL_BITS", SUBPIXEL_BITS);
     u32c("DIFFUSE_CONES", DIFFUSE_CONES as u32);
     u32c("MAX_LEVELS", MAX_LEVELS as u32);
+    u32c("MAX_BLEND_NORMALS", MAX_BLEND_NORMALS as u32);
     u32c("WORKGROUP_SIZE", WORKGROUP_SIZE);
     u32c("RASTER_SPAN", crate::jobs::RASTER_SPAN);
     u32c("NO_TRIANGLE", NO_TRIANGLE);

@@ -289,7 +289,7 @@ impl Shader<'_> {
     /// Adds every pixel's linear `Q12` colour at one sample point (whose G-buffer `g` and
     /// back layer `back` are), clamped to `0..=SAMPLE_MAX`, to its sum in `sums`, pixel by
     /// pixel in parallel. The fast path first blends the grid for the diffuse cones of the
-    /// sample's common normals.
+    /// frame's blended normals.
     pub fn add_sample(&self, g: &GBuffer, back: Option<&GBuffer>, sums: &mut [[i32; 3]]) {
         let (prep, cones) = (self.prep, &self.cones);
         let add = |sum: &mut [i32; 3], color: [i32; 3]| {
@@ -299,7 +299,7 @@ impl Shader<'_> {
         };
         match &self.reader {
             Reader::Fast(traced) => {
-                let blends = DiffuseBlends::new(&prep.params, traced, g);
+                let blends = DiffuseBlends::new(&prep.params, traced, &prep.blend_normals);
                 let plain = Directed::plain(traced);
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
                     // A pixel without blends reads the grid itself, as fast as before them.

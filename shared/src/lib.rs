@@ -34,6 +34,7 @@ pub mod samples;
 pub mod bounds;
 pub mod material;
 pub mod cones;
+pub mod blend_normals;
 pub mod gamma;
 
 pub use builtin::{builtin_scene, BUILTIN_SCENES};

@@ -4,6 +4,7 @@
 
 use glam::Vec3;
 
+use crate::blend_normals::blend_normals;
 use crate::camera::CameraFrame;
 use crate::cones::{diffuse_cones, opacity_scale};
 use crate::error::SceneError;
@@ -43,6 +44,8 @@ pub struct Prepared {
     pub gamma_lut: Vec<u32>,
     /// [`crate::cones::opacity_scale`] of the frame's `cone_step`.
     pub opacity_scale: Vec<u32>,
+    /// The normals whose diffuse cones read pre-blended levels ([`crate::blend_normals`]).
+    pub blend_normals: Vec<[i32; 3]>,
     pub stats: PrepareStats,
 }
 
@@ -192,20 +195,23 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         .enumerate()
         .map(|(i, l)| kernel_light(i, l, &volume, settings.light_falloff))
         .collect::<Result<_, _>>()?;
+    let materials: Vec<KernelMaterial> = scene
+        .materials
+        .iter()
+        .map(|m| kernel_material(m, settings))
+        .collect();
+    let blend_normals = blend_normals(&params, &raster_triangles, &materials);
     Ok(Prepared {
         params,
         volume,
         voxel_triangles,
         static_voxel_triangles,
         raster_triangles,
-        materials: scene
-            .materials
-            .iter()
-            .map(|m| kernel_material(m, settings))
-            .collect(),
+        materials,
         lights,
         gamma_lut: gamma_lut(settings.gamma),
         opacity_scale: opacity_scale(settings.cone_step),
+        blend_normals,
         stats,
     })
 }
