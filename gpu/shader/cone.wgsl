@@ -13,17 +13,6 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     return vec2<i32>(log2_q8(diameter), next);
 }
 
-// Step k of step table `table` (shared/src/cones.rs `step_table`, made once per frame on the
-// host): `cone_steps[table]` is the table's (offset, length), then the steps follow; past its
-// end (a zero direction) the step is computed.
-fn step_of(table: u32, k: u32, aperture: i32, t: i32) -> vec2<i32> {
-    let h = cone_steps[table];
-    if (k < u32(h.y)) {
-        return cone_steps[u32(h.x) + k];
-    }
-    return step_at(aperture, params.cone_step, t);
-}
-
 // The kinds of cone (ConeKind in cone.rs); `n` is only read by a diffuse cone.
 const CONE_RADIANCE: u32 = 0u;
 const CONE_DIFFUSE: u32 = 1u;
@@ -70,16 +59,23 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
             q = clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
         }
-        var step: vec2<i32>;
+        // Step k from step table `table` (shared/src/cones.rs `step_table`, made once per
+        // frame on the host: `cone_steps[table]` is its (offset, length), then the steps
+        // follow, then the step at the frame's cone_max_distance, where every radiance and
+        // diffuse cone ends). No cone runs past the table (`step_table` says why; the index
+        // is clamped only to stay in the buffer). A shadow cone computes the steps of its
+        // second half, those of a cone as wide as the remaining length: no other cone has a
+        // step_at, since a CPU adapter runs every side of a branch.
+        let h = cone_steps[table];
+        var index = min(k, u32(h.y) - 1u);
         if (ending) {
-            step = step_at(aperture, params.cone_step, t);
-        } else if (shadow && 2 * t > max_distance) {
-            // The step of a cone as wide as this one's remaining length.
+            index = u32(h.y);
+        }
+        var step = cone_steps[u32(h.x) + index];
+        if (shadow && 2 * t > max_distance) {
             let rest = max_distance - t;
             step = step_at(aperture, params.cone_step, rest);
             step.y = t + (step.y - rest);
-        } else {
-            step = step_of(table, k, aperture, t);
         }
         let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
         // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.

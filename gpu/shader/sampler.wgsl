@@ -27,19 +27,17 @@ fn channels(i: u32, facing: Facing) -> vec4<i32> {
 }
 
 // The faces the cone travels along, weighted: the texel's six values start at `first`.
+// Each of the three is loaded once, for the blend and for the occluding blend's test.
 fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
-    let sum = facing.weight.x * channels(first + facing.face.x, facing)
-        + facing.weight.y * channels(first + facing.face.y, facing)
-        + facing.weight.z * channels(first + facing.face.z, facing);
+    let v = array<vec4<i32>, 3>(channels(first + facing.face.x, facing), channels(first + facing.face.y, facing),
+                                channels(first + facing.face.z, facing));
+    let sum = facing.weight.x * v[0] + facing.weight.y * v[1] + facing.weight.z * v[2];
     var best = sum >> vec4<u32>(12u);
     // The occluding blend: a face alone, at its `full` fraction, where more opaque.
     for (var a = 0u; a < 3u; a++) {
         let s = facing.full[a];
-        if (s != 0) {
-            let v = channels(first + facing.face[a], facing);
-            if (mul12(v.w, s) > best.w) {
-                best = vec4<i32>(mul12(v.x, s), mul12(v.y, s), mul12(v.z, s), mul12(v.w, s));
-            }
+        if (s != 0 && mul12(v[a].w, s) > best.w) {
+            best = vec4<i32>(mul12(v[a].x, s), mul12(v[a].y, s), mul12(v[a].z, s), mul12(v[a].w, s));
         }
     }
     return best;
@@ -55,27 +53,19 @@ fn side_weight(packed: u32, facing: Facing) -> i32 {
 }
 
 // Voxel `voxel` of `level` (its index within the level) as a cone of `facing` sees it.
-fn voxel_texel(level: u32, level_offset: u32, faces: u32, facing: Facing, voxel: u32) -> vec4<i32> {
+// `coarse` (a literal, see Facing.blended): the level is known to be above 0.
+fn voxel_texel(level: u32, level_offset: u32, faces: u32, facing: Facing, voxel: u32, coarse: bool) -> vec4<i32> {
     let i = level_offset + voxel * faces;
+    if (faces > 1u) {
+        return blend_faces(i, facing);
+    }
+    let c = channels(i, facing);
     // A level-0 voxel of a one-sided grid, as far as it faces the cone.
-    if (level == 0u && has_flag(FLAG_ONE_SIDED)) {
-        let c = channels(i, facing);
+    if (!coarse && level == 0u && has_flag(FLAG_ONE_SIDED)) {
         let w = side_weight(normals[voxel], facing);
         return vec4<i32>(mul12(c.x, w), mul12(c.y, w), mul12(c.z, w), mul12(c.w, w));
     }
-    if (faces == 1u) {
-        return channels(i, facing);
-    }
-    return blend_faces(i, facing);
-}
-
-// Texel (x, y, z) of `level`, zero outside it.
-fn texel(level: u32, level_offset: u32, faces: u32, facing: Facing, side: i32, x: i32, y: i32, z: i32) -> vec4<i32> {
-    if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) {
-        return vec4<i32>(0);
-    }
-    let voxel = voxel_index(u32(side), u32(x), u32(y), u32(z));
-    return voxel_texel(level, level_offset, faces, facing, voxel);
+    return c;
 }
 
 // (a·(256 - f) + b·f) >> 8, with one multiply.
@@ -91,7 +81,8 @@ fn footprint_occupied(level: u32, side: i32, first: vec3<i32>) -> bool {
     return ((footprints[params.footprint_offsets[level] + f / 32u] >> (f % 32u)) & 1u) != 0u;
 }
 
-fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
+// `coarse`: as in voxel_texel.
+fn sample_level(level: u32, facing: Facing, p: vec3<i32>, coarse: bool) -> vec4<i32> {
     let side = i32(params.resolution >> level);
     var offset = params.level_offsets[level];
     var faces = level_faces(level);
@@ -111,30 +102,23 @@ fn sample_level(level: u32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
         return vec4<i32>(0);
     }
     let f = (q & vec3<i32>(ONE - 1)) >> vec3<u32>(4u);
-    // A footprint inside the level (all but those on its faces) reads its texels at fixed
-    // offsets from one index, without bounds checks; one on its border checks each texel.
-    // (The CPU's fast path pads each level with zeros instead; here that would change the
-    // indexing of every kernel that writes or reads the grid, for the same interior reads.)
-    let inside = all(i >= vec3<i32>(0)) && all(i < vec3<i32>(side - 1));
-    var base = 0u;
-    if (inside) {
-        base = voxel_index(u32(side), u32(i.x), u32(i.y), u32(i.z));
-    }
+    // The footprint's two texels along each axis, clamped into the level, and whether each
+    // lies in it (one outside reads as zero): one way for every footprint, border or not,
+    // since a CPU adapter runs both sides of a branch its lanes take apart.
+    let last = vec3<i32>(side - 1);
+    let lo = clamp(i, vec3<i32>(0), last);
+    let hi = clamp(i + vec3<i32>(1), vec3<i32>(0), last);
+    let lo_in = lo == i;
+    let hi_in = hi == i + vec3<i32>(1);
     var yz: array<vec4<i32>, 4>;
-    for (var k = 0; k < 4; k++) {
-        let dy = k & 1;
-        let dz = k >> 1u;
-        var a: vec4<i32>;
-        var b: vec4<i32>;
-        if (inside) {
-            let voxel = base + u32(dy + side * dz) * u32(side);
-            a = voxel_texel(level, offset, faces, facing, voxel);
-            b = voxel_texel(level, offset, faces, facing, voxel + 1u);
-        } else {
-            a = texel(level, offset, faces, facing, side, i.x, i.y + dy, i.z + dz);
-            b = texel(level, offset, faces, facing, side, i.x + 1, i.y + dy, i.z + dz);
-        }
-        yz[k] = lerp8(a, b, f.x);
+    for (var k = 0u; k < 4u; k++) {
+        let dy = (k & 1u) != 0u;
+        let dz = k > 1u;
+        let row = u32(side) * (u32(select(lo.y, hi.y, dy)) + u32(side) * u32(select(lo.z, hi.z, dz)));
+        let row_in = select(lo_in.y, hi_in.y, dy) && select(lo_in.z, hi_in.z, dz);
+        let a = voxel_texel(level, offset, faces, facing, row + u32(lo.x), coarse);
+        let b = voxel_texel(level, offset, faces, facing, row + u32(hi.x), coarse);
+        yz[k] = lerp8(select(vec4<i32>(0), a, row_in && lo_in.x), select(vec4<i32>(0), b, row_in && hi_in.x), f.x);
     }
     let z0 = lerp8(yz[0], yz[1], f.y);
     let z1 = lerp8(yz[2], yz[3], f.y);
@@ -169,10 +153,11 @@ fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     let lv = clamp(level_q8, 0, last * 256);
     let l0 = lv >> 8u;
     let f = lv & 255;
-    let s0 = sample_level(u32(l0), facing, p);
+    let s0 = sample_level(u32(l0), facing, p, false);
     var s = s0;
     if (f != 0) {
-        let s1 = sample_level(u32(l0 + 1), facing, p);
+        // Never level 0: its code for level-0 texels compiles away.
+        let s1 = sample_level(u32(l0 + 1), facing, p, true);
         s = s0 + (((s1 - s0) * f) >> vec4<u32>(8u));
     }
     return s;

@@ -2,7 +2,7 @@
 //! checked against the adapter's limits before anything exists on the device.
 
 use conetrace_shared::bounds::fragment_bound;
-use conetrace_shared::cones::{step_table, step_table_apertures};
+use conetrace_shared::cones::{step_table, step_table_apertures, StepTable};
 use conetrace_shared::frame::{faces, footprint_offsets};
 use conetrace_shared::types::{flags, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
@@ -374,17 +374,28 @@ pub fn plan(
     Ok(plan)
 }
 
-/// The frame's step tables behind a header of each one's (offset, length).
+/// The frame's step tables behind a header of each one's (offset, length), each followed by
+/// its step at the maximum distance (`StepTable::end`, at `offset + length`).
 fn cone_steps(prep: &Prepared) -> Vec<[i32; 2]> {
-    let tables: Vec<Vec<(i32, i32)>> = step_table_apertures(&prep.params, &prep.materials)
+    let tables: Vec<StepTable> = step_table_apertures(&prep.params, &prep.materials)
         .into_iter()
         .map(|aperture| step_table(&prep.params, aperture))
         .collect();
     let mut header = Vec::new();
     let mut steps = Vec::new();
     for table in &tables {
-        header.push([(tables.len() + steps.len()) as i32, table.len() as i32]);
-        steps.extend(table.iter().map(|&(level, next)| [level, next]));
+        header.push([
+            (tables.len() + steps.len()) as i32,
+            table.steps.len() as i32,
+        ]);
+        let end = std::iter::once(&table.end);
+        steps.extend(
+            table
+                .steps
+                .iter()
+                .chain(end)
+                .map(|&(level, next)| [level, next]),
+        );
     }
     header.extend(steps);
     header

@@ -13,7 +13,7 @@
 //! where its steps would have jumped past a wall (a shadow cone's end is short of its light
 //! and takes none). Twin: `gpu/shader/cone.wgsl`.
 
-use conetrace_shared::cones::{step_at, step_table, step_with};
+use conetrace_shared::cones::{step_table, step_with};
 use conetrace_shared::fixed::{
     add3, cross12, dot12, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
 };
@@ -30,7 +30,7 @@ fn in_volume(p: &FrameParams, q: [i32; 3]) -> bool {
 }
 
 /// The steps of one aperture, `(level, next t)` from `t = 0` (`step_table`, the table
-/// `cone.wgsl` reads too); beyond the table (a zero direction) each step is computed as it
+/// `cone.wgsl` reads too); a cone's last step, at its maximum distance, is computed as it
 /// comes. Beside them, the frame's opacity correction for the step length
 /// (`Prepared::opacity_scale`).
 pub struct ConeSchedule<'a> {
@@ -45,18 +45,15 @@ impl<'a> ConeSchedule<'a> {
         ConeSchedule {
             aperture,
             cone_step: p.cone_step,
-            steps: step_table(p, aperture),
+            steps: step_table(p, aperture).steps,
             opacity_scale,
         }
     }
 
-    /// Step number `k`, at distance `t`.
+    /// Step number `k` (no cone runs past the table: `step_table` says why).
     #[inline(always)]
-    fn step(&self, k: usize, t: i32) -> (i32, i32) {
-        match self.steps.get(k) {
-            Some(&step) => step,
-            None => step_at(self.aperture, self.cone_step, t),
-        }
+    fn step(&self, k: usize) -> (i32, i32) {
+        self.steps[k]
     }
 
     /// The step of a cone of this aperture at distance `t`, its level by `log2`.
@@ -144,7 +141,7 @@ pub fn trace_cone<G: ConeTracing>(
             let (level, after) = cone.step_by(|x| grid.log2_q8(x), rest);
             (level, t + (after - rest))
         } else {
-            cone.step(k, t)
+            cone.step(k)
         };
         let sample = sample_grid(grid, level.min(coarsest), &facing, q);
         // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a texel.

@@ -9,8 +9,9 @@
 //! whose footprint is empty (it interpolates to exactly zero) reads nothing.
 //!
 //! Two ways to read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes
-//! `sampler.wgsl` (the footprint bits of `footprints.rs`, texel reads bounds-checked only on
-//! the border, `log2_q8` by its loop, step positions from `scale_unit`);
+//! `sampler.wgsl` (the footprint bits of `footprints.rs`, texel coordinates clamped into the
+//! level and those outside it read as zero, `log2_q8` by its loop, step positions from
+//! `scale_unit`);
 //! [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in `traced_grid.rs`, reads a
 //! zero-bordered copy without checks, with a flag byte per footprint beside it, and reads
 //! `log2_q8` from its table. The tests hold the two byte-equal.
@@ -19,7 +20,7 @@ use conetrace_shared::fixed::{add3, channel16, log2_q8, mul12, scale_unit, ONE};
 use conetrace_shared::sides::face_weight;
 
 use crate::footprints::Footprints;
-use crate::grid::{voxel_index, VoxelGrid};
+use crate::grid::VoxelGrid;
 use crate::mips::weighted;
 
 /// Premultiplied RGBA in `Q12`.
@@ -49,9 +50,8 @@ pub trait ConeTracing: Sync {
     fn log2_q8(&self, x: i32) -> i32;
 }
 
-/// The grid as `sampler.wgsl` reads it: the footprint bits first, then the eight texels from one
-/// index where the footprint lies inside the level, each through a bounds check (zero
-/// outside) where it touches the level's border.
+/// The grid as `sampler.wgsl` reads it: the footprint bits first, then the eight texels at
+/// coordinates clamped into the level, zero where they were outside it.
 pub struct TwinGrid<'a> {
     grid: &'a VoxelGrid,
     footprints: Footprints,
@@ -141,16 +141,6 @@ impl TwinGrid<'_> {
         }
         voxel_value(values, facing)
     }
-
-    /// Twin of `texel`: texel `(x, y, z)` of `level`, zero outside it.
-    fn texel(&self, level: u32, facing: &Facing, x: i32, y: i32, z: i32) -> [i32; 4] {
-        let side = self.grid.side(level as usize) as i32;
-        if x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side {
-            return [0; 4];
-        }
-        let voxel = voxel_index(side as u32, x as u32, y as u32, z as u32);
-        self.voxel_texel(level, facing, voxel)
-    }
 }
 
 impl ConeTracing for TwinGrid<'_> {
@@ -167,23 +157,26 @@ impl ConeTracing for TwinGrid<'_> {
             return [0; 4];
         }
         let f = q.map(|c| (c & (ONE - 1)) >> 4);
-        // A footprint inside the level: its texels at fixed offsets from one index.
-        let inside = i.iter().all(|&c| c >= 0 && c < side - 1);
-        let base = match inside {
-            true => voxel_index(side as u32, i[0] as u32, i[1] as u32, i[2] as u32),
-            false => 0,
-        };
+        // The footprint's two texels along each axis, clamped into the level, and whether
+        // each lies in it (one outside reads as zero), for every footprint alike.
+        let lo = i.map(|c| c.clamp(0, side - 1));
+        let hi = i.map(|c| (c + 1).clamp(0, side - 1));
+        let lo_in = [0, 1, 2].map(|a| lo[a] == i[a]);
+        let hi_in = [0, 1, 2].map(|a| hi[a] == i[a] + 1);
         let yz: [[i32; 4]; 4] = std::array::from_fn(|k| {
-            let (dy, dz) = ((k & 1) as i32, (k >> 1) as i32);
-            let (a, b) = if inside {
-                let voxel = base + ((dy + side * dz) * side) as usize;
-                let a = self.voxel_texel(level, facing, voxel);
-                (a, self.voxel_texel(level, facing, voxel + 1))
-            } else {
-                let a = self.texel(level, facing, i[0], i[1] + dy, i[2] + dz);
-                (a, self.texel(level, facing, i[0] + 1, i[1] + dy, i[2] + dz))
-            };
-            lerp8(a, b, f[0])
+            let (dy, dz) = (k & 1 != 0, k > 1);
+            let pick = |a: usize, far: bool| if far { hi[a] } else { lo[a] };
+            let inside = |a: usize, far: bool| if far { hi_in[a] } else { lo_in[a] };
+            let row = side * (pick(1, dy) + side * pick(2, dz));
+            let row_in = inside(1, dy) && inside(2, dz);
+            let a = self.voxel_texel(level, facing, (row + lo[0]) as usize);
+            let b = self.voxel_texel(level, facing, (row + hi[0]) as usize);
+            let keep = |v: [i32; 4], inside: bool| if inside { v } else { [0; 4] };
+            lerp8(
+                keep(a, row_in && lo_in[0]),
+                keep(b, row_in && hi_in[0]),
+                f[0],
+            )
         });
         let z0 = lerp8(yz[0], yz[1], f[1]);
         let z1 = lerp8(yz[2], yz[3], f[1]);

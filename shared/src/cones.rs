@@ -42,19 +42,40 @@ pub fn step_with(log2: impl Fn(i32) -> i32, aperture: i32, cone_step: i32, t: i3
 }
 
 /// The steps of a cone of `aperture`, `(level, next t)` from `t = 0`, as far as any cone can
-/// go: a cone starts inside the volume and leaves it before `t = 2N` voxels (its direction is a
-/// unit vector within 2^-11). A kernel reads step `k` from here instead of computing a `log2`
-/// and two wide multiplies per step; past the table (a zero direction) it computes them.
-pub fn step_table(p: &FrameParams, aperture: i32) -> Vec<(i32, i32)> {
+/// go, then the step at the frame's `cone_max_distance`, where a radiance or diffuse cone
+/// takes its last sample. A kernel reads step `k` from here instead of computing a `log2` and
+/// two wide multiplies per step; only a shadow cone's second half computes its own.
+///
+/// Why no cone runs past the table: a step is taken only from a position inside the volume
+/// (a cone that leaves it ends there), so from `t` below its diagonal, `√3·N` (the direction
+/// is a unit vector within 2^-11, and a diffuse cone's lift only moves it farther); the table
+/// runs to the first step at `t >= 2N`. A cone with a zero direction never leaves, but stops
+/// at `cone_max_distance`, at most `2N` (`Settings::validate`).
+pub fn step_table(p: &FrameParams, aperture: i32) -> StepTable {
     let limit = (2 * p.resolution as i32) << 12;
     let mut steps = Vec::new();
     let mut t = 0;
-    while t < limit {
+    loop {
         let step = step_at(aperture, p.cone_step, t);
         steps.push(step);
+        if t >= limit {
+            break;
+        }
         t = step.1;
     }
-    steps
+    StepTable {
+        steps,
+        end: step_at(aperture, p.cone_step, p.cone_max_distance),
+    }
+}
+
+/// A cone's steps ([`step_table`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StepTable {
+    /// Step `k`, `(level, next t)`.
+    pub steps: Vec<(i32, i32)>,
+    /// The step at `cone_max_distance`.
+    pub end: (i32, i32),
 }
 
 /// The step tables a frame's kernels read, by index: the diffuse cones', the shadow cones',
@@ -106,6 +127,24 @@ pub fn opacity_scale(cone_step: f32) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table reaches past `2N` by one step and ends with the step at the maximum distance.
+    #[test]
+    fn a_step_table_reaches_past_twice_the_grid() {
+        let scene = crate::builtin_scene("cornell").expect("built in");
+        let prep = crate::prepare::prepare(&scene, &crate::Settings::default()).expect("prepares");
+        let p = &prep.params;
+        for aperture in step_table_apertures(p, &prep.materials) {
+            let table = step_table(p, aperture);
+            let n = table.steps.len();
+            let limit = (2 * p.resolution as i32) << 12;
+            assert!(table.steps[n - 2].1 >= limit && table.steps[n - 3].1 < limit);
+            assert_eq!(
+                table.end,
+                step_at(aperture, p.cone_step, p.cone_max_distance)
+            );
+        }
+    }
 
     #[test]
     fn diffuse_cone_weights_sum_to_one() {
