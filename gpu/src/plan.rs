@@ -471,8 +471,8 @@ mod tests {
         }
     }
 
-    /// Every buffer of a 256³ frame at 1280×720 fits a 128 MiB binding; 512³ does not, and the
-    /// error names the voxel buffers.
+    /// Every buffer of a 128³ and a 256³ frame at 1280×720 fits a 128 MiB binding; 512³ does
+    /// not, and the error names the voxel buffers.
     #[test]
     fn a_256_cubed_frame_fits_llvmpipe() {
         let scene = builtin_scene("cornell").unwrap();
@@ -488,9 +488,14 @@ mod tests {
                 Coverage::All,
             )
         };
-        let fits = at(256).unwrap();
-        let largest = fits.shape.sizes.iter().map(|s| s.1).max().unwrap();
-        assert!(largest <= 128 << 20, "{largest} bytes");
+        // At 128³ with the blended levels of six normals in the grid's buffers.
+        for resolution in [128, 256] {
+            let fits = at(resolution).unwrap();
+            let largest = fits.shape.sizes.iter().map(|s| s.1).max().unwrap();
+            assert!(largest <= 128 << 20, "{resolution}³: {largest} bytes");
+            let blends = (fits.params.blend_count, resolution);
+            assert!(matches!(blends, (6, 128) | (0, 256)), "{blends:?}");
+        }
         match at(512) {
             Err(GpuError::BufferTooLarge { what, .. }) => assert!(what.contains("voxel"), "{what}"),
             other => panic!("512³ planned: {:?}", other.map(|p| p.shape)),
