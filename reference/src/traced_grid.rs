@@ -4,7 +4,7 @@
 //! vectorize. The tests in `sampler.rs` hold it byte-equal to the twin, [`crate::sampler::TwinGrid`].
 //! A [`Directed`] reader reads the levels above 0 as blended beforehand for one cone
 //! direction ([`Blended`], one value per texel instead of three of six), which the diffuse
-//! cones of the frame's common normals use (`diffuse_blends.rs`).
+//! cones of the frame's blended normals use (`diffuse_blends.rs`).
 
 use conetrace_shared::fixed::{add3, log2_q8_table, scale_wide, ONE};
 use rayon::prelude::*;

@@ -34,8 +34,8 @@ pub mod samples;
 pub mod bounds;
 pub mod material;
 pub mod cones;
-pub mod blend_normals;
 pub mod gamma;
+pub mod blend_normals;
 
 pub use builtin::{builtin_scene, BUILTIN_SCENES};
 pub use error::SceneError;
