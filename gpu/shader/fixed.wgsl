@@ -143,29 +143,6 @@ fn dot12(a: vec3<i32>, b: vec3<i32>) -> i32 {
     return (a.x * b.x + a.y * b.y + a.z * b.z) >> Q12_BITS;
 }
 
-fn log2_q8(x: i32) -> i32 {
-    if (x <= 0) {
-        return -12 * 256;
-    }
-    let ux = bitcast<u32>(x);
-    let e = bit_length(ux) - 1u;
-    var m: u32;
-    if (e >= 15u) {
-        m = ux >> (e - 15u);
-    } else {
-        m = ux << (15u - e);
-    }
-    var frac = 0;
-    for (var i = 0u; i < 8u; i++) {
-        m = (m * m) >> 15u;
-        if (m >= (1u << 16u)) {
-            m = m >> 1u;
-            frac = frac | (1 << (7u - i));
-        }
-    }
-    return (i32(e) - 12) * 256 + frac;
-}
-
 fn pow12(x: i32, e: u32) -> i32 {
     var result = ONE;
     var base = x;

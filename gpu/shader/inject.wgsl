@@ -25,6 +25,7 @@
 @group(0) @binding(16) var<storage, read> fragment_count: array<u32>;
 @group(0) @binding(17) var<storage, read> normals: array<u32>;
 @group(0) @binding(18) var<storage, read> footprints: array<u32>;
+@group(0) @binding(19) var<storage, read> log2_fractions: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);

@@ -3,12 +3,13 @@
 //! and reused: a later frame of the same shape only writes its inputs into them and clears
 //! the sums on the GPU.
 
+use conetrace_shared::fixed::log2_fraction_words;
 use conetrace_shared::samples::sample_points;
 use conetrace_shared::{Prepared, Stage};
 
 use crate::error::GpuError;
 use crate::layout::{GpuJobIndex, GpuPixelSample};
-use crate::plan::{Plan, Shape};
+use crate::plan::{Plan, Shape, LOG2_FRACTION_WORDS};
 use crate::shaders::Binding;
 
 /// A stage's compiled module: its bindings (from the WGSL) and bind group layout.
@@ -98,9 +99,9 @@ fn uniform<T: bytemuck::Pod>(
     buffer
 }
 
-/// Creates every buffer of a frame shape (wgpu zeroes them); the mip jobs and the sample
-/// points, which depend on the shape alone, are written once here. Returns the buffers and
-/// the bytes uploaded.
+/// Creates every buffer of a frame shape (wgpu zeroes them); the mip jobs, the sample points
+/// and the `log2` table, which depend on the shape alone or on nothing, are written once
+/// here. Returns the buffers and the bytes uploaded.
 pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (FrameBuffers, u64) {
     let storage =
         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
@@ -148,6 +149,11 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
         })
         .collect();
     let bounce_jobs = indices("bounce job", shape.bounces, 1);
+    let log2 = log2_fraction_words();
+    debug_assert_eq!(log2.len(), LOG2_FRACTION_WORDS);
+    let table = named.iter().find(|(n, _)| *n == "log2_fractions");
+    let table = table.expect("every frame has the log2 table");
+    queue.write_buffer(&table.1, 0, bytemuck::cast_slice(&log2));
     let uniforms = ((shape.mip_passes + shape.bounces) * size_of::<GpuJobIndex>()
         + shape.samples * size_of::<GpuPixelSample>()) as u64;
     let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>() + uniforms;
@@ -159,7 +165,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
         bounce_jobs,
         bytes,
     };
-    (buffers, uniforms)
+    (buffers, uniforms + 4 * LOG2_FRACTION_WORDS as u64)
 }
 
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.

@@ -16,6 +16,9 @@ use crate::layout::{
 use crate::passes::Work;
 use crate::shaders::{Depth, WORKGROUP_SIZE};
 
+/// Words of `fixed::log2_fraction_words`, which `buffers::allocate` writes.
+pub const LOG2_FRACTION_WORDS: usize = (1 << 15) / 4;
+
 /// The buffers' contents and sizes and the dispatches' workgroups of one frame.
 pub struct Plan {
     pub voxels: u64,
@@ -139,6 +142,7 @@ impl Plan {
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
                 ("cone_steps", bytes(room(self.cone_steps.len()), 8)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
+                ("log2_fractions", bytes(LOG2_FRACTION_WORDS, 4)),
                 ("voxel_job_starts", bytes(self.voxel_table.starts.len(), 4)),
                 ("pixel_job_starts", bytes(self.raster_table.starts.len(), 4)),
                 ("fragments", self.fragment_capacity * 8),
@@ -428,6 +432,7 @@ fn describe(name: &str) -> &str {
         "sample_sums" => "supersampling buffer (three sums per pixel)",
         "materials" => "material buffer",
         "cone_steps" => "cone step tables",
+        "log2_fractions" => "log2 table",
         "lights" => "light buffer",
         other => other,
     }

@@ -15,7 +15,7 @@
 
 use conetrace_shared::cones::{step_table, step_with};
 use conetrace_shared::fixed::{
-    add3, cross12, dot12, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
+    add3, cross12, dot12, log2_q8_table, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
 };
 use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
 
@@ -56,10 +56,10 @@ impl<'a> ConeSchedule<'a> {
         self.steps[k]
     }
 
-    /// The step of a cone of this aperture at distance `t`, its level by `log2`.
+    /// The step of a cone of this aperture at distance `t`, its level from the `log2` table.
     #[inline(always)]
-    fn step_by(&self, log2: impl Fn(i32) -> i32, t: i32) -> (i32, i32) {
-        step_with(log2, self.aperture, self.cone_step, t)
+    fn step_at(&self, t: i32) -> (i32, i32) {
+        step_with(log2_q8_table, self.aperture, self.cone_step, t)
     }
 }
 
@@ -120,7 +120,7 @@ pub fn trace_cone<G: ConeTracing>(
             };
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
-                coarsest = grid.log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
+                coarsest = log2_q8_table(mul_unit(p.diffuse_level_cap, above).max(ONE));
             }
         }
         // A cone that steps out of the volume takes its last sample on the volume's edge,
@@ -134,11 +134,11 @@ pub fn trace_cone<G: ConeTracing>(
             q = q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1));
         }
         let (level, next) = if ending {
-            cone.step_by(|x| grid.log2_q8(x), t)
+            cone.step_at(t)
         } else if shadow && 2 * t > max_distance {
             // The step of a cone as wide as this one's remaining length.
             let rest = max_distance - t;
-            let (level, after) = cone.step_by(|x| grid.log2_q8(x), rest);
+            let (level, after) = cone.step_at(rest);
             (level, t + (after - rest))
         } else {
             cone.step(k)

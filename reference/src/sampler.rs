@@ -10,13 +10,12 @@
 //!
 //! Two ways to read the grid implement [`ConeTracing`]: [`TwinGrid`] transcribes
 //! `sampler.wgsl` (the footprint bits of `footprints.rs`, texel coordinates clamped into the
-//! level and those outside it read as zero, `log2_q8` by its loop, step positions from
-//! `scale_unit`);
+//! level and those outside it read as zero, step positions from `scale_unit`);
 //! [`TracedGrid`](crate::traced_grid::TracedGrid), the fast path in `traced_grid.rs`, reads a
-//! zero-bordered copy without checks, with a flag byte per footprint beside it, and reads
-//! `log2_q8` from its table. The tests hold the two byte-equal.
+//! zero-bordered copy without checks, with a flag byte per footprint beside it. The tests
+//! hold the two byte-equal.
 
-use conetrace_shared::fixed::{add3, channel16, log2_q8, mul12, scale_unit, ONE};
+use conetrace_shared::fixed::{add3, channel16, mul12, scale_unit, ONE};
 use conetrace_shared::sides::face_weight;
 
 use crate::footprints::Footprints;
@@ -46,8 +45,6 @@ pub trait ConeTracing: Sync {
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
-    /// `fixed::log2_q8` (a level), computed or read from its table.
-    fn log2_q8(&self, x: i32) -> i32;
 }
 
 /// The grid as `sampler.wgsl` reads it: the footprint bits first, then the eight texels at
@@ -185,10 +182,6 @@ impl ConeTracing for TwinGrid<'_> {
 
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_unit(dir, t))
-    }
-
-    fn log2_q8(&self, x: i32) -> i32 {
-        log2_q8(x)
     }
 }
 

@@ -6,7 +6,7 @@
 //! direction ([`Blended`], one value per texel instead of three of six), which the diffuse
 //! cones of the frame's blended normals use (`diffuse_blends.rs`).
 
-use conetrace_shared::fixed::{add3, log2_q8_table, scale_wide, ONE};
+use conetrace_shared::fixed::{add3, scale_wide, ONE};
 use rayon::prelude::*;
 
 use crate::grid::{four_rows, voxel_index, VoxelGrid};
@@ -186,12 +186,6 @@ impl ConeTracing for TracedGrid {
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_wide(dir, t))
     }
-
-    /// From the table of mantissas: a diffuse cone takes one per step.
-    #[inline(always)]
-    fn log2_q8(&self, x: i32) -> i32 {
-        log2_q8_table(x)
-    }
 }
 
 /// The anisotropic levels of a grid as one cone direction reads them: each texel of every
@@ -285,11 +279,6 @@ impl ConeTracing for Directed<'_> {
     #[inline(always)]
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         self.traced.position(origin, dir, t)
-    }
-
-    #[inline(always)]
-    fn log2_q8(&self, x: i32) -> i32 {
-        self.traced.log2_q8(x)
     }
 }
 

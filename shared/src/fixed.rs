@@ -271,8 +271,8 @@ static LOG2_FRACTIONS: [u8; 1 << 15] = {
 };
 
 /// [`log2_q8`] with its eight squarings read from a table: the same integers (a test compares
-/// every mantissa at every exponent), for the CPU's fast path, where a diffuse cone takes one
-/// per step.
+/// every mantissa at every exponent), for the cone tracers of both backends, where a diffuse
+/// cone takes one per step (`cone.wgsl`'s twin reads [`log2_fraction_words`]).
 #[inline(always)]
 pub fn log2_q8_table(x: i32) -> i32 {
     if x <= 0 {
@@ -286,6 +286,15 @@ pub fn log2_q8_table(x: i32) -> i32 {
         ux << (15 - e)
     };
     (e as i32 - 12) * 256 + LOG2_FRACTIONS[(m - (1 << 15)) as usize] as i32
+}
+
+/// [`log2_q8_table`]'s table as the GPU reads it: four fractions a word, the first in the low
+/// byte.
+pub fn log2_fraction_words() -> Vec<u32> {
+    LOG2_FRACTIONS
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect()
 }
 
 /// `x^e` for a `Q12` value `x` in `0..=1.0` and an integer exponent `e` in `0..=4095`, by binary
