@@ -45,6 +45,9 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     var acc = vec4<i32>(0);
     var t = 0;
     var k = 0u;
+    // The step table's (offset, length) (shared/src/cones.rs `step_table`, made once per
+    // frame on the host).
+    let h = cone_steps[table];
     var cone_facing = facing(dir);
     cone_facing.opacity_only = shadow;
     cone_facing.blended = blended;
@@ -79,14 +82,12 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
             q = clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
         }
-        // Step k from step table `table` (shared/src/cones.rs `step_table`, made once per
-        // frame on the host: `cone_steps[table]` is its (offset, length), then the steps
-        // follow, then the step at the frame's cone_max_distance, where every radiance and
-        // diffuse cone ends). No cone runs past the table (`step_table` says why; the index
-        // is clamped only to stay in the buffer). A shadow cone computes the steps of its
-        // second half, those of a cone as wide as the remaining length: no other cone has a
-        // step_at, since a CPU adapter runs every side of a branch.
-        let h = cone_steps[table];
+        // Step k from step table `table` (its header `h` above; the steps follow it, then the
+        // step at the frame's cone_max_distance, where every radiance and diffuse cone ends).
+        // No cone runs past the table (`step_table` says why; the index is clamped only to
+        // stay in the buffer). A shadow cone computes the steps of its second half, those of
+        // a cone as wide as the remaining length: no other cone has a step_at, since a CPU
+        // adapter runs every side of a branch.
         var index = min(k, u32(h.y) - 1u);
         if (ending) {
             index = u32(h.y);
