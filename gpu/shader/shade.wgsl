@@ -188,23 +188,33 @@ fn encode_pixel(color: vec3<i32>, px: u32) -> u32 {
                       quantize(gamma_lut[c.z], x, y), 255u);
 }
 
-// Twin of reference/src/diffuse_blends.rs: texel `i % blend_stride` of the levels above 0
-// blended for diffuse cone `dir % DIFFUSE_CONES` of blended normal `dir / DIFFUSE_CONES`
-// (`dir = i / blend_stride`), as `blend_faces` blends it when a cone samples it. Once a frame:
-// the sample points after the first read the first's.
+// Twin of reference/src/diffuse_blends.rs: the levels above 0 blended for each diffuse cone
+// direction of each blended normal (direction `dir` is cone `dir % DIFFUSE_CONES` of normal
+// `dir / DIFFUSE_CONES`), as `blend_faces` blends a texel when a cone samples it. A
+// workgroup blends a run of BLEND_RUN · WORKGROUP_SIZE texels of one direction, each
+// invocation every WORKGROUP_SIZE-th of them, so that it finds its direction once for
+// BLEND_RUN texels. Once a frame: the sample points after the first read the first's.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn blend_levels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
                 @builtin(local_invocation_index) local: u32) {
-    let i = job_index(wg, groups, local);
-    if (pixel_sample.index > 0u || i >= params.blend_count * DIFFUSE_CONES * params.blend_stride) {
+    let run = job_index(wg, groups, 0u) / WORKGROUP_SIZE;
+    let texels = BLEND_RUN * WORKGROUP_SIZE;
+    let runs = (params.blend_stride + texels - 1u) / texels;
+    let dir = run / runs;
+    if (pixel_sample.index > 0u || dir >= params.blend_count * DIFFUSE_CONES) {
         return;
     }
-    let dir = i / params.blend_stride;
     let n = params.blend_normals[dir / DIFFUSE_CONES];
     let f = facing(diffuse_direction(tangent_frame(n), n, dir % DIFFUSE_CONES));
-    let v = blend_faces(params.level_offsets[1] + (i % params.blend_stride) * FACES, f);
-    grid_rg[params.blend_offset + i] = pack16(u32(v.x), u32(v.y));
-    grid_ba[params.blend_offset + i] = pack16(u32(v.z), u32(v.w));
+    for (var k = 0u; k < BLEND_RUN; k++) {
+        let t = (run % runs) * texels + k * WORKGROUP_SIZE + local;
+        if (t < params.blend_stride) {
+            let v = blend_faces(params.level_offsets[1] + t * FACES, f);
+            let i = params.blend_offset + dir * params.blend_stride + t;
+            grid_rg[i] = pack16(u32(v.x), u32(v.y));
+            grid_ba[i] = pack16(u32(v.z), u32(v.w));
+        }
+    }
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

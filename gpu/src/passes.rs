@@ -25,7 +25,7 @@ pub enum Work {
     MipParents,
     /// One per 32-bit word of the footprint bits of every level (`footprints.wgsl`).
     FootprintWords,
-    /// One per texel of every blended direction's levels above 0 (`shade.wgsl`'s
+    /// One per `BLEND_RUN` texels of a blended direction's levels above 0 (`shade.wgsl`'s
     /// `blend_levels`).
     BlendTexels,
     /// One per span of `RASTER_SPAN` pixels of a pixel row of a raster triangle's bounding box.

@@ -14,7 +14,7 @@ use crate::layout::{
     array, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle, GpuVoxelTriangle,
 };
 use crate::passes::Work;
-use crate::shaders::{Depth, WORKGROUP_SIZE};
+use crate::shaders::{Depth, BLEND_RUN, WORKGROUP_SIZE};
 
 /// Words of `fixed::log2_fraction_words`, which `buffers::allocate` writes.
 pub const LOG2_FRACTION_WORDS: usize = (1 << 15) / 4;
@@ -58,7 +58,8 @@ pub struct Plan {
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub footprint_groups: (u32, u32),
-    /// Texels of every blended direction's levels, and their workgroups (at least one).
+    /// Texels of every blended direction's levels, and the workgroups that blend them (at
+    /// least one).
     pub blend_groups: (u32, u32),
     pub blend_texels: u64,
     pub mip_levels_per_pass: u32,
@@ -296,9 +297,14 @@ pub fn plan(
         &prep.blend_normals,
     );
     // Every blended direction's copy of the levels above 0, one word a texel in each half of
-    // the grid after its own words, and one invocation a texel.
+    // the grid after its own words.
     let blend_texels =
         (params.blend_count as usize * DIFFUSE_CONES) as u64 * params.blend_stride as u64;
+    // A workgroup per run of BLEND_RUN · WORKGROUP_SIZE texels of a direction.
+    let run = (BLEND_RUN * WORKGROUP_SIZE) as u64;
+    let runs = (params.blend_stride as u64).div_ceil(run);
+    let blend_invocations =
+        (prep.blend_normals.len() * DIFFUSE_CONES) as u64 * runs * WORKGROUP_SIZE as u64;
     let footprint_words = *footprint_offsets.last().expect("a grid has a level") as u64;
     let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);
     let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
@@ -346,7 +352,7 @@ pub fn plan(
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         footprint_groups: workgroups(limits, footprint_words, "footprint bits")?,
-        blend_groups: workgroups(limits, blend_texels.max(1), "blended levels")?,
+        blend_groups: workgroups(limits, blend_invocations.max(1), "blended levels")?,
         blend_texels,
         mip_levels_per_pass,
         depth,

@@ -17,6 +17,9 @@ use conetrace_shared::Stage;
 
 /// Invocations per workgroup of every kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
+/// Texels of one direction each invocation of `blend_levels` blends (`shade.wgsl`): it finds
+/// the direction once for all of them.
+pub const BLEND_RUN: u32 = 16;
 /// The most mip levels one dispatch of `mips.wgsl` builds: a workgroup makes a 4×4×4 block,
 /// then the 2×2×2 and the 1 above it (its override constant `MIP_LEVELS_PER_PASS`).
 pub const MAX_MIP_LEVELS_PER_PASS: u32 = 3;
@@ -71,6 +74,7 @@ pub fn constants() -> String {
     u32c("MAX_LEVELS", MAX_LEVELS as u32);
     u32c("MAX_BLEND_NORMALS", MAX_BLEND_NORMALS as u32);
     u32c("WORKGROUP_SIZE", WORKGROUP_SIZE);
+    u32c("BLEND_RUN", BLEND_RUN);
     u32c("RASTER_SPAN", crate::jobs::RASTER_SPAN);
     u32c("NO_TRIANGLE", NO_TRIANGLE);
     for toggle in Toggle::ALL {
