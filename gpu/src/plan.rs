@@ -1,6 +1,7 @@
 //! The plan of a frame: every buffer's contents or size and every dispatch's workgroups,
 //! checked against the adapter's limits before anything exists on the device.
 
+use conetrace_shared::blend_normals::blend_capacity;
 use conetrace_shared::bounds::fragment_bound;
 use conetrace_shared::cones::{step_table, step_table_apertures, StepTable};
 use conetrace_shared::frame::{faces, footprint_offsets};
@@ -58,8 +59,8 @@ pub struct Plan {
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub footprint_groups: (u32, u32),
-    /// Texels of every blended direction's levels, and the workgroups that blend them (at
-    /// least one).
+    /// Room for the texels of every blended direction's levels, and the workgroups that blend
+    /// those of the frame's normals (at least one).
     pub blend_groups: (u32, u32),
     pub blend_texels: u64,
     pub mip_levels_per_pass: u32,
@@ -296,10 +297,10 @@ pub fn plan(
         (&level_offsets, &footprint_offsets, grid_words as u32),
         &prep.blend_normals,
     );
-    // Every blended direction's copy of the levels above 0, one word a texel in each half of
-    // the grid after its own words.
-    let blend_texels =
-        (params.blend_count as usize * DIFFUSE_CONES) as u64 * params.blend_stride as u64;
+    // Room for every blended direction's copy of the levels above 0, one word a texel in each
+    // half of the grid after its own words: for as many normals as the frame may blend, so
+    // that the buffers stay when the scene's normals change (`blend_capacity`).
+    let blend_texels = (blend_capacity(p) * DIFFUSE_CONES) as u64 * params.blend_stride as u64;
     // A workgroup per run of BLEND_RUN · WORKGROUP_SIZE texels of a direction.
     let run = (BLEND_RUN * WORKGROUP_SIZE) as u64;
     let runs = (params.blend_stride as u64).div_ceil(run);
@@ -511,5 +512,24 @@ mod tests {
             Err(GpuError::BufferTooLarge { what, .. }) => assert!(what.contains("voxel"), "{what}"),
             other => panic!("512³ planned: {:?}", other.map(|p| p.shape)),
         }
+    }
+
+    /// A frame whose scene blends fewer normals (an animation's next frame, its boxes turned)
+    /// has the same buffers, and dispatches fewer blends.
+    #[test]
+    fn the_buffers_do_not_change_with_the_blended_normals() {
+        let scene = builtin_scene("cornell").unwrap();
+        let prep = prepare(&scene, &Settings::default()).unwrap();
+        let fewer = Prepared {
+            blend_normals: prep.blend_normals[..3].to_vec(),
+            ..prep.clone()
+        };
+        let planned =
+            |prep: &Prepared| plan(&llvmpipe(), (1, Depth::Packed), prep, Coverage::All).unwrap();
+        let (all, three) = (planned(&prep), planned(&fewer));
+        assert!(prep.blend_normals.len() > 3);
+        assert_eq!(all.shape, three.shape);
+        let groups = |p: &Plan| p.blend_groups.0 as u64 * p.blend_groups.1 as u64;
+        assert!(groups(&three) < groups(&all));
     }
 }

@@ -35,18 +35,30 @@ pub fn blended_texels(p: &FrameParams) -> u64 {
         .sum()
 }
 
+/// How many normals a frame of `p` may blend: as many as [`BLEND_BUDGET`] holds, at most
+/// [`MAX_BLEND_NORMALS`], none for an isotropic grid or a frame that traces no diffuse cones.
+/// The GPU makes room for this many, so that a frame's buffers do not change with the
+/// scene's normals (an animation's, which turn from frame to frame).
+pub fn blend_capacity(p: &FrameParams) -> usize {
+    let cones = p.has(flags::INDIRECT_DIFFUSE) || p.has(flags::AMBIENT_OCCLUSION);
+    if !p.has(flags::ANISOTROPIC) || !cones || p.levels < 2 {
+        return 0;
+    }
+    let bytes = blended_texels(p) * 8 * DIFFUSE_CONES as u64;
+    ((BLEND_BUDGET / bytes) as usize).min(MAX_BLEND_NORMALS)
+}
+
 /// The normals whose diffuse cones read blended levels, most pixels first: those of flat
 /// triangles (three equal vertex normals: the G-buffer's normal there is theirs, turned to
 /// the camera) of diffuse opaque materials, counted by screen area, that enough pixels share
-/// to pay for their blends, as many as [`BLEND_BUDGET`] holds. None for an isotropic grid or
-/// a frame that traces no diffuse cones.
+/// to pay for their blends, at most [`blend_capacity`].
 pub fn blend_normals(
     p: &FrameParams,
     triangles: &[RasterTriangle],
     materials: &[KernelMaterial],
 ) -> Vec<[i32; 3]> {
-    let cones = p.has(flags::INDIRECT_DIFFUSE) || p.has(flags::AMBIENT_OCCLUSION);
-    if !p.has(flags::ANISOTROPIC) || !cones || p.levels < 2 {
+    let capacity = blend_capacity(p);
+    if capacity == 0 {
         return Vec::new();
     }
     let mut area: HashMap<[i32; 3], i64> = HashMap::new();
@@ -70,7 +82,6 @@ pub fn blend_normals(
     }
     let texels = blended_texels(p);
     let least = (texels / TEXELS_PER_PIXEL).max(1) as i64;
-    let most = (BLEND_BUDGET / (texels * 8 * DIFFUSE_CONES as u64)) as usize;
     // Pixels: twice the area in subpixel units, halved and scaled down.
     let mut by_pixels: Vec<([i32; 3], i64)> = area
         .into_iter()
@@ -81,7 +92,7 @@ pub fn blend_normals(
     by_pixels.sort_unstable_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
     by_pixels
         .into_iter()
-        .take(most.min(MAX_BLEND_NORMALS))
+        .take(capacity)
         .map(|(n, _)| n)
         .collect()
 }
