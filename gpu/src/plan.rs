@@ -214,6 +214,15 @@ impl Plan {
         }
     }
 
+    /// The bytes of buffer `name` that a readback copies: the grid's own words of its halves
+    /// (not the blended levels after them), all of any other.
+    pub fn read_bytes(&self, name: &str, buffer: &wgpu::Buffer) -> u64 {
+        match name {
+            "grid_rg" | "grid_ba" => self.grid_words * 4,
+            _ => buffer.size(),
+        }
+    }
+
     /// Words of footprint bits, of every level.
     pub fn footprint_words(&self) -> u32 {
         *self.footprint_offsets.last().expect("a grid has a level")

@@ -465,7 +465,7 @@ impl GpuRenderer {
         // Both slots' copies at once, so that the frame after this one makes none either.
         for name in &reads {
             if !res.staging[0].iter().any(|(n, _)| n == name) {
-                let size = res.buffers.get(name).expect("allocated").size();
+                let size = plan.read_bytes(name, res.buffers.get(name).expect("allocated"));
                 for staging in &mut res.staging {
                     let copy = device.create_buffer(&wgpu::BufferDescriptor {
                         label: Some("readback"),
@@ -524,8 +524,9 @@ impl GpuRenderer {
                 .iter()
                 .find(|(n, _)| n == name)
                 .expect("made above");
-            encoder.copy_buffer_to_buffer(src, 0, dst, 0, src.size());
-            counters.bytes_read_back += src.size();
+            let size = plan.read_bytes(name, src);
+            encoder.copy_buffer_to_buffer(src, 0, dst, 0, size);
+            counters.bytes_read_back += size;
             mapped.push(dst.clone());
         }
         if let Some((queries, resolve, copies)) = &res.stamps {
