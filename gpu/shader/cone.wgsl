@@ -5,32 +5,12 @@ fn in_volume(q: vec3<i32>) -> bool {
     return all(q >= vec3<i32>(0)) && all(q < vec3<i32>(max_c));
 }
 
-// Twin of fixed::log2_q8_table: log2_q8 (shared/src/fixed.rs) with its eight rounds read
-// from the table of fractions by mantissa, four a word (`log2_fractions`, which the host
-// writes once per frame shape).
-fn log2_q8_table(x: i32) -> i32 {
-    if (x <= 0) {
-        return -12 * 256;
-    }
-    let ux = bitcast<u32>(x);
-    let e = bit_length(ux) - 1u;
-    var m: u32;
-    if (e >= 15u) {
-        m = ux >> (e - 15u);
-    } else {
-        m = ux << (15u - e);
-    }
-    let k = m - (1u << 15u);
-    let frac = (log2_fractions[k >> 2u] >> (8u * (k & 3u))) & 255u;
-    return (i32(e) - 12) * 256 + i32(frac);
-}
-
 // The step at distance t: its mip level (Q8) in x, the distance of the next step in y
 // (shared/src/cones.rs).
 fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     let diameter = max(mul_shr(aperture, t, 12u), ONE);
     let next = t + max(mul_shr(diameter, cone_step, 12u), ONE / 2);
-    return vec2<i32>(log2_q8_table(diameter), next);
+    return vec2<i32>(log2_q8(diameter), next);
 }
 
 // The kinds of cone (ConeKind in cone.rs); `n` is only read by a diffuse cone.
@@ -71,7 +51,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
             // No texel wider than the cap's fraction of the sample's height.
             if (params.diffuse_level_cap < ONE) {
-                coarsest = log2_q8_table(max(mul_unit(params.diffuse_level_cap, above), ONE));
+                coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));
             }
         }
         // Out of the volume: a last sample on its edge.

@@ -3,13 +3,13 @@
 //! and reused: a later frame of the same shape only writes its inputs into them and clears
 //! the sums on the GPU.
 
-use conetrace_shared::fixed::log2_fraction_words;
+use conetrace_shared::log2::{log2_fraction_words, LOG2_FRACTION_WORDS};
 use conetrace_shared::samples::sample_points;
 use conetrace_shared::{Prepared, Stage};
 
 use crate::error::GpuError;
 use crate::layout::{GpuJobIndex, GpuPixelSample};
-use crate::plan::{Plan, Shape, LOG2_FRACTION_WORDS};
+use crate::plan::{Plan, Shape};
 use crate::shaders::Binding;
 
 /// A stage's compiled module: its bindings (from the WGSL) and bind group layout.
@@ -150,7 +150,6 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
         .collect();
     let bounce_jobs = indices("bounce job", shape.bounces, 1);
     let log2 = log2_fraction_words();
-    debug_assert_eq!(log2.len(), LOG2_FRACTION_WORDS);
     let table = named.iter().find(|(n, _)| *n == "log2_fractions");
     let table = table.expect("every frame has the log2 table");
     queue.write_buffer(&table.1, 0, bytemuck::cast_slice(&log2));

@@ -5,6 +5,7 @@ use conetrace_shared::blend_normals::blend_capacity;
 use conetrace_shared::bounds::fragment_bound;
 use conetrace_shared::cones::{step_table, step_table_apertures, StepTable};
 use conetrace_shared::frame::{faces, footprint_offsets};
+use conetrace_shared::log2::LOG2_FRACTION_WORDS;
 use conetrace_shared::types::{flags, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
@@ -16,9 +17,6 @@ use crate::layout::{
 };
 use crate::passes::Work;
 use crate::shaders::{Depth, BLEND_RUN, WORKGROUP_SIZE};
-
-/// Words of `fixed::log2_fraction_words`, which `buffers::allocate` writes.
-pub const LOG2_FRACTION_WORDS: usize = (1 << 15) / 4;
 
 /// The buffers' contents and sizes and the dispatches' workgroups of one frame.
 pub struct Plan {

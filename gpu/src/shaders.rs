@@ -29,7 +29,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 17] = [
+const FILES: [(&str, &str); 18] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -51,6 +51,7 @@ const FILES: [(&str, &str); 17] = [
         include_str!("../shader/visibility_packed.wgsl"),
     ),
     ("sampler", include_str!("../shader/sampler.wgsl")),
+    ("log2", include_str!("../shader/log2.wgsl")),
     ("cone", include_str!("../shader/cone.wgsl")),
     ("shade", include_str!("../shader/shade.wgsl")),
 ];
@@ -125,6 +126,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "fragments",
             "light",
             "sampler",
+            "log2",
             "cone",
             "inject",
         ],
@@ -133,7 +135,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             Depth::Pairs => &["bounds", "jobs", "visibility", "visibility_pairs"],
             Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],
         },
-        Stage::Shade => &["sides", "light", "sampler", "cone", "shade"],
+        Stage::Shade => &["sides", "light", "sampler", "log2", "cone", "shade"],
     }
 }
 

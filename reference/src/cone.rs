@@ -13,10 +13,11 @@
 //! where its steps would have jumped past a wall (a shadow cone's end is short of its light
 //! and takes none). Twin: `gpu/shader/cone.wgsl`.
 
-use conetrace_shared::cones::{step_table, step_with};
+use conetrace_shared::cones::{step_at, step_table};
 use conetrace_shared::fixed::{
-    add3, cross12, dot12, log2_q8_table, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
+    add3, cross12, dot12, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
 };
+use conetrace_shared::log2::log2_q8;
 use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
 
 use crate::sampler::{facing, sample_grid, ConeTracing, Facing, Rgba};
@@ -56,10 +57,10 @@ impl<'a> ConeSchedule<'a> {
         self.steps[k]
     }
 
-    /// The step of a cone of this aperture at distance `t`, its level from the `log2` table.
+    /// The step of a cone of this aperture at distance `t`.
     #[inline(always)]
     fn step_at(&self, t: i32) -> (i32, i32) {
-        step_with(log2_q8_table, self.aperture, self.cone_step, t)
+        step_at(self.aperture, self.cone_step, t)
     }
 }
 
@@ -120,7 +121,7 @@ pub fn trace_cone<G: ConeTracing>(
             };
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
-                coarsest = log2_q8_table(mul_unit(p.diffuse_level_cap, above).max(ONE));
+                coarsest = log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
             }
         }
         // A cone that steps out of the volume takes its last sample on the volume's edge,

@@ -2,7 +2,8 @@
 //! weights, the steps of a cone of each aperture, and the opacity correction for the step
 //! length.
 
-use crate::fixed::{log2_q8, mul_shr, to_q12, ONE};
+use crate::fixed::{mul_shr, to_q12, ONE};
+use crate::log2::log2_q8;
 use crate::types::{FrameParams, KernelMaterial, DIFFUSE_CONES};
 
 /// The 9 diffuse cones: one along the normal and 8 at `tilt` from it, 45° apart in azimuth.
@@ -30,15 +31,9 @@ pub fn diffuse_cones(tilt_deg: f32) -> ([[i32; 3]; DIFFUSE_CONES], [i32; DIFFUSE
 /// it samples (`Q8`) and the distance of the next step.
 #[inline(always)]
 pub fn step_at(aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
-    step_with(log2_q8, aperture, cone_step, t)
-}
-
-/// [`step_at`] with the level taken by `log2` (`log2_q8` or its table, the same integers).
-#[inline(always)]
-pub fn step_with(log2: impl Fn(i32) -> i32, aperture: i32, cone_step: i32, t: i32) -> (i32, i32) {
     let diameter = mul_shr(aperture, t, 12).max(ONE);
     let next = t + mul_shr(diameter, cone_step, 12).max(ONE / 2);
-    (log2(diameter), next)
+    (log2_q8(diameter), next)
 }
 
 /// The steps of a cone of `aperture`, `(level, next t)` from `t = 0`, as far as any cone can

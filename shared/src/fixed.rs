@@ -13,7 +13,7 @@
 //! |---|---|---|---|---|
 //! | `Q12` | real values in kernels: colours, radiance, directions, cosines, grid positions | `4096` | `i32`; colours `0..=16.0`, positions up to `±2^19` voxels | products floor (arithmetic shift) |
 //! | `Q15` | barycentric and perspective weights | `32768` | `0..=1` | floor |
-//! | `Q8` (log) | mip levels and base-2 logarithms | `256` | `0..=9` levels | floor, see [`log2_q8`] |
+//! | `Q8` (log) | mip levels and base-2 logarithms | `256` | `0..=9` levels | floor, see [`crate::log2::log2_q8`] |
 //! | `RGBA16` | voxels: four `Q12` channels of 16 bits, premultiplied colour (HDR: up to [`VOXEL_MAX`], just under 16.0) and alpha = opacity (`0..=4096`) | `4096` | `0..=65535` | see each resolve step |
 //! | `RGBA8` | pixels and the opacity grid: 8 bits per channel | `255` | `0..=255` | see each resolve step |
 //!
@@ -221,82 +221,6 @@ pub fn dot12(a: [i32; 3], b: [i32; 3]) -> i32 {
     (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) >> Q12_BITS
 }
 
-/// `log2(x / 4096)` in `Q8` for a `Q12` value `x > 0`: the integer part from the bit length,
-/// eight fraction bits by repeated squaring of the mantissa. Floors: the result is within
-/// 2/256 below the exact value, never above. `x <= 0` gives the minimum, -12·256.
-pub fn log2_q8(x: i32) -> i32 {
-    if x <= 0 {
-        return -12 * 256;
-    }
-    let ux = x as u32;
-    let e = bit_length(ux) - 1;
-    // Mantissa in [2^15, 2^16): 1.0 <= m / 2^15 < 2.
-    let mut m = if e >= 15 {
-        ux >> (e - 15)
-    } else {
-        ux << (15 - e)
-    };
-    let mut frac = 0i32;
-    for i in 0..8u32 {
-        m = (m * m) >> 15;
-        if m >= (1 << 16) {
-            m >>= 1;
-            frac |= 1 << (7 - i);
-        }
-    }
-    (e as i32 - 12) * 256 + frac
-}
-
-/// [`log2_q8`]'s fraction bits for each mantissa `m` in `[2^15, 2^16)`, at `m - 2^15`: they
-/// depend on the mantissa alone, so a table of 32 KiB holds them all.
-static LOG2_FRACTIONS: [u8; 1 << 15] = {
-    let mut table = [0u8; 1 << 15];
-    let mut k = 0;
-    while k < table.len() {
-        let mut m = (k as u32) + (1 << 15);
-        let mut frac = 0u8;
-        let mut i = 0;
-        while i < 8 {
-            m = (m * m) >> 15;
-            if m >= (1 << 16) {
-                m >>= 1;
-                frac |= 1 << (7 - i);
-            }
-            i += 1;
-        }
-        table[k] = frac;
-        k += 1;
-    }
-    table
-};
-
-/// [`log2_q8`] with its eight squarings read from a table: the same integers (a test compares
-/// every mantissa at every exponent), for the cone tracers of both backends, where a diffuse
-/// cone takes one per step (`cone.wgsl`'s twin reads [`log2_fraction_words`]).
-#[inline(always)]
-pub fn log2_q8_table(x: i32) -> i32 {
-    if x <= 0 {
-        return -12 * 256;
-    }
-    let ux = x as u32;
-    let e = bit_length(ux) - 1;
-    let m = if e >= 15 {
-        ux >> (e - 15)
-    } else {
-        ux << (15 - e)
-    };
-    (e as i32 - 12) * 256 + LOG2_FRACTIONS[(m - (1 << 15)) as usize] as i32
-}
-
-/// [`log2_q8_table`]'s table as the GPU reads it: four fractions a word, the first in the low
-/// byte.
-pub fn log2_fraction_words() -> Vec<u32> {
-    LOG2_FRACTIONS
-        .chunks_exact(4)
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect()
-}
-
 /// `x^e` for a `Q12` value `x` in `0..=1.0` and an integer exponent `e` in `0..=4095`, by binary
 /// exponentiation (12 rounds). Each `mul12` floors, so the result is a little low: within
 /// `e·2^-12` of the exact power.
@@ -412,23 +336,6 @@ pub fn from_q12(x: i32) -> f64 {
 mod tests {
     use super::*;
 
-    /// The table's logarithm is the loop's, for every mantissa at every exponent (the bits
-    /// below a mantissa are set to a varying pattern: they are shifted out).
-    #[test]
-    fn the_log2_table_is_the_loop() {
-        for x in -3..=1 << 16 {
-            assert_eq!(log2_q8_table(x), log2_q8(x), "{x}");
-        }
-        for e in 16..31u32 {
-            for m in 1u32 << 15..1 << 16 {
-                let low = (m.wrapping_mul(0x9e37_79b9) >> 3) & ((1 << (e - 15)) - 1);
-                let x = ((m << (e - 15)) | low) as i32;
-                assert_eq!(log2_q8_table(x), log2_q8(x), "{x}");
-            }
-        }
-        assert_eq!(log2_q8_table(i32::MAX), log2_q8(i32::MAX));
-    }
-
     /// A deterministic stream of test values spanning every magnitude of an `i32`.
     fn samples() -> Vec<i32> {
         let mut v = vec![
@@ -521,21 +428,6 @@ mod tests {
             assert!(
                 (l - exact).abs() <= exact / 4096.0 + 1.0,
                 "length3({v:?}) = {l}, exact {exact}"
-            );
-        }
-    }
-
-    #[test]
-    fn log2_q8_floors_within_two_steps() {
-        for x in (1..(1 << 22))
-            .step_by(997)
-            .chain([1, 2, 4095, 4096, 4097, i32::MAX])
-        {
-            let exact = (x as f64 / 4096.0).log2() * 256.0;
-            let got = log2_q8(x) as f64;
-            assert!(
-                got <= exact + 1e-9 && got >= exact - 2.0,
-                "log2_q8({x}) = {got}, exact {exact}"
             );
         }
     }

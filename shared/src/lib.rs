@@ -20,6 +20,7 @@ pub mod stage;
 
 // Fixed-point formats and the kernel inputs.
 pub mod fixed;
+pub mod log2;
 pub mod types;
 pub mod frame;
 pub mod sides;
