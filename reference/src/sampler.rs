@@ -75,18 +75,15 @@ fn channels(v: u64, facing: &Facing) -> [i32; 4] {
 
 /// One texel of an anisotropic level as a cone of `facing` sees it, from `faces`, its six
 /// values: `Σ weight·value >> 12` per channel (weights sum to 1.0 and channels are below 2^16,
-/// so the sums stay below 2^28); a zero weight reads nothing. With the occluding blend
-/// ([`Facing::full`]), a face alone where that is more opaque.
+/// so the sums stay below 2^28). With the occluding blend ([`Facing::full`]), a face alone
+/// where that is more opaque. Each of the three faces is read once, as the twin loads it.
 #[inline(always)]
 pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
+    let v = facing.face.map(|f| channels(faces[f as usize], facing));
     let mut sum = [0; 4];
     for a in 0..3 {
-        let w = facing.weight[a];
-        if w != 0 {
-            let v = channels(faces[facing.face[a] as usize], facing);
-            for c in 0..4 {
-                sum[c] += w * v[c];
-            }
+        for c in 0..4 {
+            sum[c] += facing.weight[a] * v[a][c];
         }
     }
     let mut best = sum.map(|v| v >> 12);
@@ -94,11 +91,8 @@ pub fn blend_faces(faces: &[u64], facing: &Facing) -> [i32; 4] {
     // first of equals in axis order). Each product is below 2^28.
     for a in 0..3 {
         let s = facing.full[a];
-        if s != 0 {
-            let v = channels(faces[facing.face[a] as usize], facing);
-            if mul12(v[3], s) > best[3] {
-                best = v.map(|c| mul12(c, s));
-            }
+        if s != 0 && mul12(v[a][3], s) > best[3] {
+            best = v[a].map(|c| mul12(c, s));
         }
     }
     best

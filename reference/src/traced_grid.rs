@@ -203,12 +203,6 @@ impl TracedGrid {
         self.levels.iter().any(|l| l.faces > 1)
     }
 
-    /// The bytes of one [`Blended`] of this grid.
-    pub fn blended_bytes(&self) -> usize {
-        let texels: usize = self.levels.iter().skip(1).map(|l| l.stride.pow(3)).sum();
-        texels * size_of::<u64>()
-    }
-
     /// The levels above 0 blended for cones of `facing` (sequential: callers blend several
     /// directions in parallel).
     pub fn blend(&self, facing: &Facing) -> Blended {
