@@ -6,6 +6,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use conetrace_gpu::{GpuError, GpuRenderer, Readback};
+use conetrace_reference::empty_space::EmptySpace;
 use conetrace_reference::footprints::Footprints;
 use conetrace_reference::{render, Frame};
 use conetrace_shared::fixed::{channel16, channel8};
@@ -202,6 +203,17 @@ const SIDES_STAGE: &str = "voxel sides";
 /// The stage name of the footprint bits the GPU's cones read.
 const FOOTPRINTS_STAGE: &str = "footprint bits";
 
+/// The stage name of the empty-space distances the GPU's narrow cones read.
+const EMPTY_SPACE_STAGE: &str = "empty-space distances";
+
+/// The empty-space distances the GPU made against those of the CPU's grid: one too small
+/// would cost only time, one too large would skip light.
+pub fn compare_empty_space(expected: &EmptySpace, actual: &[u32]) -> Option<Mismatch> {
+    let n = expected.side as usize;
+    let locate = |b: usize| format!("block ({}, {}, {})", b % n, (b / n) % n, b / (n * n));
+    compare_slices(EMPTY_SPACE_STAGE, &expected.blocks, actual, locate)
+}
+
 /// The footprint bits the GPU made against those of the CPU's grid: a set bit the CPU lacks
 /// would cost only time, a missing one would skip light.
 pub fn compare_footprints(expected: &Footprints, actual: &[u32]) -> Option<Mismatch> {
@@ -315,15 +327,18 @@ pub fn verify_frame(
             keep_image: false,
         },
     )?;
-    let (grid, footprints, gbuffer) = match (&out.grid, &out.footprints, &out.gbuffer) {
-        (Some(g), Some(f), Some(b)) => (g, f, b),
-        _ => unreachable!("a readback of the grid and the G-buffer returns all three"),
+    let products = (&out.grid, &out.footprints, &out.empty_space, &out.gbuffer);
+    let (grid, footprints, empty, gbuffer) = match products {
+        (Some(g), Some(f), Some(e), Some(b)) => (g, f, e, b),
+        _ => unreachable!("a readback of the grid and the G-buffer returns all four"),
     };
     let cpu_footprints = Footprints::new(&cpu.grid);
+    let cpu_empty = EmptySpace::new(&cpu.grid);
     let mut report = compare_grids(&cpu.grid, grid);
     report
         .0
         .extend(compare_footprints(&cpu_footprints, footprints));
+    report.0.extend(compare_empty_space(&cpu_empty, empty));
     report.0.extend(compare_gbuffers(&cpu.gbuffer, gbuffer).0);
     report
         .0
@@ -338,6 +353,7 @@ pub fn verify_frame(
         .collect();
     compared.push((SIDES_STAGE.into(), cpu.grid.sides.len()));
     compared.push((FOOTPRINTS_STAGE.into(), cpu_footprints.words.len()));
+    compared.push((EMPTY_SPACE_STAGE.into(), cpu_empty.blocks.len()));
     compared.extend(GBUFFER_FIELDS.map(|f| (gbuffer_stage(f), pixels)));
     compared.push((IMAGE_STAGE.into(), pixels));
     Ok(Verification {

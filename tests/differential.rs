@@ -183,10 +183,11 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     let second = gpu.render(&prep, Readback::default()).unwrap();
     let c = second.counters;
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    // Every pass once (the blended levels' too), the mips pass once per level below the
-    // first, or per three, then the footprint bits once.
+    // Every pass once (the blended levels' too); the mips stage: its pass once per level
+    // below the first, or per three, then the footprint bits and the four passes of the
+    // empty-space distances.
     assert!(!prep.blend_normals.is_empty());
-    let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass) + 1;
+    let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass) + 1 + 4;
     assert_eq!(c.dispatches, 11 + mips, "{c:?}");
     let image_bytes = (64 * 36 * 4) as u64;
     let stamps = if gpu.context.timestamps {
@@ -203,13 +204,14 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     );
     assert_eq!(first.image, second.image);
     assert_eq!(second.image, render(&prep).image);
-    // Asking for the grid as well makes its four staging copies once (its two halves, level
-    // 0's sides and the footprint bits) for each of the two readback slots, then nothing again.
+    // Asking for the grid as well makes its five staging copies once (its two halves, level
+    // 0's sides, the footprint bits and the empty-space distances) for each of the two
+    // readback slots, then nothing again.
     let both = Readback {
         grid: true,
         ..Readback::default()
     };
-    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 8);
+    assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 10);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
     // Four samples per pixel: the visibility and shade passes four times (the blended
     // levels' pass too, which works only at the first); two bounces:

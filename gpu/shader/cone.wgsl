@@ -13,6 +13,52 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     return vec2<i32>(log2_q8(diameter), next);
 }
 
+// How far from q, inside the volume, every level is empty (twin of EmptySpace::room): the
+// empty-space distances' second half, where their last pass leaves them (empty_space.wgsl).
+fn empty_room(q: vec3<i32>) -> i32 {
+    let block = empty_block();
+    let n = params.resolution / block;
+    let b = vec3<u32>(q >> vec3<u32>(12u)) / block;
+    let d = i32(empty_space[n * n * n + voxel_index(n, b.x, b.y, b.z)]);
+    return max((d - 1) * i32(block) + 1, 0) * ONE;
+}
+
+// Twins of empty_space.rs's SKIP_MARGIN and sample_reach and of cone.rs's inside_by: the
+// rounding a skip keeps clear of, how far a sample at level_q8 may read, how far q is from
+// the volume's edge.
+const SKIP_MARGIN: i32 = ONE / 16;
+
+fn sample_reach(level_q8: i32) -> i32 {
+    let lv = clamp(level_q8, 0, (i32(params.levels) - 1) * 256);
+    let coarser = u32((lv >> 8u) + select(0, 1, (lv & 255) != 0));
+    return (3 * ONE / 2) << coarser;
+}
+
+fn inside_by(q: vec3<i32>) -> i32 {
+    let m = min(q, vec3<i32>((i32(params.resolution) << 12u) - 1) - q);
+    return min(m.x, min(m.y, m.z));
+}
+
+// Step k at distance t (x: its level, Q8; y: the next t) of the cone whose step table's
+// header is h (its steps follow it, then the step at the frame's cone_max_distance, where
+// every radiance and diffuse cone ends; cone.rs's ConeSchedule::step). No cone runs past the
+// table (`step_table` says why; the index is clamped only to stay in the buffer). A shadow
+// cone computes the steps of its second half, those of a cone as wide as the remaining
+// length: no other cone has a step_at, since a CPU adapter runs every side of a branch.
+fn cone_step(h: vec2<i32>, k: u32, t: i32, ending: bool, shadow: bool, aperture: i32, max_distance: i32) -> vec2<i32> {
+    var index = min(k, u32(h.y) - 1u);
+    if (ending) {
+        index = u32(h.y);
+    }
+    var step = cone_steps[u32(h.x) + index];
+    if (shadow && 2 * t > max_distance) {
+        let rest = max_distance - t;
+        step = step_at(aperture, params.cone_step, rest);
+        step.y = t + (step.y - rest);
+    }
+    return step;
+}
+
 // The kinds of cone (ConeKind in cone.rs); `n` is only read by a diffuse cone.
 const CONE_RADIANCE: u32 = 0u;
 const CONE_DIFFUSE: u32 = 1u;
@@ -62,21 +108,31 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
             q = clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
         }
-        // Step k from step table `table` (its header `h` above; the steps follow it, then the
-        // step at the frame's cone_max_distance, where every radiance and diffuse cone ends).
-        // No cone runs past the table (`step_table` says why; the index is clamped only to
-        // stay in the buffer). A shadow cone computes the steps of its second half, those of
-        // a cone as wide as the remaining length: no other cone has a step_at, since a CPU
-        // adapter runs every side of a branch.
-        var index = min(k, u32(h.y) - 1u);
-        if (ending) {
-            index = u32(h.y);
-        }
-        var step = cone_steps[u32(h.x) + index];
-        if (shadow && 2 * t > max_distance) {
-            let rest = max_distance - t;
-            step = step_at(aperture, params.cone_step, rest);
-            step.y = t + (step.y - rest);
+        let step = cone_step(h, k, t, ending, shadow, aperture, max_distance);
+        // Empty space: a narrow cone's sample that reads nothing adds nothing, nor do those
+        // of the steps after it that stay as far inside the room around q and inside the
+        // volume: pass them without sampling (cone.rs).
+        if (kind != CONE_DIFFUSE && !leaving && !ending) {
+            let room = empty_room(q) - SKIP_MARGIN;
+            if (sample_reach(step.x) <= room) {
+                let inside = inside_by(q) - SKIP_MARGIN;
+                let from_t = t;
+                t = step.y;
+                k++;
+                while (t < max_distance) {
+                    let next = cone_step(h, k, t, false, shadow, aperture, max_distance);
+                    if (t - from_t > inside || t - from_t + sample_reach(next.x) > room) {
+                        break;
+                    }
+                    t = next.y;
+                    k++;
+                }
+                if (t >= max_distance && !shadow) {
+                    t = max_distance;
+                    ending = true;
+                }
+                continue;
+            }
         }
         let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
         // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.

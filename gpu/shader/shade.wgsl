@@ -17,6 +17,7 @@
 @group(0) @binding(13) var<storage, read> normals: array<u32>;
 @group(0) @binding(14) var<storage, read> footprints: array<u32>;
 @group(0) @binding(15) var<storage, read> log2_fractions: array<u32>;
+@group(0) @binding(16) var<storage, read> empty_space: array<u32>;
 
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);

@@ -110,6 +110,11 @@ fn level_faces(level: u32) -> u32 {
     return 1u;
 }
 
+// Voxels per side of a block of the empty-space distances (twin of frame::empty_block).
+fn empty_block() -> u32 {
+    return max(params.resolution / EMPTY_BLOCKS_MAX, 1u);
+}
+
 // Index of voxel (x, y, z) in a grid of side³ (twin of frame::voxel_index).
 fn voxel_index(side: u32, x: u32, y: u32, z: u32) -> u32 {
     return x + side * (y + side * z);

@@ -16,6 +16,7 @@
 //! | `inject.wgsl` | `reference/src/inject.rs` (stage 2) |
 //! | `mips.wgsl` | `reference/src/mips.rs` (stage 3) |
 //! | `footprints.wgsl` | `reference/src/footprints.rs` (which cone samples can be skipped) |
+//! | `empty_space.wgsl` | `reference/src/empty_space.rs` (where a narrow cone may pass without sampling) |
 //! | `visibility.wgsl` | `reference/src/visibility.rs` (stage 4; `visibility_pairs.wgsl` and `visibility_packed.wgsl` are its two ways of keeping depth) |
 //! | `sampler.wgsl` | `reference/src/sampler.rs` (one sample of a cone) |
 //! | `cone.wgsl` | `reference/src/cone.rs` (cone marching) |

@@ -25,6 +25,8 @@ pub enum Work {
     MipParents,
     /// One per 32-bit word of the footprint bits of every level (`footprints.wgsl`).
     FootprintWords,
+    /// One per block of the empty-space distances (`empty_space.wgsl`).
+    EmptyBlocks,
     /// One per `BLEND_RUN` texels of a blended direction's levels above 0 (`shade.wgsl`'s
     /// `blend_levels`).
     BlendTexels,
@@ -132,6 +134,14 @@ const fn back(
     visibility(label, entry, constants, work, (true, depth))
 }
 
+/// A pass of the empty-space distances along the axis its constants name.
+const fn spread_empty(label: &'static str, constants: &'static [(&'static str, f64)]) -> PassSpec {
+    PassSpec {
+        constants,
+        ..pass(Stage::Mips, label, "spread_empty", Work::EmptyBlocks)
+    }
+}
+
 const PAIRS: Option<Depth> = Some(Depth::Pairs);
 const PACKED: Option<Depth> = Some(Depth::Packed);
 const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
@@ -139,7 +149,7 @@ const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point. A
 /// renderer runs the visibility passes of its [`Depth`]: four either way.
-pub const PASSES: [PassSpec; 21] = [
+pub const PASSES: [PassSpec; 25] = [
     // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -178,6 +188,10 @@ pub const PASSES: [PassSpec; 21] = [
         "mark_footprints",
         Work::FootprintWords,
     ),
+    pass(Stage::Mips, "mark_empty", "mark_empty", Work::EmptyBlocks),
+    spread_empty("spread_empty_x", &[("AXIS", 0.0)]),
+    spread_empty("spread_empty_y", &[("AXIS", 1.0)]),
+    spread_empty("spread_empty_z", &[("AXIS", 2.0)]),
     front("clear_pixels", "clear_pixels", &[], Work::Pixels, None),
     front(
         "raster_depth",

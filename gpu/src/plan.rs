@@ -4,7 +4,7 @@
 use conetrace_shared::blend_normals::blend_capacity;
 use conetrace_shared::bounds::fragment_bound;
 use conetrace_shared::cones::{step_table, step_table_apertures, StepTable};
-use conetrace_shared::frame::{faces, footprint_offsets};
+use conetrace_shared::frame::{empty_blocks, faces, footprint_offsets};
 use conetrace_shared::log2::LOG2_FRACTION_WORDS;
 use conetrace_shared::types::{flags, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
@@ -57,6 +57,9 @@ pub struct Plan {
     pub voxels_groups: (u32, u32),
     pub mip_parents: Vec<(u32, u32)>,
     pub footprint_groups: (u32, u32),
+    /// Blocks of the empty-space distances, and their workgroups.
+    pub empty_blocks: u64,
+    pub empty_groups: (u32, u32),
     /// Room for the texels of every blended direction's levels, and the workgroups that blend
     /// those of the frame's normals (at least one).
     pub blend_groups: (u32, u32),
@@ -161,6 +164,8 @@ impl Plan {
                 ("grid_rg", (self.grid_words + self.blend_texels) * 4),
                 ("grid_ba", (self.grid_words + self.blend_texels) * 4),
                 ("footprints", self.footprint_words() as u64 * 4),
+                // Two halves: the passes read one and write the other (`empty_space.wgsl`).
+                ("empty_space", 2 * self.empty_blocks * 4),
                 ("depth", self.pixels * 4),
                 ("winner", self.pixels * 4),
                 ("pixels", self.pixels * size_of::<GpuPixel>() as u64),
@@ -236,6 +241,7 @@ impl Plan {
             Work::Voxels => vec![direct(&self.voxels_groups)],
             Work::MipParents => self.mip_parents.iter().map(direct).collect(),
             Work::FootprintWords => vec![direct(&self.footprint_groups)],
+            Work::EmptyBlocks => vec![direct(&self.empty_groups)],
             Work::BlendTexels => vec![direct(&self.blend_groups)],
             Work::PixelSpans => vec![direct(&self.pixel_spans)],
             Work::Pixels => vec![direct(&self.pixels_groups)],
@@ -314,6 +320,7 @@ pub fn plan(
     let blend_invocations =
         (prep.blend_normals.len() * DIFFUSE_CONES) as u64 * runs * WORKGROUP_SIZE as u64;
     let footprint_words = *footprint_offsets.last().expect("a grid has a level") as u64;
+    let empty_blocks = (empty_blocks(p.resolution) as u64).pow(3);
     let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);
     let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
     let materials: Vec<GpuMaterial> = array(&prep.materials);
@@ -360,6 +367,8 @@ pub fn plan(
         voxels_groups: workgroups(limits, voxels, "voxel resolve")?,
         mip_parents,
         footprint_groups: workgroups(limits, footprint_words, "footprint bits")?,
+        empty_groups: workgroups(limits, empty_blocks, "empty-space distances")?,
+        empty_blocks,
         blend_groups: workgroups(limits, blend_invocations.max(1), "blended levels")?,
         blend_texels,
         mip_levels_per_pass,
@@ -437,6 +446,7 @@ fn describe(name: &str) -> &str {
             "voxel grid buffer (half of each voxel, all mip levels, and the blended levels)"
         }
         "footprints" => "footprint bits (one per trilinear footprint, all mip levels)",
+        "empty_space" => "empty-space distances (two per block of level 0)",
         "pixels" => "G-buffer",
         "depth" | "winner" | "back_depth" | "back_winner" | "nearest" | "farthest" => {
             "G-buffer depth buffer"

@@ -55,6 +55,9 @@ pub struct GpuFrame {
     pub grid: Option<VoxelGrid>,
     /// With the grid, the footprint bits its cones read (`footprints.wgsl`).
     pub footprints: Option<Vec<u32>>,
+    /// With the grid, the empty-space distances its cones read (`empty_space.wgsl`'s second
+    /// half).
+    pub empty_space: Option<Vec<u32>>,
     pub gbuffer: Option<GBuffer>,
     /// GPU time of each stage and their sum (with timestamps), or the frame's total alone.
     pub timings: StageTimes,
@@ -158,15 +161,20 @@ impl GpuRenderer {
                 false => Vec::new(),
             };
             let bits = words.next().expect("the footprint bits were read back");
+            let mut empty = words
+                .next()
+                .expect("the empty-space distances were read back");
+            empty.drain(..empty.len() / 2);
             let grid = VoxelGrid {
                 resolution: p.resolution,
                 anisotropic,
                 levels,
                 sides,
             };
-            (grid, bits)
+            (grid, (bits, empty))
         });
-        let (grid, footprints) = grid.unzip();
+        let (grid, products) = grid.unzip();
+        let (footprints, empty_space) = products.unzip();
         let gbuffer = readback.gbuffer.then(|| {
             let depth = words.next().expect("depth was read back");
             let triangle = words.next().expect("winners were read back");
@@ -188,6 +196,7 @@ impl GpuRenderer {
             image,
             grid,
             footprints,
+            empty_space,
             gbuffer,
             timings,
             upload: frame.upload,

@@ -398,10 +398,11 @@ impl GpuRenderer {
                 };
                 for (spec, pipeline) in passes.filter(|(spec, _)| runs(spec)) {
                     for (level, groups) in plan.groups(spec.work).into_iter().enumerate() {
-                        // The footprint pass reads no `job`: any copy of the mips stage's group.
+                        // The footprint and empty-space passes read no `job`: any copy of the
+                        // mips stage's group.
                         let copy = match spec.work {
                             Work::MipParents => level,
-                            Work::FootprintWords => 0,
+                            Work::FootprintWords | Work::EmptyBlocks => 0,
                             _ => round,
                         };
                         let bind_group = &res.bind_groups[spec.stage.index()][copy];
@@ -457,7 +458,7 @@ impl GpuRenderer {
             if p.has(flags::ONE_SIDED) {
                 reads.push("normals");
             }
-            reads.push("footprints");
+            reads.extend(["footprints", "empty_space"]);
         }
         if readback.gbuffer {
             reads.extend(["depth", "winner", "pixels"]);

@@ -7,7 +7,7 @@
 use conetrace_shared::blend_normals::MAX_BLEND_NORMALS;
 use conetrace_shared::cones::{DIFFUSE_STEPS, SHADOW_STEPS, SPECULAR_STEPS};
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
-use conetrace_shared::frame::{FACES, NO_TRIANGLE};
+use conetrace_shared::frame::{EMPTY_BLOCKS_MAX, EMPTY_REACH, FACES, NO_TRIANGLE};
 use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
 use conetrace_shared::samples::SAMPLE_MAX;
 use conetrace_shared::settings::Toggle;
@@ -29,7 +29,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 18] = [
+const FILES: [(&str, &str); 19] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -41,6 +41,7 @@ const FILES: [(&str, &str); 18] = [
     ("inject", include_str!("../shader/inject.wgsl")),
     ("mips", include_str!("../shader/mips.wgsl")),
     ("footprints", include_str!("../shader/footprints.wgsl")),
+    ("empty_space", include_str!("../shader/empty_space.wgsl")),
     ("visibility", include_str!("../shader/visibility.wgsl")),
     (
         "visibility_pairs",
@@ -87,6 +88,8 @@ pub fn constants() -> String {
     u32c("FLAG_ONE_SIDED", flags::ONE_SIDED);
     u32c("FLAG_OCCLUDING_FACES", flags::OCCLUDING_FACES);
     u32c("FACES", FACES as u32);
+    u32c("EMPTY_REACH", EMPTY_REACH);
+    u32c("EMPTY_BLOCKS_MAX", EMPTY_BLOCKS_MAX);
     u32c("GAMMA_FRACTION_BITS", GAMMA_FRACTION_BITS);
     u32c("DIFFUSE_STEPS", DIFFUSE_STEPS);
     u32c("SHADOW_STEPS", SHADOW_STEPS);
@@ -130,7 +133,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "cone",
             "inject",
         ],
-        Stage::Mips => &["sides", "mips", "footprints"],
+        Stage::Mips => &["sides", "mips", "footprints", "empty_space"],
         Stage::Visibility => match depth {
             Depth::Pairs => &["bounds", "jobs", "visibility", "visibility_pairs"],
             Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],

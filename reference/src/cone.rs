@@ -20,6 +20,7 @@ use conetrace_shared::fixed::{
 use conetrace_shared::log2::log2_q8;
 use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
 
+use crate::empty_space::{sample_reach, SKIP_MARGIN};
 use crate::sampler::{facing, sample_grid, ConeTracing, Facing, Rgba};
 
 pub use conetrace_shared::fixed::OPAQUE;
@@ -51,17 +52,29 @@ impl<'a> ConeSchedule<'a> {
         }
     }
 
-    /// Step number `k` (no cone runs past the table: `step_table` says why).
+    /// The step (level, next t) of a cone at step number `k`, distance `t`: the table's (no
+    /// cone runs past it: `step_table` says why); the last, at the cone's end, computed; and
+    /// past half way a shadow cone's of `max_distance`, that of a cone as wide as the
+    /// remaining length.
     #[inline(always)]
-    fn step(&self, k: usize) -> (i32, i32) {
-        self.steps[k]
+    fn step(&self, k: usize, t: i32, ending: bool, shadow: Option<i32>) -> (i32, i32) {
+        match shadow {
+            _ if ending => step_at(self.aperture, self.cone_step, t),
+            Some(max_distance) if 2 * t > max_distance => {
+                let rest = max_distance - t;
+                let (level, after) = step_at(self.aperture, self.cone_step, rest);
+                (level, t + (after - rest))
+            }
+            _ => self.steps[k],
+        }
     }
+}
 
-    /// The step of a cone of this aperture at distance `t`.
-    #[inline(always)]
-    fn step_at(&self, t: i32) -> (i32, i32) {
-        step_at(self.aperture, self.cone_step, t)
-    }
+/// How far `q`, inside the volume, is from its edge (`Q12`, the nearest axis).
+#[inline(always)]
+fn inside_by(p: &FrameParams, q: [i32; 3]) -> i32 {
+    let max = ((p.resolution as i32) << 12) - 1;
+    q.iter().map(|&c| c.min(max - c)).min().unwrap_or(0)
 }
 
 /// What a cone gathers and how it runs.
@@ -93,6 +106,10 @@ pub fn trace_cone<G: ConeTracing>(
     kind: ConeKind,
 ) -> Rgba {
     let shadow = kind == ConeKind::Shadow;
+    // Diffuse cones grow too fast to pass any empty space (their samples read three texels of
+    // a level as wide as their height above the surface), and are lifted off it.
+    let skips = !matches!(kind, ConeKind::Diffuse { .. });
+    let levels = grid.levels();
     let mut acc = [0; 4];
     let mut t = 0;
     let mut k = 0;
@@ -134,16 +151,31 @@ pub fn trace_cone<G: ConeTracing>(
             }
             q = q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1));
         }
-        let (level, next) = if ending {
-            cone.step_at(t)
-        } else if shadow && 2 * t > max_distance {
-            // The step of a cone as wide as this one's remaining length.
-            let rest = max_distance - t;
-            let (level, after) = cone.step_at(rest);
-            (level, t + (after - rest))
-        } else {
-            cone.step(k)
-        };
+        let shadow_end = shadow.then_some(max_distance);
+        let (level, next) = cone.step(k, t, ending, shadow_end);
+        // Empty space (`empty_space.rs`): a narrow cone's sample that reads nothing adds
+        // nothing, nor do those of the steps after it that stay as far inside the room
+        // around `q` and inside the volume: pass them without sampling.
+        if skips && !leaving && !ending {
+            let room = grid.empty_room(q) - SKIP_MARGIN;
+            if sample_reach(levels, level) <= room {
+                let inside = inside_by(p, q) - SKIP_MARGIN;
+                let from = t;
+                (t, k) = (next, k + 1);
+                while t < max_distance {
+                    let (level, next) = cone.step(k, t, false, shadow_end);
+                    if t - from > inside || t - from + sample_reach(levels, level) > room {
+                        break;
+                    }
+                    (t, k) = (next, k + 1);
+                }
+                if t >= max_distance && !shadow {
+                    t = max_distance;
+                    ending = true;
+                }
+                continue;
+            }
+        }
         let sample = sample_grid(grid, level.min(coarsest), &facing, q);
         // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a texel.
         let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
@@ -264,6 +296,84 @@ mod tests {
                 (got - expected).abs() < 0.01,
                 "cone_step {cone_step}: {got} vs {expected}"
             );
+        }
+    }
+
+    /// A grid read through `inner`, counting its samples; with `skips` false it reports no
+    /// room anywhere, so that no cone passes empty space.
+    struct Counted<'a> {
+        inner: &'a TracedGrid,
+        skips: bool,
+        samples: std::sync::atomic::AtomicUsize,
+    }
+
+    impl ConeTracing for Counted<'_> {
+        fn levels(&self) -> usize {
+            self.inner.levels()
+        }
+        fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4] {
+            self.samples
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.inner.sample_level(level, facing, p)
+        }
+        fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
+            self.inner.position(origin, dir, t)
+        }
+        fn empty_room(&self, q: [i32; 3]) -> i32 {
+            match self.skips {
+                true => self.inner.empty_room(q),
+                false => 0,
+            }
+        }
+    }
+
+    /// Shadow and radiance cones across an empty room to a wall gather the same with the
+    /// skips through empty space as without, in a fraction of the samples; a diffuse cone
+    /// never skips.
+    #[test]
+    fn cones_pass_empty_space_without_sampling_it() {
+        use conetrace_shared::cones::opacity_scale;
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 64u32;
+        let wall = pack_rgba16([ONE as u32 / 2, 0, 0, ONE as u32 / 2]);
+        let grid = grid_with(side, wall, |i| i % side == 50 || i % side == 2);
+        let traced = TracedGrid::new(&grid);
+        let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
+        let scale = opacity_scale(0.5);
+        let dir = normalize3([ONE, ONE / 8, -ONE / 16]);
+        let origin = [4 << 12, 30 << 12, 32 << 12];
+        let cases = [
+            (p.shadow_aperture, 52 << 12, ConeKind::Shadow),
+            (p.diffuse_aperture / 8, 60 << 12, ConeKind::Radiance),
+            (p.diffuse_aperture, 60 << 12, ConeKind::Diffuse { n: dir }),
+        ];
+        for (aperture, max_distance, kind) in cases {
+            let cone = ConeSchedule::new(&p, aperture, &scale);
+            let [skipping, stepping] = [true, false].map(|skips| {
+                let grid = Counted {
+                    inner: &traced,
+                    skips,
+                    samples: 0.into(),
+                };
+                let acc = trace_cone(&grid, &p, origin, dir, &cone, max_distance, kind);
+                (acc, grid.samples.into_inner())
+            });
+            assert_eq!(skipping.0, stepping.0, "{kind:?}");
+            assert!(
+                stepping.0[3] > ONE / 4,
+                "{kind:?} reads the wall: {:?}",
+                stepping.0
+            );
+            match kind {
+                // Measured: 6 samples of 115 (shadow), 18 of 78 (radiance).
+                ConeKind::Diffuse { .. } => assert_eq!(skipping.1, stepping.1),
+                _ => assert!(
+                    skipping.1 * 3 < stepping.1,
+                    "{kind:?}: {} samples, {} without the skips",
+                    skipping.1,
+                    stepping.1
+                ),
+            }
         }
     }
 

@@ -18,6 +18,7 @@
 use conetrace_shared::fixed::{add3, channel16, mul12, scale_unit, ONE};
 use conetrace_shared::sides::face_weight;
 
+use crate::empty_space::EmptySpace;
 use crate::footprints::Footprints;
 use crate::grid::VoxelGrid;
 use crate::mips::weighted;
@@ -45,6 +46,8 @@ pub trait ConeTracing: Sync {
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
+    /// How far from `q`, inside the volume, every level is empty (`EmptySpace::room`).
+    fn empty_room(&self, q: [i32; 3]) -> i32;
 }
 
 /// The grid as `sampler.wgsl` reads it: the footprint bits first, then the eight texels at
@@ -52,6 +55,7 @@ pub trait ConeTracing: Sync {
 pub struct TwinGrid<'a> {
     grid: &'a VoxelGrid,
     footprints: Footprints,
+    empty: EmptySpace,
 }
 
 impl<'a> TwinGrid<'a> {
@@ -59,6 +63,7 @@ impl<'a> TwinGrid<'a> {
         TwinGrid {
             grid,
             footprints: Footprints::new(grid),
+            empty: EmptySpace::new(grid),
         }
     }
 }
@@ -176,6 +181,10 @@ impl ConeTracing for TwinGrid<'_> {
 
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_unit(dir, t))
+    }
+
+    fn empty_room(&self, q: [i32; 3]) -> i32 {
+        self.empty.room(q)
     }
 }
 

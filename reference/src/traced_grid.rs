@@ -9,6 +9,7 @@
 use conetrace_shared::fixed::{add3, scale_wide, ONE};
 use rayon::prelude::*;
 
+use crate::empty_space::EmptySpace;
 use crate::grid::{four_rows, voxel_index, VoxelGrid};
 use crate::mips::weighted;
 use crate::sampler::{lerp8, side_weight, ConeTracing, Facing};
@@ -77,6 +78,7 @@ pub struct TracedGrid {
     levels: Vec<PaddedLevel>,
     /// Level 0's sides (`VoxelGrid::sides`) in the same padded layout, or empty.
     sides: Vec<u32>,
+    empty: EmptySpace,
 }
 
 struct PaddedLevel {
@@ -121,7 +123,11 @@ impl TracedGrid {
             true => Vec::new(),
             false => padded(&grid.sides, grid.resolution as usize, 1),
         };
-        TracedGrid { levels, sides }
+        TracedGrid {
+            levels,
+            sides,
+            empty: EmptySpace::new(grid),
+        }
     }
 }
 
@@ -185,6 +191,11 @@ impl ConeTracing for TracedGrid {
     #[inline(always)]
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         add3(origin, scale_wide(dir, t))
+    }
+
+    #[inline(always)]
+    fn empty_room(&self, q: [i32; 3]) -> i32 {
+        self.empty.room(q)
     }
 }
 
@@ -273,6 +284,11 @@ impl ConeTracing for Directed<'_> {
     #[inline(always)]
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3] {
         self.traced.position(origin, dir, t)
+    }
+
+    #[inline(always)]
+    fn empty_room(&self, q: [i32; 3]) -> i32 {
+        self.traced.empty_room(q)
     }
 }
 

@@ -63,6 +63,22 @@ pub fn footprint_offsets(resolution: u32, levels: u32) -> Vec<u32> {
     offsets
 }
 
+/// The farthest the empty-space distances count, in blocks (`reference/src/empty_space.rs`):
+/// a block farther than this from anything holds `EMPTY_REACH`.
+pub const EMPTY_REACH: u32 = 16;
+/// Blocks per side of the empty-space distances, at most: a block is one voxel up to 64³.
+pub const EMPTY_BLOCKS_MAX: u32 = 64;
+
+/// Voxels per side of a block of the empty-space distances of a grid of `resolution³`.
+pub fn empty_block(resolution: u32) -> u32 {
+    (resolution / EMPTY_BLOCKS_MAX).max(1)
+}
+
+/// Blocks per side of the empty-space distances of a grid of `resolution³`.
+pub fn empty_blocks(resolution: u32) -> u32 {
+    resolution / empty_block(resolution)
+}
+
 /// Index of voxel `(x, y, z)` in a grid of `side³`.
 pub fn voxel_index(side: u32, x: u32, y: u32, z: u32) -> usize {
     (x + side * (y + side * z)) as usize
