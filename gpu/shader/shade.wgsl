@@ -19,6 +19,11 @@
 @group(0) @binding(15) var<storage, read> log2_fractions: array<u32>;
 @group(0) @binding(16) var<storage, read> empty_space: array<u32>;
 
+// Whether the frame traces specular or refraction cones (Prepared::has_mirror_cones): a
+// frame that does not is shaded by a pipeline without their code, which a CPU adapter
+// would otherwise run for every pixel under a lane mask (BENCHMARKS.md).
+override MIRRORS: bool = true;
+
 fn reflect_dir(v: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let d = 2 * dot12(n, v);
     return normalize3(vec3<i32>(v.x - mul12(d, n.x), v.y - mul12(d, n.y), v.z - mul12(d, n.z)));
@@ -133,14 +138,14 @@ fn shade_pixel(px: u32) -> vec3<i32> {
             color[c] += mul12(m.diffuse[c], params.ambient);
         }
     }
-    if (has_flag(FLAG_INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0) {
+    if (MIRRORS && has_flag(FLAG_INDIRECT_SPECULAR) && any_positive(m.specular) && opaque > 0) {
         let r = trace_cone(origin, reflect_dir(view, n), m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n, false, 0u);
         for (var c = 0u; c < 3u; c++) {
             color[c] += mul12(mul12(m.specular[c], r[c]), params.indirect_specular_strength);
         }
     }
     color += m.emission;
-    if (has_flag(FLAG_REFRACTION) && m.transparency > 0) {
+    if (MIRRORS && has_flag(FLAG_REFRACTION) && m.transparency > 0) {
         let exit = refraction_exit(m, view, pos, offset, refract_dir(view, n, m.eta), px);
         let r = trace_cone(exit.origin, exit.dir, m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n, false, 0u);
         for (var c = 0u; c < 3u; c++) {

@@ -71,6 +71,9 @@ pub struct PassSpec {
     pub back_layer: bool,
     /// Runs only with this way of keeping the nearest triangle (`None`: with either).
     pub depth: Option<Depth>,
+    /// Runs only in a frame that traces specular or refraction cones (`Some(true)`), or only
+    /// in one that does not (`Some(false)`; `Prepared::has_mirror_cones`).
+    pub mirrors: Option<bool>,
 }
 
 impl PassSpec {
@@ -89,6 +92,7 @@ const fn pass(stage: Stage, label: &'static str, entry: &'static str, work: Work
         work,
         back_layer: false,
         depth: None,
+        mirrors: None,
     }
 }
 
@@ -109,6 +113,7 @@ const fn visibility(
         work,
         back_layer,
         depth,
+        mirrors: None,
     }
 }
 
@@ -149,7 +154,7 @@ const BACK: &[(&str, f64)] = &[("BACK_LAYER", 1.0)];
 /// Every pass of a frame, in the order they run within each [`Repeat`]: the coverage once, then
 /// injection and mips once per bounce, then visibility and shading once per sample point. A
 /// renderer runs the visibility passes of its [`Depth`]: four either way.
-pub const PASSES: [PassSpec; 25] = [
+pub const PASSES: [PassSpec; 26] = [
     // The voxelize and inject stages share the resolve's entry point (fragments.wgsl).
     pass(
         Stage::Voxelize,
@@ -264,5 +269,19 @@ pub const PASSES: [PassSpec; 25] = [
         "blend_levels",
         Work::BlendTexels,
     ),
-    pass(Stage::Shade, "shade_pass", "shade_pass", Work::Pixels),
+    shade("shade_pass", true),
+    shade("shade_matte", false),
 ];
+
+/// The shading pass of a frame that traces specular or refraction cones (`mirrors`), or of
+/// one that does not, whose pipeline has no code for them (`shade.wgsl`'s `MIRRORS`).
+const fn shade(label: &'static str, mirrors: bool) -> PassSpec {
+    PassSpec {
+        constants: match mirrors {
+            true => &[("MIRRORS", 1.0)],
+            false => &[("MIRRORS", 0.0)],
+        },
+        mirrors: Some(mirrors),
+        ..pass(Stage::Shade, label, "shade_pass", Work::Pixels)
+    }
+}

@@ -28,6 +28,8 @@ pub struct Plan {
     pub bounces: u32,
     /// Whether the frame rasterizes the back layer (`Prepared::has_back_layer`).
     pub back_layer: bool,
+    /// Whether the frame traces specular or refraction cones (`Prepared::has_mirror_cones`).
+    pub mirrors: bool,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
     /// Each level's first word of footprint bits, then their total (`frame::footprint_offsets`).
@@ -380,6 +382,7 @@ pub fn plan(
         samples: p.samples_per_pixel,
         bounces: p.bounces,
         back_layer: prep.has_back_layer(),
+        mirrors: prep.has_mirror_cones(),
         level_offsets,
         grid_words,
         footprint_offsets,

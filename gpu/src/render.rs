@@ -394,7 +394,9 @@ impl GpuRenderer {
                     .zip(&self.pipelines)
                     .filter_map(|(spec, pipeline)| Some((spec, pipeline.as_ref()?)));
                 let runs = |spec: &PassSpec| {
-                    Repeat::of(spec.stage) == repeat && (plan.back_layer || !spec.back_layer)
+                    Repeat::of(spec.stage) == repeat
+                        && (plan.back_layer || !spec.back_layer)
+                        && spec.mirrors.is_none_or(|m| m == plan.mirrors)
                 };
                 for (spec, pipeline) in passes.filter(|(spec, _)| runs(spec)) {
                     for (level, groups) in plan.groups(spec.work).into_iter().enumerate() {

@@ -56,6 +56,17 @@ impl Prepared {
     pub fn has_back_layer(&self) -> bool {
         self.params.has(flags::REFRACTION) && self.materials.iter().any(|m| m.transparency > 0)
     }
+
+    /// Whether some pixel may trace a specular or a refraction cone: the frame has them on
+    /// and a material that is specular and not wholly transparent, or transparent (the GPU
+    /// shades a frame without either by a pipeline that has no code for them).
+    pub fn has_mirror_cones(&self) -> bool {
+        let specular = self
+            .materials
+            .iter()
+            .any(|m| m.specular.iter().any(|&c| c > 0) && m.transparency < ONE);
+        (self.params.has(flags::INDIRECT_SPECULAR) && specular) || self.has_back_layer()
+    }
 }
 
 /// Prepares a validated scene for the kernels.
@@ -254,6 +265,29 @@ mod tests {
     use crate::builtin::builtin_scene;
     use crate::fixed::ONE_Q15;
     use crate::gamma::GAMMA_LUT_SIZE;
+
+    /// The frames that trace specular or refraction cones: the glossy spheres' and the glass
+    /// sphere's, not the matte scenes', and none with both kinds of cone switched off.
+    #[test]
+    fn a_frame_knows_whether_it_traces_mirror_cones() {
+        let off = Settings {
+            indirect_specular: false,
+            refraction: false,
+            ..Settings::default()
+        };
+        for (name, mirrors) in [
+            ("cornell", false),
+            ("emissive", false),
+            ("leak", false),
+            ("glossy", true),
+            ("glass", true),
+        ] {
+            let scene = builtin_scene(name).unwrap();
+            let p = prepare(&scene, &Settings::default()).unwrap();
+            assert_eq!(p.has_mirror_cones(), mirrors, "{name}");
+            assert!(!prepare(&scene, &off).unwrap().has_mirror_cones(), "{name}");
+        }
+    }
 
     #[test]
     fn cornell_prepares_within_formats() {
