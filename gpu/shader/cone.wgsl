@@ -108,46 +108,43 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             }
             q = clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
         }
-        let step = cone_step(h, k, t, ending, shadow, aperture, max_distance);
+        var step = cone_step(h, k, t, ending, shadow, aperture, max_distance);
         // Empty space: a narrow cone's sample that reads nothing adds nothing, nor do those
         // of the steps after it that stay as far inside the room around q and inside the
-        // volume: pass them without sampling (cone.rs).
+        // volume: pass them without sampling, up to the last (cone.rs).
+        var empty = false;
         if (kind != CONE_DIFFUSE && !leaving && !ending) {
             let room = empty_room(q) - SKIP_MARGIN;
-            if (sample_reach(step.x) <= room) {
+            empty = sample_reach(step.x) <= room;
+            if (empty) {
                 let inside = inside_by(q) - SKIP_MARGIN;
                 let from_t = t;
-                t = step.y;
-                k++;
-                while (t < max_distance) {
-                    let next = cone_step(h, k, t, false, shadow, aperture, max_distance);
-                    if (t - from_t > inside || t - from_t + sample_reach(next.x) > room) {
+                while (step.y < max_distance) {
+                    let after = cone_step(h, k + 1u, step.y, false, shadow, aperture, max_distance);
+                    if (step.y - from_t > inside || step.y - from_t + sample_reach(after.x) > room) {
                         break;
                     }
-                    t = next.y;
                     k++;
+                    step = after;
                 }
-                if (t >= max_distance && !shadow) {
-                    t = max_distance;
-                    ending = true;
-                }
-                continue;
             }
         }
-        let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
-        // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
-        let scale = i32(opacity_scale[clamp(sample.w, 0, ONE)]);
-        var s = vec4<i32>(0);
-        for (var c = 0u; c < 4u; c++) {
-            s[c] = mul12(sample[c], scale);
-        }
-        let free = ONE - acc.w;
-        if (!shadow) {
-            for (var c = 0u; c < 3u; c++) {
-                acc[c] += mul12(free, s[c]);
+        if (!empty) {
+            let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
+            // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
+            let scale = i32(opacity_scale[clamp(sample.w, 0, ONE)]);
+            var s = vec4<i32>(0);
+            for (var c = 0u; c < 4u; c++) {
+                s[c] = mul12(sample[c], scale);
             }
+            let free = ONE - acc.w;
+            if (!shadow) {
+                for (var c = 0u; c < 3u; c++) {
+                    acc[c] += mul12(free, s[c]);
+                }
+            }
+            acc.w += mul12(free, s.w);
         }
-        acc.w += mul12(free, s.w);
         if (leaving || ending) {
             break;
         }

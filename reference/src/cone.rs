@@ -152,41 +152,41 @@ pub fn trace_cone<G: ConeTracing>(
             q = q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1));
         }
         let shadow_end = shadow.then_some(max_distance);
-        let (level, next) = cone.step(k, t, ending, shadow_end);
+        let (mut level, mut next) = cone.step(k, t, ending, shadow_end);
         // Empty space (`empty_space.rs`): a narrow cone's sample that reads nothing adds
         // nothing, nor do those of the steps after it that stay as far inside the room
-        // around `q` and inside the volume: pass them without sampling.
+        // around `q` and inside the volume: pass them without sampling, up to the last.
+        let mut empty = false;
         if skips && !leaving && !ending {
             let room = grid.empty_room(q) - SKIP_MARGIN;
-            if sample_reach(levels, level) <= room {
+            empty = sample_reach(levels, level) <= room;
+            if empty {
                 let inside = inside_by(p, q) - SKIP_MARGIN;
                 let from = t;
-                (t, k) = (next, k + 1);
-                while t < max_distance {
-                    let (level, next) = cone.step(k, t, false, shadow_end);
-                    if t - from > inside || t - from + sample_reach(levels, level) > room {
+                while next < max_distance {
+                    let after = cone.step(k + 1, next, false, shadow_end);
+                    if next - from > inside || next - from + sample_reach(levels, after.0) > room {
                         break;
                     }
-                    (t, k) = (next, k + 1);
+                    k += 1;
+                    (level, next) = after;
                 }
-                if t >= max_distance && !shadow {
-                    t = max_distance;
-                    ending = true;
-                }
-                continue;
             }
         }
-        let sample = sample_grid(grid, level.min(coarsest), &facing, q);
-        // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a texel.
-        let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
-        let s = sample.map(|v| mul12(v, scale));
-        let free = ONE - acc[3];
-        if !shadow {
-            for c in 0..3 {
-                acc[c] += mul12(free, s[c]);
+        if !empty {
+            let sample = sample_grid(grid, level.min(coarsest), &facing, q);
+            // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a
+            // texel.
+            let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
+            let s = sample.map(|v| mul12(v, scale));
+            let free = ONE - acc[3];
+            if !shadow {
+                for c in 0..3 {
+                    acc[c] += mul12(free, s[c]);
+                }
             }
+            acc[3] += mul12(free, s[3]);
         }
-        acc[3] += mul12(free, s[3]);
         if leaving || ending {
             break;
         }
