@@ -11,7 +11,9 @@
 //! A cone stops when `acc.a >= OPAQUE`, beyond its maximum distance, or outside the volume;
 //! its last sample then lies at its maximum distance or on the volume's edge (clamped there),
 //! where its steps would have jumped past a wall (a shadow cone's end is short of its light
-//! and takes none). Twin: `gpu/shader/cone.wgsl`.
+//! and takes none). A shadow or radiance cone passes the steps whose samples would read no
+//! farther than the empty space around them (`empty_space.rs`) without sampling them: they
+//! would add nothing. Twin: `gpu/shader/cone.wgsl`.
 
 use conetrace_shared::cones::{step_at, step_table};
 use conetrace_shared::fixed::{
