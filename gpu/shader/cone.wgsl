@@ -16,11 +16,10 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
 // How far from q, inside the volume, every level is empty (twin of EmptySpace::room): the
 // empty-space distances' second half, where their last pass leaves them (empty_space.wgsl).
 fn empty_room(q: vec3<i32>) -> i32 {
-    let block = empty_block();
-    let n = params.resolution / block;
-    let b = vec3<u32>(q >> vec3<u32>(12u)) / block;
-    let d = i32(empty_space[n * n * n + voxel_index(n, b.x, b.y, b.z)]);
-    return max((d - 1) * i32(block) + 1, 0) * ONE;
+    let s = empty_shifts();
+    let b = vec3<u32>(q) >> vec3<u32>(12u + s.y);
+    let d = i32(empty_space[(1u << (3u * s.x)) + (b.x | (b.y << s.x) | (b.z << (2u * s.x)))]);
+    return max(((d - 1) << s.y) + 1, 0) * ONE;
 }
 
 // Twins of empty_space.rs's SKIP_MARGIN and sample_reach and of cone.rs's inside_by: the

@@ -10,23 +10,28 @@
 // Which axis a spread_empty pipeline works along (0, 1, 2).
 override AXIS: u32 = 0u;
 
+// Item i of a cube 2^shift on a side, x fastest: its coordinates.
+fn cube_coords(i: u32, shift: u32) -> vec3<u32> {
+    let mask = (1u << shift) - 1u;
+    return vec3<u32>(i & mask, (i >> shift) & mask, i >> (2u * shift));
+}
+
 // Block b's distance before the passes: 0 when any value of any of its voxels is non-zero,
 // else EMPTY_REACH.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn mark_empty(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
               @builtin(local_invocation_index) local: u32) {
     let b = job_index(wg, groups, local);
-    let block = empty_block();
-    let n = params.resolution / block;
-    if (b >= n * n * n) {
+    let s = empty_shifts();
+    if (b >= 1u << (3u * s.x)) {
         return;
     }
-    let corner = vec3<u32>(b % n, (b / n) % n, b / (n * n)) * block;
+    let corner = cube_coords(b, s.x) << vec3<u32>(s.y);
     let faces = level_faces(0u);
     var value = 0u;
-    for (var k = 0u; k < block * block * block; k++) {
-        let d = vec3<u32>(k % block, (k / block) % block, k / (block * block));
-        let v = voxel_index(params.resolution, corner.x + d.x, corner.y + d.y, corner.z + d.z);
+    for (var k = 0u; k < 1u << (3u * s.y); k++) {
+        let d = corner + cube_coords(k, s.y);
+        let v = voxel_index(params.resolution, d.x, d.y, d.z);
         for (var f = 0u; f < faces; f++) {
             value |= grid_rg[v * faces + f] | grid_ba[v * faces + f];
         }
@@ -44,14 +49,15 @@ fn mark_empty(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) gro
 fn spread_empty(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
                 @builtin(local_invocation_index) local: u32) {
     let b = job_index(wg, groups, local);
-    let n = params.resolution / empty_block();
-    let count = n * n * n;
+    let shift = empty_shifts().x;
+    let n = 1u << shift;
+    let count = 1u << (3u * shift);
     if (b >= count) {
         return;
     }
     // The half this pass reads (the other it writes).
     let read_half = (AXIS % 2u) * count;
-    var at = vec3<i32>(vec3<u32>(b % n, (b / n) % n, b / (n * n)));
+    var at = vec3<i32>(cube_coords(b, shift));
     let centre = at[AXIS];
     var best = empty_space[read_half + b];
     // No block o or more away can bring it below o.

@@ -110,9 +110,12 @@ fn level_faces(level: u32) -> u32 {
     return 1u;
 }
 
-// Voxels per side of a block of the empty-space distances (twin of frame::empty_block).
-fn empty_block() -> u32 {
-    return max(params.resolution / EMPTY_BLOCKS_MAX, 1u);
+// The empty-space distances' blocks (twin of frame::empty_shifts): log2 of the blocks per
+// side in x, of the voxels per side of a block in y. Shifts, so that no lane divides.
+fn empty_shifts() -> vec2<u32> {
+    let all = firstTrailingBit(params.resolution);
+    let side = min(all, EMPTY_BLOCKS_SHIFT);
+    return vec2<u32>(side, all - side);
 }
 
 // Index of voxel (x, y, z) in a grid of side³ (twin of frame::voxel_index).

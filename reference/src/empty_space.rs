@@ -2,7 +2,7 @@
 //! pass through it without sampling: a shadow cone's samples are 97% empty, and each still
 //! cost a step. Twin of `gpu/shader/empty_space.wgsl`.
 //!
-//! Level 0 is cut into blocks of `B³` voxels (`frame::empty_block`: one voxel up to 64³, so
+//! Level 0 is cut into blocks of `B³` voxels (`frame::empty_shifts`: one voxel up to 64³, so
 //! that there are at most 64³ blocks); a block is occupied when any value of any of its
 //! voxels is non-zero. Each block holds its Chebyshev distance, in blocks, to the nearest
 //! occupied block, at most `EMPTY_REACH` (0: occupied itself). Every mip texel is a filter of
@@ -12,10 +12,11 @@
 //!
 //! The distance is separable (a Chebyshev ball is a cube): the nearest occupied block along x,
 //! then, along y, the least `max(|dy|, that)`, then the same along z; each pass reads no
-//! farther either way than the distance it has found so far. Blocks `x + n·(y + n·z)` of `n = empty_blocks(N)`.
+//! farther either way than the distance it has found so far. Blocks `x + n·(y + n·z)` of
+//! `n = empty_blocks(N)`.
 
 use conetrace_shared::fixed::ONE;
-use conetrace_shared::frame::{empty_block, empty_blocks, EMPTY_REACH};
+use conetrace_shared::frame::{empty_shifts, EMPTY_REACH};
 use rayon::prelude::*;
 
 use crate::grid::{voxel_index, VoxelGrid};
@@ -25,31 +26,31 @@ use crate::grid::{voxel_index, VoxelGrid};
 pub struct EmptySpace {
     /// Blocks per side.
     pub side: u32,
-    /// Voxels per side of a block.
-    pub block: u32,
+    /// `log2` of the voxels per side of a block.
+    pub block_shift: u32,
     /// One distance per block, `0..=EMPTY_REACH`.
     pub blocks: Vec<u32>,
 }
 
 impl EmptySpace {
     pub fn new(grid: &VoxelGrid) -> EmptySpace {
-        let side = empty_blocks(grid.resolution);
-        let count = side.pow(3);
+        let (side_shift, block_shift) = empty_shifts(grid.resolution);
+        let count = 1 << (3 * side_shift);
         let occupancy: Vec<u32> = (0..count)
             .into_par_iter()
-            .map(|b| block_distance(grid, side, b))
+            .map(|b| block_distance(grid, (side_shift, block_shift), b))
             .collect();
         let mut blocks = occupancy;
         for axis in 0..3 {
             let from = blocks;
             blocks = (0..count)
                 .into_par_iter()
-                .map(|b| spread(&from, side, axis, b))
+                .map(|b| spread(&from, side_shift, axis, b))
                 .collect();
         }
         EmptySpace {
-            side,
-            block: empty_block(grid.resolution),
+            side: 1 << side_shift,
+            block_shift,
             blocks,
         }
     }
@@ -60,9 +61,9 @@ impl EmptySpace {
     /// on voxel boundaries strictly inside its reach, which gains the last voxel.
     #[inline(always)]
     pub fn room(&self, q: [i32; 3]) -> i32 {
-        let [x, y, z] = q.map(|c| (c >> 12) as u32 / self.block);
+        let [x, y, z] = q.map(|c| (c >> (12 + self.block_shift)) as u32);
         let d = self.blocks[voxel_index(self.side, x, y, z)] as i32;
-        ((d - 1) * self.block as i32 + 1).max(0) * ONE
+        (((d - 1) << self.block_shift) + 1).max(0) * ONE
     }
 }
 
@@ -80,14 +81,19 @@ pub fn sample_reach(levels: usize, level_q8: i32) -> i32 {
 /// coordinates (`p >> level`, under 2^level units).
 pub const SKIP_MARGIN: i32 = ONE / 16;
 
+/// Item `i` of a cube `2^shift` on a side, x fastest: its coordinates.
+fn cube_coords(i: u32, shift: u32) -> [u32; 3] {
+    let mask = (1 << shift) - 1;
+    [i & mask, (i >> shift) & mask, i >> (2 * shift)]
+}
+
 /// Block `b`'s distance before the passes: 0 when occupied, else `EMPTY_REACH`.
-fn block_distance(grid: &VoxelGrid, side: u32, b: u32) -> u32 {
-    let block = empty_block(grid.resolution);
-    let corner = [b % side, (b / side) % side, b / (side * side)].map(|c| c * block);
+fn block_distance(grid: &VoxelGrid, (side_shift, block_shift): (u32, u32), b: u32) -> u32 {
+    let corner = cube_coords(b, side_shift).map(|c| c << block_shift);
     let faces = grid.faces(0);
     let level = &grid.levels[0];
-    for k in 0..block.pow(3) {
-        let [dx, dy, dz] = [k % block, (k / block) % block, k / (block * block)];
+    for k in 0..1 << (3 * block_shift) {
+        let [dx, dy, dz] = cube_coords(k, block_shift);
         let v = voxel_index(
             grid.resolution,
             corner[0] + dx,
@@ -106,18 +112,19 @@ fn block_distance(grid: &VoxelGrid, side: u32, b: u32) -> u32 {
 
 /// Block `b`'s distance after the pass along `axis`: the least `max(|o|, from[b + o])` over
 /// the blocks `b + o` along it (within reach: every distance is at most `EMPTY_REACH`).
-fn spread(from: &[u32], side: u32, axis: usize, b: u32) -> u32 {
-    let mut at = [b % side, (b / side) % side, b / (side * side)].map(|c| c as i32);
+fn spread(from: &[u32], side_shift: u32, axis: usize, b: u32) -> u32 {
+    let side = 1 << side_shift;
+    let mut at = cube_coords(b, side_shift).map(|c| c as i32);
     let centre = at[axis];
     let mut best = from[b as usize];
     // No block `o` or more away can bring it below `o`.
     let mut o = 1;
     while o < best as i32 {
         for c in [centre - o, centre + o] {
-            if c >= 0 && c < side as i32 {
+            if c >= 0 && c < side {
                 at[axis] = c;
                 let [x, y, z] = at.map(|c| c as u32);
-                best = best.min(from[voxel_index(side, x, y, z)].max(o as u32));
+                best = best.min(from[voxel_index(side as u32, x, y, z)].max(o as u32));
             }
         }
         o += 1;
@@ -141,7 +148,10 @@ mod tests {
             let space = EmptySpace::new(&grid);
             let n = space.side as i32;
             let occupied: Vec<[i32; 3]> = (0..n.pow(3))
-                .filter(|&b| block_distance(&grid, space.side, b as u32) == 0)
+                .filter(|&b| {
+                    let shifts = empty_shifts(side);
+                    block_distance(&grid, shifts, b as u32) == 0
+                })
                 .map(|b| [b % n, (b / n) % n, b / (n * n)])
                 .collect();
             assert!(!occupied.is_empty() && occupied.len() < (n.pow(3) / 4) as usize);

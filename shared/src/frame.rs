@@ -69,14 +69,18 @@ pub const EMPTY_REACH: u32 = 16;
 /// Blocks per side of the empty-space distances, at most: a block is one voxel up to 64³.
 pub const EMPTY_BLOCKS_MAX: u32 = 64;
 
-/// Voxels per side of a block of the empty-space distances of a grid of `resolution³`.
-pub fn empty_block(resolution: u32) -> u32 {
-    (resolution / EMPTY_BLOCKS_MAX).max(1)
+/// The empty-space distances' blocks of a grid of `resolution³` (a power of two), as
+/// `log2`s: of the blocks per side (at most [`EMPTY_BLOCKS_MAX`]) and of the voxels per side
+/// of a block (one below it). Shifts, so that no GPU lane divides.
+pub fn empty_shifts(resolution: u32) -> (u32, u32) {
+    let all = resolution.trailing_zeros();
+    let side = all.min(EMPTY_BLOCKS_MAX.trailing_zeros());
+    (side, all - side)
 }
 
 /// Blocks per side of the empty-space distances of a grid of `resolution³`.
 pub fn empty_blocks(resolution: u32) -> u32 {
-    resolution / empty_block(resolution)
+    1 << empty_shifts(resolution).0
 }
 
 /// Index of voxel `(x, y, z)` in a grid of `side³`.
