@@ -13,8 +13,10 @@ fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
     return vec2<i32>(log2_q8(diameter), next);
 }
 
-// How far from q, inside the volume, every level is empty (twin of EmptySpace::room): the
-// empty-space distances' second half, where their last pass leaves them (empty_space.wgsl).
+// How far from q, inside the volume, a footprint may reach and read only zeros (Q12): from
+// the empty-space distances' second half, where their last pass leaves them
+// (empty_space.wgsl), (d − 1)·B + 1 voxels in a block at distance d (twin of
+// EmptySpace::room, which says why).
 fn empty_room(q: vec3<i32>) -> i32 {
     let s = empty_shifts();
     let b = vec3<u32>(q) >> vec3<u32>(12u + s.y);

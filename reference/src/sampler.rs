@@ -46,7 +46,8 @@ pub trait ConeTracing: Sync {
     fn sample_level(&self, level: u32, facing: &Facing, p: [i32; 3]) -> [i32; 4];
     /// The position `origin + dir·t` of a step (`dir` a unit vector).
     fn position(&self, origin: [i32; 3], dir: [i32; 3], t: i32) -> [i32; 3];
-    /// How far from `q`, inside the volume, every level is empty (`EmptySpace::room`).
+    /// How far from `q`, inside the volume, a footprint may reach and read only zeros
+    /// (`EmptySpace::room`).
     fn empty_room(&self, q: [i32; 3]) -> i32;
 }
 
