@@ -219,12 +219,14 @@ impl Plan {
         }
     }
 
-    /// The bytes of buffer `name` that a readback copies: the grid's own words of its halves
-    /// (not the blended levels after them), all of any other.
-    pub fn read_bytes(&self, name: &str, buffer: &wgpu::Buffer) -> u64 {
+    /// The bytes of buffer `name` that a readback copies, `(offset, size)`: the grid's own
+    /// words of its halves (not the blended levels after them), the second half of the
+    /// empty-space distances (where their last pass leaves them), all of any other.
+    pub fn read_range(&self, name: &str, buffer: &wgpu::Buffer) -> (u64, u64) {
         match name {
-            "grid_rg" | "grid_ba" => self.grid_words * 4,
-            _ => buffer.size(),
+            "grid_rg" | "grid_ba" => (0, self.grid_words * 4),
+            "empty_space" => (self.empty_blocks * 4, self.empty_blocks * 4),
+            _ => (0, buffer.size()),
         }
     }
 
@@ -322,7 +324,7 @@ pub fn plan(
     let blend_invocations =
         (prep.blend_normals.len() * DIFFUSE_CONES) as u64 * runs * WORKGROUP_SIZE as u64;
     let footprint_words = *footprint_offsets.last().expect("a grid has a level") as u64;
-    let empty_blocks = (empty_blocks(p.resolution) as u64).pow(3);
+    let empty_blocks = empty_blocks(p.resolution) as u64;
     let voxel_triangles: Vec<GpuVoxelTriangle> = array(&prep.voxel_triangles);
     let raster_triangles: Vec<GpuRasterTriangle> = array(&prep.raster_triangles);
     let materials: Vec<GpuMaterial> = array(&prep.materials);

@@ -161,10 +161,9 @@ impl GpuRenderer {
                 false => Vec::new(),
             };
             let bits = words.next().expect("the footprint bits were read back");
-            let mut empty = words
+            let empty = words
                 .next()
                 .expect("the empty-space distances were read back");
-            empty.drain(..empty.len() / 2);
             let grid = VoxelGrid {
                 resolution: p.resolution,
                 anisotropic,

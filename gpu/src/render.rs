@@ -468,7 +468,7 @@ impl GpuRenderer {
         // Both slots' copies at once, so that the frame after this one makes none either.
         for name in &reads {
             if !res.staging[0].iter().any(|(n, _)| n == name) {
-                let size = plan.read_bytes(name, res.buffers.get(name).expect("allocated"));
+                let (_, size) = plan.read_range(name, res.buffers.get(name).expect("allocated"));
                 for staging in &mut res.staging {
                     let copy = device.create_buffer(&wgpu::BufferDescriptor {
                         label: Some("readback"),
@@ -527,8 +527,8 @@ impl GpuRenderer {
                 .iter()
                 .find(|(n, _)| n == name)
                 .expect("made above");
-            let size = plan.read_bytes(name, src);
-            encoder.copy_buffer_to_buffer(src, 0, dst, 0, size);
+            let (offset, size) = plan.read_range(name, src);
+            encoder.copy_buffer_to_buffer(src, offset, dst, 0, size);
             counters.bytes_read_back += size;
             mapped.push(dst.clone());
         }

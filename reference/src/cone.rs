@@ -60,8 +60,10 @@ impl<'a> ConeSchedule<'a> {
     /// remaining length.
     #[inline(always)]
     fn step(&self, k: usize, t: i32, ending: bool, shadow: Option<i32>) -> (i32, i32) {
+        if ending {
+            return step_at(self.aperture, self.cone_step, t);
+        }
         match shadow {
-            _ if ending => step_at(self.aperture, self.cone_step, t),
             Some(max_distance) if 2 * t > max_distance => {
                 let rest = max_distance - t;
                 let (level, after) = step_at(self.aperture, self.cone_step, rest);

@@ -13,10 +13,10 @@
 //! The distance is separable (a Chebyshev ball is a cube): the nearest occupied block along x,
 //! then, along y, the least `max(|dy|, that)`, then the same along z; each pass reads no
 //! farther either way than the distance it has found so far. Blocks `x + n·(y + n·z)` of
-//! `n = empty_blocks(N)`.
+//! `n³ = empty_blocks(N)`.
 
 use conetrace_shared::fixed::ONE;
-use conetrace_shared::frame::{empty_shifts, EMPTY_REACH};
+use conetrace_shared::frame::{empty_blocks, empty_shifts, EMPTY_REACH};
 use rayon::prelude::*;
 
 use crate::grid::{voxel_index, VoxelGrid};
@@ -35,7 +35,7 @@ pub struct EmptySpace {
 impl EmptySpace {
     pub fn new(grid: &VoxelGrid) -> EmptySpace {
         let (side_shift, block_shift) = empty_shifts(grid.resolution);
-        let count = 1 << (3 * side_shift);
+        let count = empty_blocks(grid.resolution);
         let occupancy: Vec<u32> = (0..count)
             .into_par_iter()
             .map(|b| block_distance(grid, (side_shift, block_shift), b))

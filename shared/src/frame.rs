@@ -78,9 +78,9 @@ pub fn empty_shifts(resolution: u32) -> (u32, u32) {
     (side, all - side)
 }
 
-/// Blocks per side of the empty-space distances of a grid of `resolution³`.
+/// Blocks of the empty-space distances of a grid of `resolution³`, all of them (`n³`).
 pub fn empty_blocks(resolution: u32) -> u32 {
-    1 << empty_shifts(resolution).0
+    1 << (3 * empty_shifts(resolution).0)
 }
 
 /// Index of voxel `(x, y, z)` in a grid of `side³`.
