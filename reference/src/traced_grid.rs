@@ -1,7 +1,9 @@
 //! The cone tracer's fast path (see [`crate::cone`]): the grid copied inside a border of
 //! transparent texels, so that every footprint is read without bounds checks, a flag per
 //! footprint that says whether it is empty, and trilinear samples as wide lerps that
-//! vectorize. The tests in `sampler.rs` hold it byte-equal to the twin, [`crate::sampler::TwinGrid`].
+//! vectorize, each row of a footprint's texels loaded as one vector where its values are
+//! stored as they are read (`pairs`). The tests in `sampler.rs` hold it byte-equal to the
+//! twin, [`crate::sampler::TwinGrid`].
 //! A [`Directed`] reader reads the levels above 0 as blended beforehand for one cone
 //! direction ([`Blended`], one value per texel instead of three of six), which the diffuse
 //! cones of the frame's blended normals use (`diffuse_blends.rs`).
@@ -14,16 +16,40 @@ use crate::grid::{four_rows, voxel_index, VoxelGrid};
 use crate::mips::weighted;
 use crate::sampler::{lerp8, side_weight, ConeTracing, Facing};
 
-/// The 16-bit channels of four `RGBA16` voxels, in order.
+/// The 16-bit channels of four `RGBA16` voxels, in order (channel `c` of a value is its
+/// `c`-th little-endian 16-bit half: written so, the compiler widens them as one vector).
 #[inline(always)]
 fn unpack(v: [u64; 4]) -> [i32; 16] {
     let mut out = [0; 16];
     for k in 0..4 {
+        let b = v[k].to_le_bytes();
         for c in 0..4 {
-            out[4 * k + c] = ((v[k] >> (16 * c)) & 0xffff) as i32;
+            out[4 * k + c] = u16::from_le_bytes([b[2 * c], b[2 * c + 1]]) as i32;
         }
     }
     out
+}
+
+/// The channels of the texels at `base + row` (left) and `base + row + 1` (right) of
+/// `texels`, one value each, for each of the four `rows`: each pair read as the 8
+/// consecutive 16-bit halves it is in memory (channel `c` of a value is its `c`-th
+/// little-endian half), which the compiler loads and widens as one vector.
+#[inline(always)]
+fn pairs(texels: &[u64], base: usize, rows: [usize; 4]) -> ([i32; 16], [i32; 16]) {
+    const _: () = assert!(
+        cfg!(target_endian = "little"),
+        "channels are read as halves"
+    );
+    let halves: &[u16] = bytemuck::cast_slice(texels);
+    let (mut left, mut right) = ([0; 16], [0; 16]);
+    for (k, row) in rows.into_iter().enumerate() {
+        let pair = &halves[4 * (base + row)..][..8];
+        for c in 0..4 {
+            left[4 * k + c] = pair[c] as i32;
+            right[4 * k + c] = pair[4 + c] as i32;
+        }
+    }
+    (left, right)
 }
 
 /// [`blend_faces`] packed back into an `RGBA16` value (the occluding blend's face alone too),
@@ -325,30 +351,24 @@ fn sample_padded(
         return [0; 4];
     }
     let n = padded.faces;
-    let footprint = &padded.texels[base * n..(base + s * s + s + 2) * n];
-    let mut left = [0u64; 4];
-    let mut right = [0u64; 4];
-    // Level 0 of a one-sided grid: each texel as far as it faces the cone.
-    let sides = match level {
-        0 if !traced.sides.is_empty() => Some(&traced.sides[base..]),
-        _ => None,
-    };
-    for (k, row) in [0, s, s * s, s * s + s].into_iter().enumerate() {
-        if let Some(blended) = blended {
-            left[k] = blended[base + row];
-            right[k] = blended[base + row + 1];
-        } else if let Some(sides) = sides {
-            left[k] = weighted(footprint[row], side_weight(sides[row], facing));
-            right[k] = weighted(footprint[row + 1], side_weight(sides[row + 1], facing));
-        } else if n == 1 {
-            left[k] = footprint[row];
-            right[k] = footprint[row + 1];
-        } else {
-            left[k] = blend_packed(&footprint[row * n..(row + 1) * n], facing);
-            right[k] = blend_packed(&footprint[(row + 1) * n..(row + 2) * n], facing);
+    let rows = [0, s, s * s, s * s + s];
+    let (left, right) = match (blended, level) {
+        (Some(blended), _) => pairs(blended, base, rows),
+        (None, 0) if !traced.sides.is_empty() => {
+            // Level 0 of a one-sided grid: each texel as far as it faces the cone.
+            let sides = &traced.sides[base..];
+            let texels = &padded.texels[base..];
+            let at = |r: usize| weighted(texels[r], side_weight(sides[r], facing));
+            (unpack(rows.map(at)), unpack(rows.map(|r| at(r + 1))))
         }
-    }
-    let rows: [i32; 16] = lerp8(unpack(left), unpack(right), f[0]);
+        (None, _) if n == 1 => pairs(&padded.texels, base, rows),
+        (None, _) => {
+            let footprint = &padded.texels[base * n..(base + s * s + s + 2) * n];
+            let at = |r: usize| blend_packed(&footprint[r * n..(r + 1) * n], facing);
+            (unpack(rows.map(at)), unpack(rows.map(|r| at(r + 1))))
+        }
+    };
+    let rows: [i32; 16] = lerp8(left, right, f[0]);
     let planes = lerp8(two_rows(&rows, 0, 2), two_rows(&rows, 1, 3), f[1]);
     let [a0, a1, a2, a3, b0, b1, b2, b3] = planes;
     lerp8([a0, a1, a2, a3], [b0, b1, b2, b3], f[2])
