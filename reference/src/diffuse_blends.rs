@@ -16,11 +16,11 @@ use crate::cone::diffuse_directions;
 use crate::sampler::facing;
 use crate::traced_grid::{Blended, Directed, TracedGrid};
 
-/// The blended levels of the diffuse cones of each chosen normal.
+/// The blended levels of the diffuse cones of each chosen normal, and the cones' directions.
 pub struct DiffuseBlends {
     /// Index into `sets` by normal.
     normals: HashMap<[i32; 3], usize>,
-    sets: Vec<[Blended; DIFFUSE_CONES]>,
+    sets: Vec<([Blended; DIFFUSE_CONES], [[i32; 3]; DIFFUSE_CONES])>,
 }
 
 impl DiffuseBlends {
@@ -34,20 +34,24 @@ impl DiffuseBlends {
         let occluding = p.has(flags::OCCLUDING_FACES);
         let sets = chosen
             .par_iter()
-            .map(|&n| diffuse_directions(p, n).map(|d| traced.blend(&facing(d, occluding))))
+            .map(|&n| {
+                let dirs = diffuse_directions(p, n);
+                (dirs.map(|d| traced.blend(&facing(d, occluding))), dirs)
+            })
             .collect();
         let normals = chosen.iter().enumerate().map(|(i, &n)| (n, i)).collect();
         DiffuseBlends { normals, sets }
     }
 
-    /// The readers of the 9 diffuse cones of a surface of normal `n`, if it has blends.
+    /// The readers of the 9 diffuse cones of a surface of normal `n` and their directions,
+    /// if it has blends.
     pub fn directed<'a>(
         &'a self,
         traced: &'a TracedGrid,
         n: [i32; 3],
-    ) -> Option<[Directed<'a>; DIFFUSE_CONES]> {
-        let set = &self.sets[*self.normals.get(&n)?];
-        Some(set.each_ref().map(|b| Directed::blended(traced, b)))
+    ) -> Option<([Directed<'a>; DIFFUSE_CONES], &'a [[i32; 3]; DIFFUSE_CONES])> {
+        let (set, dirs) = &self.sets[*self.normals.get(&n)?];
+        Some((set.each_ref().map(|b| Directed::blended(traced, b)), dirs))
     }
 
     /// How many normals have blended levels.
@@ -60,7 +64,7 @@ impl DiffuseBlends {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cone::{diffuse_cones, ConeSchedule};
+    use crate::cone::{diffuse_cones, diffuse_directions, ConeSchedule};
     use conetrace_shared::cones::opacity_scale;
     use conetrace_shared::fixed::{normalize3, ONE};
 
@@ -83,14 +87,16 @@ mod tests {
         let mut lit = 0;
         assert!(blends.directed(&traced, other).is_none());
         for n in [floor, other] {
-            let directed = blends
+            let dirs = diffuse_directions(&p, n);
+            let (directed, blended_dirs) = blends
                 .directed(&traced, n)
-                .unwrap_or([plain; DIFFUSE_CONES]);
+                .unwrap_or(([plain; DIFFUSE_CONES], &dirs));
+            assert_eq!(blended_dirs, &dirs);
             for _ in 0..50 {
                 crate::grid::noise(&mut x);
                 let origin = [x % 32, (x >> 5) % 32, (x >> 10) % 32].map(|c| (c as i32) << 12);
-                let got = diffuse_cones(directed.each_ref(), &p, &cone, origin, n);
-                let want = diffuse_cones([&plain; DIFFUSE_CONES], &p, &cone, origin, n);
+                let got = diffuse_cones((directed.each_ref(), &dirs), &p, &cone, origin, n);
+                let want = diffuse_cones(([&plain; DIFFUSE_CONES], &dirs), &p, &cone, origin, n);
                 assert_eq!(got, want, "normal {n:?} at {origin:?}");
                 lit += (want.1 > 0 && want.0 != [0; 3]) as usize;
             }

@@ -23,7 +23,7 @@ use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX}
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
-use crate::cone::{diffuse_cones, ConeSchedule};
+use crate::cone::{diffuse_cones, diffuse_directions, ConeSchedule};
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index, VoxelGrid};
 use crate::light::{incoming, light_ray, reflected, voxel_albedo, voxel_reflectance};
@@ -112,7 +112,8 @@ pub fn fragment_radiance<G: ConeTracing>(
     if let Some(last) = last.filter(|_| albedo != [0; 3] && m.transparency < ONE) {
         // The cones leave from `cone_start` off the voxel centre along the normal, as a pixel's.
         let origin = add3(center, n.map(|c| mul12(c, p.cone_start)));
-        let (indirect, _) = diffuse_cones([last.grid; DIFFUSE_CONES], p, &last.cone, origin, n);
+        let cones = ([last.grid; DIFFUSE_CONES], &diffuse_directions(p, n));
+        let (indirect, _) = diffuse_cones(cones, p, &last.cone, origin, n);
         for c in 0..3 {
             radiance[c] += mul12(mul12(albedo[c], indirect[c]), p.indirect_diffuse_strength);
         }

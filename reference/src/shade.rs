@@ -21,7 +21,7 @@ use conetrace_shared::samples::{resolve, SAMPLE_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
-use crate::cone::{diffuse_cones, trace_cone, ConeKind, ConeSchedule};
+use crate::cone::{diffuse_cones, diffuse_directions, trace_cone, ConeKind, ConeSchedule};
 use crate::diffuse_blends::DiffuseBlends;
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
@@ -122,11 +122,12 @@ fn refraction_exit(
 }
 
 /// Linear `Q12` radiance of one pixel; `back` is the back layer, in a frame with transparent
-/// materials. Its diffuse cones read `diffuse` (one reader per cone), the others `grid`.
+/// materials. Its diffuse cones read `diffuse` (one reader per cone) along `dirs` (computed
+/// here where `None`), the others `grid`.
 pub fn shade_pixel<G: ConeTracing>(
     prep: &Prepared,
     cones: &Cones<'_>,
-    (grid, diffuse): (&G, [&G; DIFFUSE_CONES]),
+    (grid, diffuse, dirs): (&G, [&G; DIFFUSE_CONES], Option<&[[i32; 3]; DIFFUSE_CONES]>),
     g: &GBuffer,
     back: Option<&GBuffer>,
     px: usize,
@@ -154,7 +155,8 @@ pub fn shade_pixel<G: ConeTracing>(
     let wants_ao = p.has(flags::AMBIENT_OCCLUSION) && p.ambient > 0;
     let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
     if diffuse_surface && (p.has(flags::INDIRECT_DIFFUSE) || wants_ao) {
-        let (radiance, occlusion) = diffuse_cones(diffuse, p, &cones.diffuse, origin, n);
+        let dirs = dirs.copied().unwrap_or_else(|| diffuse_directions(p, n));
+        let (radiance, occlusion) = diffuse_cones((diffuse, &dirs), p, &cones.diffuse, origin, n);
         if p.has(flags::INDIRECT_DIFFUSE) {
             for c in 0..3 {
                 color[c] += mul12(
@@ -304,11 +306,12 @@ impl Shader<'_> {
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
                     // A pixel without blends reads the grid itself, as fast as before them.
                     let color = match blends.directed(traced, g.normal[px]) {
-                        Some(diffuse) => {
-                            shade_pixel(prep, cones, (&plain, diffuse.each_ref()), g, back, px)
+                        Some((diffuse, dirs)) => {
+                            let readers = (&plain, diffuse.each_ref(), Some(dirs));
+                            shade_pixel(prep, cones, readers, g, back, px)
                         }
                         None => {
-                            let readers = (traced, [traced; DIFFUSE_CONES]);
+                            let readers = (traced, [traced; DIFFUSE_CONES], None);
                             shade_pixel(prep, cones, readers, g, back, px)
                         }
                     };
@@ -317,7 +320,7 @@ impl Shader<'_> {
             }
             Reader::Twin(twin) => {
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
-                    let readers = (twin, [twin; DIFFUSE_CONES]);
+                    let readers = (twin, [twin; DIFFUSE_CONES], None);
                     add(sum, shade_pixel(prep, cones, readers, g, back, px));
                 });
             }

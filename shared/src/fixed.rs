@@ -5,7 +5,8 @@
 //! `i32`/`u32` only, wrapping arithmetic, shift amounts in `0..32`, no division by zero or by
 //! a negative number, no 64-bit integers. Where a product needs more than 32 bits, it goes
 //! through [`Wide`], a signed 64-bit value held in two 32-bit words; the WGSL twin lives in
-//! `gpu/src/wgsl/fixed.wgsl` under the same names.
+//! `gpu/shader/fixed.wgsl` under the same names. The small ones the cone tracer calls at
+//! every step are `#[inline]`: without it a crate that calls them cannot inline them.
 //!
 //! # Formats
 //!
@@ -138,6 +139,7 @@ pub fn mul_shr(a: i32, b: i32, s: u32) -> i32 {
 
 /// `Q12 × Q12 → Q12` for operands whose plain product fits an `i32` (|a·b| < 2^31):
 /// colours, cosines and unit vectors. Floors.
+#[inline]
 pub fn mul12(a: i32, b: i32) -> i32 {
     a.wrapping_mul(b) >> Q12_BITS
 }
@@ -217,6 +219,7 @@ pub fn length3(v: [i32; 3]) -> i32 {
 /// Dot product of two `Q12` vectors. The three products must sum below `2^31`: a unit vector
 /// with one of components up to 8.0 gives at most `3·2^27` (every caller passes a unit vector;
 /// two vectors of 8.0 would overflow).
+#[inline]
 pub fn dot12(a: [i32; 3], b: [i32; 3]) -> i32 {
     (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) >> Q12_BITS
 }
@@ -245,6 +248,7 @@ pub fn lerp12(a: i32, b: i32, t: i32) -> i32 {
 }
 
 /// Componentwise `a·s` for a vector of any scale and a `Q12` scalar, with an exact intermediate.
+#[inline]
 pub fn scale_wide(v: [i32; 3], s: i32) -> [i32; 3] {
     [
         mul_shr(v[0], s, Q12_BITS),
@@ -259,6 +263,7 @@ pub fn scale_wide(v: [i32; 3], s: i32) -> [i32; 3] {
 /// `floor(v·t / 4096)` into `v·(t >> 12) + floor(v·(t & 4095) / 4096)`, and the second
 /// product is below 2^24. (The cone tracers' step positions: WGSL computes them so, having no
 /// 64-bit products; the CPU's `scale_wide` is one `i64` product and gives the same integers.)
+#[inline]
 pub fn scale_unit(v: [i32; 3], t: i32) -> [i32; 3] {
     v.map(|c| mul_unit(c, t))
 }
@@ -266,22 +271,26 @@ pub fn scale_unit(v: [i32; 3], t: i32) -> [i32; 3] {
 /// `c·t` for one `c` in `-1.0..=1.0` (a cosine, a fraction) and any `Q12` scalar `t` (a
 /// distance in voxels): [`mul12`] where `c·t` would overflow an `i32` (past `t` = 2^19, 128
 /// voxels, at `c` = 1.0), by the split of [`scale_unit`].
+#[inline]
 pub fn mul_unit(c: i32, t: i32) -> i32 {
     let (whole, frac) = (t >> Q12_BITS, t & (ONE - 1));
     c.wrapping_mul(whole).wrapping_add((c * frac) >> Q12_BITS)
 }
 
 /// `a + b`, componentwise.
+#[inline]
 pub fn add3(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// `a - b`, componentwise.
+#[inline]
 pub fn sub3(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 /// Cross product of two `Q12` unit vectors, in `Q12`.
+#[inline]
 pub fn cross12(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [
         (a[1] * b[2] - a[2] * b[1]) >> Q12_BITS,
@@ -316,6 +325,7 @@ pub fn pack16(lo: u32, hi: u32) -> u32 {
 }
 
 /// Channel `c` (0 = red … 3 = alpha) of an `RGBA16` voxel.
+#[inline]
 pub fn channel16(v: u64, c: u32) -> u32 {
     ((v >> (16 * c)) & 0xffff) as u32
 }

@@ -29,6 +29,7 @@ pub fn pack_normal(sum: [u32; 3], count: u32) -> u32 {
 }
 
 /// Component `axis` of a packed normal, `Q9`.
+#[inline]
 pub fn normal_axis(packed: u32, axis: usize) -> i32 {
     // The field's sign bit moved to bit 31, then shifted back arithmetically.
     ((packed << (22 - 10 * axis)) as i32) >> 22
@@ -38,6 +39,7 @@ pub fn normal_axis(packed: u32, axis: usize) -> i32 {
 /// −z`, the direction a cone travels): 1 while its surfaces face the cone or are edge on
 /// (`cos >= 0`, `cos` the cosine between the normal and the direction back to the cone),
 /// falling to 0 at `cos = −1/8`, so that a mean of opposite normals changes little.
+#[inline]
 pub fn face_weight(packed: u32, face: usize) -> i32 {
     let n = normal_axis(packed, face / 2);
     let cos = if face.is_multiple_of(2) { -n } else { n };
