@@ -115,6 +115,8 @@ pub fn trace_cone<G: ConeTracing>(
     kind: ConeKind,
 ) -> Rgba {
     let shadow = kind == ConeKind::Shadow;
+    // A shadow cone's end, where its steps narrow again (`ConeSchedule::step`).
+    let shadow_end = shadow.then_some(max_distance);
     // Diffuse cones grow too fast to pass any empty space (their samples read three texels of
     // a level as wide as their height above the surface), and are lifted off it.
     let skips = !matches!(kind, ConeKind::Diffuse { .. });
@@ -160,7 +162,6 @@ pub fn trace_cone<G: ConeTracing>(
             }
             q = q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1));
         }
-        let shadow_end = shadow.then_some(max_distance);
         let (mut level, mut next) = cone.step(k, t, ending, shadow_end);
         // Empty space (`empty_space.rs`): a narrow cone's sample that reads nothing adds
         // nothing, nor do those of the steps after it that stay as far inside the room
