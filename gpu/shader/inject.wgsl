@@ -27,6 +27,9 @@
 @group(0) @binding(18) var<storage, read> footprints: array<u32>;
 @group(0) @binding(19) var<storage, read> log2_fractions: array<u32>;
 @group(0) @binding(20) var<storage, read> empty_space: array<u32>;
+// The blended levels (shade.wgsl's), which the shared sampler names; no cone of a bounce
+// reads them.
+@group(0) @binding(21) var<storage, read> blended: array<vec2<u32>>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);

@@ -26,6 +26,13 @@ fn channels(i: u32, facing: Facing) -> vec4<i32> {
     return vec4<i32>(i32(half16(rg, 0u)), i32(half16(rg, 1u)), i32(half16(ba, 0u)), i32(half16(ba, 1u)));
 }
 
+// Texel `i` of the blended levels (shade.wgsl's `blend_levels`): both halves in one load,
+// where the grid's are two.
+fn blended_channels(i: u32) -> vec4<i32> {
+    let w = blended[i];
+    return vec4<i32>(i32(half16(w.x, 0u)), i32(half16(w.x, 1u)), i32(half16(w.y, 0u)), i32(half16(w.y, 1u)));
+}
+
 // The faces the cone travels along, weighted: the texel's six values start at `first`.
 // Each of the three is loaded once, for the blend and for the occluding blend's test.
 fn blend_faces(first: u32, facing: Facing) -> vec4<i32> {
@@ -55,6 +62,9 @@ fn side_weight(packed: u32, facing: Facing) -> i32 {
 // Voxel `voxel` of `level` (its index within the level) as a cone of `facing` sees it.
 // `coarse` (a literal, see Facing.blended): the level is known to be above 0.
 fn voxel_texel(level: u32, level_offset: u32, faces: u32, facing: Facing, voxel: u32, coarse: bool) -> vec4<i32> {
+    if (facing.blended && (coarse || level > 0u)) {
+        return blended_channels(level_offset + voxel);
+    }
     let i = level_offset + voxel * faces;
     if (faces > 1u) {
         return blend_faces(i, facing);
@@ -86,13 +96,13 @@ fn sample_level(level: u32, facing: Facing, p: vec3<i32>, coarse: bool) -> vec4<
     let side = i32(params.resolution >> level);
     var offset = params.level_offsets[level];
     var faces = level_faces(level);
-    // A cone with blended levels reads one value a texel, above level 0 from its copy: after
-    // the grid, the copies in order, in each the levels above 0 in order (those before this
+    // A cone with blended levels reads one value a texel, above level 0 from its copy in
+    // `blended`: the copies in order, in each the levels above 0 in order (those before this
     // one hold FACES words a texel in the grid).
     if (facing.blended) {
-        if (level > 0u) {
+        if (coarse || level > 0u) {
             let levels_before = (offset - params.level_offsets[1]) / FACES;
-            offset = params.blend_offset + facing.blend * params.blend_stride + levels_before;
+            offset = facing.blend * params.blend_stride + levels_before;
         }
         faces = 1u;
     }
@@ -153,7 +163,15 @@ fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {
     let lv = clamp(level_q8, 0, last * 256);
     let l0 = lv >> 8u;
     let f = lv & 255;
-    let s0 = sample_level(u32(l0), facing, p, false);
+    // A blended cone's sample above level 0 is read as such (`coarse`), each way compiled
+    // apart; below it, the lanes of a CPU adapter mostly agree (the steps' levels are the
+    // same for every diffuse cone but where the level cap holds one back).
+    var s0: vec4<i32>;
+    if (facing.blended && l0 > 0) {
+        s0 = sample_level(u32(l0), facing, p, true);
+    } else {
+        s0 = sample_level(u32(l0), facing, p, false);
+    }
     var s = s0;
     if (f != 0) {
         // Never level 0: its code for level-0 texels compiles away.

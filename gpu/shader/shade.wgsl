@@ -3,9 +3,8 @@
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> materials: array<KernelMaterial>;
 @group(0) @binding(2) var<storage, read> lights: array<KernelLight>;
-// Read-write for `blend_levels`, which writes the blended levels after the grid.
-@group(0) @binding(3) var<storage, read_write> grid_rg: array<u32>;
-@group(0) @binding(4) var<storage, read_write> grid_ba: array<u32>;
+@group(0) @binding(3) var<storage, read> grid_rg: array<u32>;
+@group(0) @binding(4) var<storage, read> grid_ba: array<u32>;
 @group(0) @binding(5) var<storage, read> pixels: array<GPixel>;
 @group(0) @binding(6) var<storage, read> gamma_lut: array<u32>;
 @group(0) @binding(7) var<storage, read> opacity_scale: array<u32>;
@@ -18,6 +17,9 @@
 @group(0) @binding(14) var<storage, read> footprints: array<u32>;
 @group(0) @binding(15) var<storage, read> log2_fractions: array<u32>;
 @group(0) @binding(16) var<storage, read> empty_space: array<u32>;
+// Written by `blend_levels`: every blended direction's levels above 0, one texel a word pair
+// (sampler.wgsl's `blended_channels`).
+@group(0) @binding(17) var<storage, read_write> blended: array<vec2<u32>>;
 
 // Whether the frame traces specular or refraction cones (Prepared::has_mirror_cones): a
 // frame that does not is shaded by a pipeline without their code, which a CPU adapter
@@ -216,9 +218,7 @@ fn blend_levels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
         let t = (run % runs) * texels + k * WORKGROUP_SIZE + local;
         if (t < params.blend_stride) {
             let v = blend_faces(params.level_offsets[1] + t * FACES, f);
-            let i = params.blend_offset + dir * params.blend_stride + t;
-            grid_rg[i] = pack16(u32(v.x), u32(v.y));
-            grid_ba[i] = pack16(u32(v.z), u32(v.w));
+            blended[dir * params.blend_stride + t] = vec2<u32>(pack16(u32(v.x), u32(v.y)), pack16(u32(v.z), u32(v.w)));
         }
     }
 }

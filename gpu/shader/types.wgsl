@@ -32,12 +32,10 @@ struct FrameParams {
     diffuse_level_cap: i32,
     // Word offset of each level's footprint bits (footprints.wgsl), then their total.
     footprint_offsets: array<u32, MAX_LEVELS + 1u>,
-    // The normals whose diffuse cones read blended levels (shared/src/blend_normals.rs), the
-    // texels of one direction's blended levels (all those above level 0), and the word of
-    // the grid buffers where the first direction's start (after the grid's own).
+    // The normals whose diffuse cones read blended levels (shared/src/blend_normals.rs) and
+    // the texels of one direction's blended levels (all those above level 0), in `blended`.
     blend_count: u32,
     blend_stride: u32,
-    blend_offset: u32,
     blend_normals: array<vec3<i32>, MAX_BLEND_NORMALS>,
 }
 

@@ -62,8 +62,7 @@ pub struct GpuFrameParams {
     pub footprint_offsets: [u32; MAX_LEVELS + 1],
     pub blend_count: u32,
     pub blend_stride: u32,
-    pub blend_offset: u32,
-    pub _pad: u32,
+    pub _pad: [u32; 2],
     pub blend_normals: [Vec3Padded; MAX_BLEND_NORMALS],
 }
 
@@ -71,7 +70,7 @@ impl GpuFrameParams {
     pub fn new(
         p: &FrameParams,
         light_count: u32,
-        (level_offsets, footprint_offsets, grid_words): (&[u32], &[u32], u32),
+        (level_offsets, footprint_offsets): (&[u32], &[u32]),
         blend_normals: &[[i32; 3]],
     ) -> Self {
         let mut normals = [padded([0; 3]); MAX_BLEND_NORMALS];
@@ -112,8 +111,7 @@ impl GpuFrameParams {
             footprint_offsets: footprints,
             blend_count: blend_normals.len() as u32,
             blend_stride: blended_texels(p) as u32,
-            blend_offset: grid_words,
-            _pad: 0,
+            _pad: [0; 2],
             blend_normals: normals,
         }
     }
@@ -317,7 +315,6 @@ mod tests {
                     footprint_offsets,
                     blend_count,
                     blend_stride,
-                    blend_offset,
                     blend_normals,
                 }
             ),

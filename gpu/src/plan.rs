@@ -163,8 +163,10 @@ impl Plan {
                 ("sum_r", voxels),
                 ("sum_g", voxels),
                 ("sum_b", voxels),
-                ("grid_rg", (self.grid_words + self.blend_texels) * 4),
-                ("grid_ba", (self.grid_words + self.blend_texels) * 4),
+                ("grid_rg", self.grid_words * 4),
+                ("grid_ba", self.grid_words * 4),
+                // A binding is never empty.
+                ("blended", (self.blend_texels * 8).max(16)),
                 ("footprints", self.footprint_words() as u64 * 4),
                 // Two halves: the passes read one and write the other (`empty_space.wgsl`).
                 ("empty_space", 2 * self.empty_blocks * 4),
@@ -219,12 +221,10 @@ impl Plan {
         }
     }
 
-    /// The bytes of buffer `name` that a readback copies, `(offset, size)`: the grid's own
-    /// words of its halves (not the blended levels after them), the second half of the
-    /// empty-space distances (where their last pass leaves them), all of any other.
+    /// The bytes of buffer `name` that a readback copies, `(offset, size)`: the second half
+    /// of the empty-space distances (where their last pass leaves them), all of any other.
     pub fn read_range(&self, name: &str, buffer: &wgpu::Buffer) -> (u64, u64) {
         match name {
-            "grid_rg" | "grid_ba" => (0, self.grid_words * 4),
             "empty_space" => (self.empty_blocks * 4, self.empty_blocks * 4),
             _ => (0, buffer.size()),
         }
@@ -311,12 +311,12 @@ pub fn plan(
     let params = GpuFrameParams::new(
         p,
         prep.lights.len() as u32,
-        (&level_offsets, &footprint_offsets, grid_words as u32),
+        (&level_offsets, &footprint_offsets),
         &prep.blend_normals,
     );
-    // Room for every blended direction's copy of the levels above 0, one word a texel in each
-    // half of the grid after its own words: for as many normals as the frame may blend, so
-    // that the buffers stay when the scene's normals change (`blend_capacity`).
+    // Room for every blended direction's copy of the levels above 0, a texel's two words side
+    // by side in a buffer of their own: for as many normals as the frame may blend, so that
+    // the buffers stay when the scene's normals change (`blend_capacity`).
     let blend_texels = (blend_capacity(p) * DIFFUSE_CONES) as u64 * params.blend_stride as u64;
     // A workgroup per run of BLEND_RUN · WORKGROUP_SIZE texels of a direction.
     let run = (BLEND_RUN * WORKGROUP_SIZE) as u64;
@@ -447,9 +447,8 @@ fn describe(name: &str) -> &str {
         "fragments" => "fragment list (8 bytes per voxel fragment)",
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "normal_x"
         | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
-        "grid_rg" | "grid_ba" => {
-            "voxel grid buffer (half of each voxel, all mip levels, and the blended levels)"
-        }
+        "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
+        "blended" => "blended levels (a copy of the levels above 0 per diffuse cone direction)",
         "footprints" => "footprint bits (one per trilinear footprint, all mip levels)",
         "empty_space" => "empty-space distances (two per block of level 0)",
         "pixels" => "G-buffer",
@@ -522,7 +521,7 @@ mod tests {
                 Coverage::All,
             )
         };
-        // At 128³ with the blended levels of six normals in the grid's buffers.
+        // At 128³ with the blended levels of six normals in a buffer of their own.
         for resolution in [128, 256] {
             let fits = at(resolution).unwrap();
             let largest = fits.shape.sizes.iter().map(|s| s.1).max().unwrap();

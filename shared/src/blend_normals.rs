@@ -20,7 +20,8 @@ pub const MAX_BLEND_NORMALS: usize = 16;
 /// At most this many bytes of blended levels (8 bytes a texel): at 64³ a normal's nine
 /// directions take 2.7 MB, at 128³ 21.6 MB (six normals: the frame 6% faster on the CPU and
 /// 15% on llvmpipe than with three, for 70 MB more), at 256³ 173 MB (none). On the GPU they
-/// share the grid's buffers, which stay within a 128 MiB binding (80 MB at 128³).
+/// have a buffer of their own, a texel's two words side by side (one 8-byte load), within a
+/// 128 MiB binding (129 MB, 124 MiB, at 128³).
 pub const BLEND_BUDGET: u64 = 128 << 20;
 
 /// A normal's pixels must number at least its levels' texels over this, for blending them
