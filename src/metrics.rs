@@ -24,7 +24,7 @@ pub fn check_metric_size(width: u32, height: u32) -> Result<()> {
 }
 
 /// Errors of one VCT image against the truth.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Metrics {
     /// Root mean squared error of linear RGB in `0..=1`.
     pub rmse: f64,

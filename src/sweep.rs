@@ -24,8 +24,49 @@ pub fn table_row(voxels: u32, m: &Metrics) -> String {
     )
 }
 
+/// #9's brightness band: VCT's mean luminance within this of the truth's at every resolution.
+pub const BRIGHTNESS_BAND: (f64, f64) = (0.95, 1.05);
+
+/// What a sweep's rows say about the two targets that hold for any scene (#9): brightness
+/// VCT/truth within [`BRIGHTNESS_BAND`] at every resolution, and RMSE that does not rise as the
+/// grid gets finer. One Markdown line each, naming every miss and by how much; `rows` in the
+/// order measured (resolutions rising).
+pub fn target_lines(rows: &[(u32, Metrics)]) -> Vec<String> {
+    let (lo, hi) = BRIGHTNESS_BAND;
+    let band: Vec<String> = rows
+        .iter()
+        .filter_map(|(r, m)| {
+            let b = m.brightness_ratio;
+            let by = if b < lo { b - lo } else { b - hi };
+            (!(lo..=hi).contains(&b)).then(|| format!("{r}³ at {b:.3} ({by:+.3})"))
+        })
+        .collect();
+    let rises: Vec<String> = rows
+        .windows(2)
+        .filter(|w| w[1].1.rmse > w[0].1.rmse)
+        .map(|w| {
+            let by = 100.0 * (w[1].1.rmse / w[0].1.rmse - 1.0);
+            format!("{}³ → {}³ by {by:.1}%", w[0].0, w[1].0)
+        })
+        .collect();
+    let verdict = |misses: Vec<String>, what: &str| match misses.is_empty() {
+        true => "met".to_string(),
+        false => format!("missed: {what} {}", misses.join(", ")),
+    };
+    vec![
+        format!(
+            "- brightness VCT/truth within {lo}..{hi}: {}",
+            verdict(band, "outside at")
+        ),
+        format!(
+            "- RMSE non-increasing as the grid gets finer: {}",
+            verdict(rises, "rises")
+        ),
+    ]
+}
+
 /// The Markdown table of a sweep, under a line naming the scene and the truth it was measured
-/// against.
+/// against, and over the targets it meets and misses ([`target_lines`]).
 pub fn markdown_table(
     scene: &Scene,
     truth: &TruthImage,
@@ -44,6 +85,11 @@ pub fn markdown_table(
     );
     for (r, m) in rows {
         out.push_str(&table_row(*r, m));
+        out.push('\n');
+    }
+    out.push_str("\nTargets:\n\n");
+    for line in target_lines(rows) {
+        out.push_str(&line);
         out.push('\n');
     }
     out
@@ -92,4 +138,39 @@ pub fn sweep(
         serde_json::to_string_pretty(&json)?.as_bytes(),
     )?;
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(voxels: u32, rmse: f64, brightness_ratio: f64) -> (u32, Metrics) {
+        let m = Metrics {
+            rmse,
+            brightness_ratio,
+            ..Metrics::default()
+        };
+        (voxels, m)
+    }
+
+    /// Each miss is named with its resolution and by how much; a sweep inside the band with
+    /// falling RMSE meets both.
+    #[test]
+    fn the_targets_name_every_miss() {
+        let rows = [
+            row(32, 0.030, 1.069),
+            row(64, 0.022, 0.997),
+            row(128, 0.024, 0.941),
+            row(256, 0.021, 0.95),
+        ];
+        assert_eq!(
+            target_lines(&rows),
+            [
+                "- brightness VCT/truth within 0.95..1.05: missed: outside at 32³ at 1.069 (+0.019), 128³ at 0.941 (-0.009)",
+                "- RMSE non-increasing as the grid gets finer: missed: rises 64³ → 128³ by 9.1%",
+            ]
+        );
+        let good = [row(32, 0.03, 0.96), row(64, 0.03, 1.05)];
+        assert!(target_lines(&good).iter().all(|l| l.ends_with(": met")));
+    }
 }

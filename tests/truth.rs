@@ -283,6 +283,16 @@ fn cli_truth_compare_sweep_export() {
             .collect::<Vec<_>>(),
         printed
     );
+    // Under it the two targets, met or missed by how much, printed alike.
+    let targets = |text: &str| -> Vec<String> {
+        text.lines()
+            .filter(|l| l.starts_with("- "))
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(targets(&md).len(), 2, "{md}");
+    assert!(targets(&md)[0].starts_with("- brightness VCT/truth within 0.95..1.05: "));
+    assert_eq!(targets(&md), targets(&out));
     let svg = std::fs::read_to_string(dir.join("sw/plot.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     for label in ["voxel resolution", "32³", "RMSE", "brightness VCT/truth"] {

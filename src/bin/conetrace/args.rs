@@ -283,7 +283,8 @@ pub struct FrameArgs {
     /// For a scene file with an `[animation]`: the time of the frame, in seconds (default 0).
     #[arg(long)]
     pub time: Option<f32>,
-    /// Print nothing but errors.
+    /// No warnings, progress or stage times: only errors and what the command is for (the
+    /// metrics of `compare`, the table of `sweep`).
     #[arg(long)]
     pub quiet: bool,
 }
