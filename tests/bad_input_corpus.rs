@@ -437,6 +437,9 @@ fn settings_edits() -> Vec<(String, String)> {
     }
     for (line, field) in [
         ("diffuse_level_cap = 0.1", "diffuse_level_cap"),
+        ("diffuse_cone_count = 0", "diffuse_cone_count"),
+        ("diffuse_cone_count = 10", "diffuse_cone_count"),
+        ("diffuse_cone_count = -7", "diffuse_cone_count"),
         ("resolution = 0", "resolution"),
         ("resolution = 7", "resolution"),
         ("resolution = 48", "resolution"),

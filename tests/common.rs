@@ -65,6 +65,21 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
             ..base.clone()
         },
     ));
+    out.push((
+        "diffuse_cone_count = 7".into(),
+        Settings {
+            diffuse_cone_count: 7,
+            ..base.clone()
+        },
+    ));
+    out.push((
+        "diffuse_cone_count = 1, bounces = 2".into(),
+        Settings {
+            diffuse_cone_count: 1,
+            bounces: 2,
+            ..base.clone()
+        },
+    ));
     for bounces in [2, 3] {
         out.push((
             format!("bounces = {bounces}"),

@@ -193,10 +193,14 @@ fn diffuse_cones(origin: vec3<i32>, n: vec3<i32>, blended: bool, normal: u32) ->
     var radiance = vec3<i32>(0);
     var occlusion = 0;
     for (var k = 0u; k < DIFFUSE_CONES; k++) {
+        let w = params.diffuse_weights[k];
+        // A slot past the setting's cone count weighs 0: its cone would add exactly nothing.
+        if (w == 0) {
+            continue;
+        }
         let dir = diffuse_direction(f, n, k);
         let blend = normal * DIFFUSE_CONES + k;
         let r = trace_cone(origin, dir, params.diffuse_aperture, DIFFUSE_STEPS, params.cone_max_distance, CONE_DIFFUSE, n, blended, blend);
-        let w = params.diffuse_weights[k];
         for (var c = 0u; c < 3u; c++) {
             radiance[c] += mul12(w, r[c]);
         }

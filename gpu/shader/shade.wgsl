@@ -209,7 +209,8 @@ fn blend_levels(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
     let texels = BLEND_RUN * WORKGROUP_SIZE;
     let runs = (params.blend_stride + texels - 1u) / texels;
     let dir = run / runs;
-    if (pixel_sample.index > 0u || dir >= params.blend_count * DIFFUSE_CONES) {
+    // No cone reads the levels of a direction that weighs 0 (cone.wgsl's diffuse_cones).
+    if (pixel_sample.index > 0u || dir >= params.blend_count * DIFFUSE_CONES || params.diffuse_weights[dir % DIFFUSE_CONES] == 0) {
         return;
     }
     let n = params.blend_normals[dir / DIFFUSE_CONES];

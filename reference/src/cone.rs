@@ -249,9 +249,13 @@ pub fn diffuse_cones<G: ConeTracing>(
     let mut radiance = [0; 3];
     let mut occlusion = 0;
     for (k, &dir) in dirs.iter().enumerate() {
+        let w = p.diffuse_weights[k];
+        // A slot past `diffuse_cone_count` weighs 0: its cone would add exactly nothing.
+        if w == 0 {
+            continue;
+        }
         let diffuse = ConeKind::Diffuse { n };
         let r = trace_cone(grids[k], p, origin, dir, cone, p.cone_max_distance, diffuse);
-        let w = p.diffuse_weights[k];
         for c in 0..3 {
             radiance[c] += mul12(w, r[c]);
         }
@@ -266,6 +270,63 @@ mod tests {
     use crate::grid::VoxelGrid;
     use crate::sampler::TwinGrid;
     use crate::traced_grid::TracedGrid;
+
+    /// With fewer diffuse cones than slots (`diffuse_cone_count`), the light and occlusion are
+    /// the weighted sums of the counted cones alone, in their samples alone (the slots past
+    /// them are not traced), and differ from those of all nine.
+    #[test]
+    fn a_smaller_cone_count_traces_only_its_cones() {
+        use conetrace_shared::cones::{diffuse_cones as cone_set, opacity_scale};
+        let side = 32u32;
+        let grid = crate::grid::sparse_grid(side, 0x5eed_c0de, 7, 30, true);
+        let traced = TracedGrid::new(&grid);
+        let counted = || Counted {
+            inner: &traced,
+            skips: true,
+            samples: 0.into(),
+        };
+        let base = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
+        let scale = opacity_scale(0.5);
+        let cone = ConeSchedule::new(&base, base.diffuse_aperture, &scale);
+        let (origin, n) = ([9 << 12, 3 << 12, 15 << 12], [0, ONE, 0]);
+        let with = |count: usize| {
+            let (diffuse_dirs, diffuse_weights) = cone_set(60.0, count);
+            let p = FrameParams {
+                diffuse_dirs,
+                diffuse_weights,
+                ..base.clone()
+            };
+            let dirs = diffuse_directions(&p, n);
+            let grid = counted();
+            let got = diffuse_cones(([&grid; DIFFUSE_CONES], &dirs), &p, &cone, origin, n);
+            (p, dirs, got, grid.samples.into_inner())
+        };
+        let (p, dirs, seven, samples) = with(7);
+        let (mut want, one_by_one) = (([0; 3], 0), counted());
+        for (k, &dir) in dirs.iter().enumerate().take(7) {
+            let kind = ConeKind::Diffuse { n };
+            let r = trace_cone(
+                &one_by_one,
+                &p,
+                origin,
+                dir,
+                &cone,
+                p.cone_max_distance,
+                kind,
+            );
+            let w = p.diffuse_weights[k];
+            for c in 0..3 {
+                want.0[c] += mul12(w, r[c]);
+            }
+            want.1 += mul12(w, r[3]);
+        }
+        assert_eq!((seven, samples), (want, one_by_one.samples.into_inner()));
+        let (_, _, nine, nine_samples) = with(9);
+        assert!(
+            seven != nine && samples < nine_samples,
+            "{samples} vs {nine_samples}"
+        );
+    }
 
     /// Through a uniform fog the opacity a cone accumulates over a distance is the same for
     /// every `cone_step` (within rounding), and the one `OPACITY_LENGTH` defines.

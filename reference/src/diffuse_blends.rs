@@ -16,11 +16,15 @@ use crate::cone::diffuse_directions;
 use crate::sampler::facing;
 use crate::traced_grid::{Blended, Directed, TracedGrid};
 
+/// One normal's blended levels, one per cone slot (`None` for a slot that weighs 0, whose
+/// cone is not traced: `cone::diffuse_cones`), and its cones' directions.
+type BlendSet = ([Option<Blended>; DIFFUSE_CONES], [[i32; 3]; DIFFUSE_CONES]);
+
 /// The blended levels of the diffuse cones of each chosen normal, and the cones' directions.
 pub struct DiffuseBlends {
     /// Index into `sets` by normal.
     normals: HashMap<[i32; 3], usize>,
-    sets: Vec<([Blended; DIFFUSE_CONES], [[i32; 3]; DIFFUSE_CONES])>,
+    sets: Vec<BlendSet>,
 }
 
 impl DiffuseBlends {
@@ -36,22 +40,30 @@ impl DiffuseBlends {
             .par_iter()
             .map(|&n| {
                 let dirs = diffuse_directions(p, n);
-                (dirs.map(|d| traced.blend(&facing(d, occluding))), dirs)
+                let blend = |k: usize| {
+                    let traced_cone = p.diffuse_weights[k] != 0;
+                    traced_cone.then(|| traced.blend(&facing(dirs[k], occluding)))
+                };
+                (std::array::from_fn(blend), dirs)
             })
             .collect();
         let normals = chosen.iter().enumerate().map(|(i, &n)| (n, i)).collect();
         DiffuseBlends { normals, sets }
     }
 
-    /// The readers of the 9 diffuse cones of a surface of normal `n` and their directions,
-    /// if it has blends.
+    /// The readers of the diffuse cones of a surface of normal `n` and their directions, if
+    /// it has blends.
     pub fn directed<'a>(
         &'a self,
         traced: &'a TracedGrid,
         n: [i32; 3],
     ) -> Option<([Directed<'a>; DIFFUSE_CONES], &'a [[i32; 3]; DIFFUSE_CONES])> {
         let (set, dirs) = &self.sets[*self.normals.get(&n)?];
-        Some((set.each_ref().map(|b| Directed::blended(traced, b)), dirs))
+        let reader = |b: &'a Option<Blended>| match b {
+            Some(b) => Directed::blended(traced, b),
+            None => Directed::plain(traced),
+        };
+        Some((set.each_ref().map(reader), dirs))
     }
 
     /// How many normals have blended levels.

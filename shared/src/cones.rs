@@ -6,15 +6,21 @@ use crate::fixed::{mul_shr, to_q12, ONE};
 use crate::log2::log2_q8;
 use crate::types::{FrameParams, KernelMaterial, DIFFUSE_CONES};
 
-/// The 9 diffuse cones: one along the normal and 8 at `tilt` from it, 45° apart in azimuth.
-/// Weights are proportional to the cosine of each cone's angle to the normal, normalized.
-pub fn diffuse_cones(tilt_deg: f32) -> ([[i32; 3]; DIFFUSE_CONES], [i32; DIFFUSE_CONES]) {
+/// The diffuse cones, `count` of the [`DIFFUSE_CONES`] slots: one along the normal and the
+/// other `count − 1` at `tilt` from it, evenly apart in azimuth. Weights are proportional to
+/// the cosine of each cone's angle to the normal, normalized; the slots past `count` weigh 0,
+/// which the kernels skip (a cone of weight 0 adds exactly nothing).
+pub fn diffuse_cones(
+    tilt_deg: f32,
+    count: usize,
+) -> ([[i32; 3]; DIFFUSE_CONES], [i32; DIFFUSE_CONES]) {
     let tilt = (tilt_deg as f64).to_radians();
+    let ring = count.clamp(1, DIFFUSE_CONES) - 1;
     let mut dirs = [[0, 0, ONE]; DIFFUSE_CONES];
-    let total = 1.0 + 8.0 * tilt.cos();
+    let total = 1.0 + ring as f64 * tilt.cos();
     let mut weights = [0; DIFFUSE_CONES];
-    for (k, dir) in dirs.iter_mut().enumerate().skip(1) {
-        let phi = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
+    for (k, dir) in dirs.iter_mut().enumerate().skip(1).take(ring) {
+        let phi = (k - 1) as f64 * std::f64::consts::TAU / ring as f64;
         *dir = [
             to_q12(tilt.sin() * phi.cos()),
             to_q12(tilt.sin() * phi.sin()),
@@ -143,12 +149,25 @@ mod tests {
 
     #[test]
     fn diffuse_cone_weights_sum_to_one() {
-        let (dirs, weights) = diffuse_cones(45.0);
-        assert_eq!(weights.iter().sum::<i32>(), ONE);
-        assert_eq!(dirs[0], [0, 0, ONE]);
-        for d in &dirs[1..] {
-            let len = ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64).sqrt();
-            assert!((len - ONE as f64).abs() < 2.0);
+        for count in 1..=DIFFUSE_CONES {
+            let (dirs, weights) = diffuse_cones(45.0, count);
+            assert_eq!(weights.iter().sum::<i32>(), ONE);
+            assert_eq!(dirs[0], [0, 0, ONE]);
+            for d in &dirs[1..] {
+                let len = ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64).sqrt();
+                assert!((len - ONE as f64).abs() < 2.0);
+            }
+            // The slots past `count` weigh nothing; the ring's cones all the same.
+            assert!(
+                weights[count..].iter().all(|&w| w == 0),
+                "{count}: {weights:?}"
+            );
+            assert!(weights[1..count]
+                .windows(2)
+                .all(|w| w[0] == w[1] && w[0] > 0));
         }
+        // A ring of six: opposite cones point opposite ways around the normal.
+        let (dirs, _) = diffuse_cones(60.0, 7);
+        assert_eq!((dirs[1][0], dirs[4][0]), (-dirs[4][0], -dirs[1][0]));
     }
 }

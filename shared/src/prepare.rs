@@ -147,7 +147,10 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             scene.name, stats.degenerate_triangles
         )));
     }
-    let (diffuse_dirs, diffuse_weights) = diffuse_cones(settings.diffuse_cone_tilt_deg);
+    let (diffuse_dirs, diffuse_weights) = diffuse_cones(
+        settings.diffuse_cone_tilt_deg,
+        settings.diffuse_cone_count as usize,
+    );
     let voxel = volume.voxel_size();
     let flag = |on: bool, bit: u32| if on { bit } else { 0 };
     let params = FrameParams {

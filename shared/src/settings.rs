@@ -11,6 +11,7 @@ use serde::Deserialize;
 use crate::error::SceneError;
 use crate::samples::SAMPLE_COUNTS;
 use crate::scene::validate_resolution;
+use crate::types::DIFFUSE_CONES;
 
 /// The most bounces VCT traces (`Settings::bounces`; `compare` and `sweep` default the truth's
 /// bounces to the setting).
@@ -259,9 +260,14 @@ pub struct Settings {
     pub indirect_diffuse_strength: f32,
     pub indirect_specular_strength: f32,
 
-    /// Half-angle of each of the 9 diffuse cones.
+    /// How many diffuse cones a surface point traces, `1..=9`: one along the normal and a ring
+    /// of the others around it. 9 by default (a ring of eight); 7 (a ring of six) traces 22%
+    /// fewer cones for 0.1–0.3 dB less PSNR on most built-in scenes (README, "Fewer diffuse
+    /// cones").
+    pub diffuse_cone_count: u32,
+    /// Half-angle of each diffuse cone.
     pub diffuse_cone_half_angle_deg: f32,
-    /// Angle between the normal and each of the 8 outer diffuse cones. 60° by default, where
+    /// Angle between the normal and each cone of the outer ring. 60° by default, where
     /// 30° cones tile the hemisphere (the outer ring touches the central cone and reaches the
     /// horizon); the report's 45° overlapped the central cone and left the last 15° above
     /// the surface unseen, 0.2–1.7 dB PSNR worse on every scene (README, "Accuracy against
@@ -332,6 +338,7 @@ impl Default for Settings {
             indirect_diffuse_strength: 1.0,
             indirect_specular_strength: 1.0,
             diffuse_cone_half_angle_deg: 30.0,
+            diffuse_cone_count: DIFFUSE_CONES as u32,
             diffuse_cone_tilt_deg: 60.0,
             shadow_cone_half_angle_deg: 3.0,
             specular_cone_min_half_angle_deg: 0.6,
@@ -429,6 +436,12 @@ impl Settings {
             return Err(SceneError::Invalid(format!(
                 "settings: `bounces` must be in 1..={MAX_BOUNCES}, got {}",
                 self.bounces
+            )));
+        }
+        if !(1..=DIFFUSE_CONES as u32).contains(&self.diffuse_cone_count) {
+            return Err(SceneError::Invalid(format!(
+                "settings: `diffuse_cone_count` must be in 1..={DIFFUSE_CONES}, got {}",
+                self.diffuse_cone_count
             )));
         }
         if !SAMPLE_COUNTS.contains(&self.samples_per_pixel) {
