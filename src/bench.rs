@@ -69,6 +69,8 @@ pub struct BenchReport {
     pub adapter: Option<String>,
     /// `memcpy` of 256 MiB, bytes read plus written per second.
     pub memory_copy_bytes_per_s: f64,
+    /// The `--settings` file the cases ran with, if any (else the scene's own settings).
+    pub settings_file: Option<String>,
     pub cases: Vec<BenchCase>,
 }
 
@@ -305,6 +307,7 @@ pub fn run_matrix(
         cpu_threads: rayon::current_num_threads(),
         adapter: gpu.map(|g| g.context.adapter.to_string()),
         memory_copy_bytes_per_s: memory_copy_bandwidth(),
+        settings_file: None,
         cases: Vec::new(),
     };
     for &resolution in &matrix.resolutions {

@@ -476,6 +476,17 @@ fn settings_file_cases(out: &mut Vec<Case>) {
             needles: vec!["s.toml".into(), field],
         });
     }
+    // `bench --settings` too, before its first run (it takes sizes, not a width and height).
+    for (line, field) in settings_edits().into_iter().step_by(7) {
+        let mut args = with_outputs("bench", "cornell");
+        args.extend(strings(&["--settings", "s.toml", "--size", "16x16"]));
+        out.push(Case {
+            name: format!("bench settings file: {line}"),
+            files: vec![("s.toml".into(), format!("{line}\n").into())],
+            args,
+            needles: vec!["s.toml".into(), field],
+        });
+    }
 }
 
 /// A small valid EXR with `pixel` at (1, 2), the rest grey.

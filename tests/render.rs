@@ -366,3 +366,23 @@ fn more_bounces_add_less_and_less_light() {
         "{one} {two} {three}"
     );
 }
+
+/// `bench --settings` runs its cases with the file's settings (a bad one is refused before the
+/// first run, `bad_input_corpus.rs`) and names the file in its JSON.
+#[test]
+fn bench_runs_with_a_settings_file() {
+    let dir = common::scratch_dir("bench-settings");
+    std::fs::write(dir.join("fast.toml"), "diffuse_cone_count = 7\n").unwrap();
+    let args =
+        "bench --voxels 16 --size 32x18 --runs 1 --backend cpu --settings fast.toml --json b.json";
+    common::conetrace_ok(&dir, &args.split(' ').collect::<Vec<_>>());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("b.json")).unwrap()).unwrap();
+    assert_eq!(json["settings_file"], "fast.toml");
+    assert_eq!(json["cases"].as_array().map(Vec::len), Some(1), "{json}");
+    let without = "bench --voxels 16 --size 32x18 --runs 1 --backend cpu --json c.json";
+    common::conetrace_ok(&dir, &without.split(' ').collect::<Vec<_>>());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("c.json")).unwrap()).unwrap();
+    assert!(json["settings_file"].is_null(), "{json}");
+}

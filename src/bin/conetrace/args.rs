@@ -188,6 +188,10 @@ pub enum Command {
         /// Worker threads of the CPU reference, 1..=512 (default: one per core).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
         threads: Option<u64>,
+        /// A TOML file of `Settings` fields that override the scene's, as `render --settings`
+        /// (`--voxels` still sets the resolution); its path goes into the JSON.
+        #[arg(long)]
+        settings: Option<PathBuf>,
     },
 }
 

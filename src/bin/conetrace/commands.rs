@@ -15,6 +15,7 @@ use conetrace::output::{check_dir, check_file, write_atomic};
 use conetrace::reference;
 use conetrace::shared::animation::MAX_FPS;
 use conetrace::shared::scene::validate_resolution;
+use conetrace::shared::scene_file::load_settings_file;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::view::ViewOptions;
 use conetrace::voxel_view::{level0_npy, voxel_view};
@@ -285,7 +286,6 @@ pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
 pub fn bench(
     scene: String,
     voxels: Vec<u32>,
@@ -293,8 +293,7 @@ pub fn bench(
     triangles: Vec<u64>,
     runs: u32,
     backend: Backend,
-    json: PathBuf,
-    threads: Option<u64>,
+    (json, threads, settings_file): (PathBuf, Option<u64>, Option<PathBuf>),
 ) -> Result<()> {
     // Everything the matrix needs is checked before the first allocation.
     check_file(&json, &["json"], "--json")?;
@@ -302,6 +301,10 @@ pub fn bench(
         validate_resolution(r).context("--voxels")?;
     }
     let (base, file_settings) = load_scene_warn(&scene)?;
+    let settings = match &settings_file {
+        Some(path) => load_settings_file(path)?,
+        None => file_settings.unwrap_or_default(),
+    };
     for &(w, h) in &sizes {
         let mut s = base.clone();
         s.camera.width = w;
@@ -330,10 +333,10 @@ pub fn bench(
         )
         .expect("a valid template"),
     );
-    let report = pool.install(|| {
+    let mut report = pool.install(|| {
         run_matrix(
             &base,
-            &file_settings.unwrap_or_default(),
+            &settings,
             &matrix,
             gpu.as_ref(),
             &|label| {
@@ -344,6 +347,7 @@ pub fn bench(
         )
     })?;
     bar.finish_and_clear();
+    report.settings_file = settings_file.map(|p| p.display().to_string());
     println!(
         "memory copy bandwidth (read + written): {:.1} GB/s on {} threads",
         report.memory_copy_bytes_per_s / 1e9,

@@ -74,7 +74,16 @@ fn run(cli: Cli) -> Result<()> {
             backend,
             json,
             threads,
-        } => commands::bench(scene, voxels, size, triangles, runs, backend, json, threads),
+            settings,
+        } => commands::bench(
+            scene,
+            voxels,
+            size,
+            triangles,
+            runs,
+            backend,
+            (json, threads, settings),
+        ),
     }
 }
 
