@@ -21,6 +21,10 @@ set -e
 
 ./target/release/conetrace bench --backend gpu --voxels 64,128 --size 1280x720 --frames 5 \
   --json "$log/bench.json" | tee "$log/bench.txt"
+# The same with seven diffuse cones instead of nine (README, "Fewer diffuse cones").
+printf 'diffuse_cone_count = 7\n' > "$log/cones7.toml"
+./target/release/conetrace bench --backend gpu --voxels 64 --size 1280x720 --frames 5 \
+  --settings "$log/cones7.toml" --json "$log/bench-cones7.json" | tee "$log/bench-cones7.txt"
 
 # The viewer's frame rate at 1280x720, 64^3, in a virtual X server (its title line names the
 # adapter that presented: a GPU whose driver cannot present to Xvfb shows up as such).
@@ -38,6 +42,7 @@ grep -m1 "GPU tests run on" "$log/differential.txt" || head -n1 "$log/adapters.t
 grep "test result" "$log/differential.txt" | tail -n1
 echo "differential tests: $([ "$tests" -eq 0 ] && echo identical bytes on every stage || echo FAILED, see $log/differential.txt)"
 grep -E "^cornell at|^\| total" "$log/bench.txt"
+echo "with diffuse_cone_count = 7: $(grep -E "^\| total" "$log/bench-cones7.txt")"
 echo "view: $(cat "$log/view.txt")"
 echo "targets (BENCHMARKS.md): GPU total at 1280x720 <= 1 ms at 64^3 and <= 3 ms at 128^3"
 exit "$tests"
