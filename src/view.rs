@@ -49,7 +49,7 @@ mouse drag: orbit · right drag: look around · wheel: zoom · W A S D Q E: fly
 1-8: toggle direct, indirect-diffuse, indirect-specular, shadows, refraction,
      ambient-occlusion, shadowed-injection, dither
 V: voxel resolution 32/64/128 · M: surface/conservative voxelization
-B: bounces 1-4 · N: samples per pixel 1/4/16
+B: bounces 1-4 · N: samples per pixel 1/4/16 · C: diffuse cones 9/7
 L: step through the voxel grid's mip levels (and back to the image)
 Space: play/pause the animation · P: screenshot · Esc: quit";
 
@@ -239,7 +239,7 @@ impl Viewer {
             .map(|t| t.name())
             .collect();
         format!(
-            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp{}{}{}",
+            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}",
             self.gpu.context.adapter.name,
             if self.cpu.is_some() {
                 " (frames on the CPU)"
@@ -253,6 +253,7 @@ impl Viewer {
             self.settings.bounces,
             if self.settings.bounces == 1 { "" } else { "s" },
             self.settings.samples_per_pixel,
+            self.settings.diffuse_cone_count,
             self.level
                 .map(|l| format!(" · mip level {l}"))
                 .unwrap_or_default(),
@@ -316,6 +317,13 @@ impl Viewer {
                     1 => 4,
                     4 => 16,
                     _ => 1,
+                }
+            }
+            // The default's nine diffuse cones or the ring of six (README, "Fewer diffuse cones").
+            KeyCode::KeyC => {
+                self.settings.diffuse_cone_count = match self.settings.diffuse_cone_count {
+                    9 => 7,
+                    _ => 9,
                 }
             }
             KeyCode::KeyL => {

@@ -23,9 +23,13 @@ fn gpu_view_screenshot_is_the_render() {
     // go to the window without leaving the device; one frame has two bounces and four samples.
     let animation = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/animation.toml");
     let more: &[&str] = &["--bounces", "2", "--samples-per-pixel", "4"];
+    // Another with seven diffuse cones, which its title line says.
+    let cones7 = dir.join("cones7.toml");
+    std::fs::write(&cones7, "diffuse_cone_count = 7\n").unwrap();
+    let fewer: &[&str] = &["--settings", cones7.to_str().unwrap()];
     for (i, (scene, backend, extra)) in [
         ("cornell", "gpu", more),
-        ("glossy", "gpu", &[]),
+        ("glossy", "gpu", fewer),
         ("glass", "cpu", &[]),
         (animation, "gpu", &[]),
     ]
@@ -48,6 +52,12 @@ fn gpu_view_screenshot_is_the_render() {
         assert!(out.status.success(), "{scene}: view failed:\n{stderr}");
         assert!(!stderr.contains("cannot be read back"), "{stderr}");
         assert!(stderr.contains("fps"), "the title line: {stderr}");
+        let cones = if extra == fewer {
+            "· 7 cones"
+        } else {
+            "· 9 cones"
+        };
+        assert!(stderr.contains(cones), "the title line: {stderr}");
         let rendered = format!("{i}-render.png");
         let render = ["render", "--scene", scene, "--backend", backend, "--quiet"];
         let args = [&render[..], &size, extra, &["--out", &rendered]].concat();
