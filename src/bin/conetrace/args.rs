@@ -161,38 +161,42 @@ pub enum Command {
     },
     /// Time every stage on the CPU and the GPU, several runs each; prints a table and writes JSON.
     #[command(allow_negative_numbers = true, args_override_self = true)]
-    Bench {
-        /// A built-in scene or a TOML scene file.
-        #[arg(long, default_value = "cornell")]
-        scene: String,
-        /// Voxel resolutions.
-        #[arg(long, value_delimiter = ',', default_value = "64")]
-        voxels: Vec<u32>,
-        /// Image sizes, `WxH`.
-        #[arg(long, value_delimiter = ',', default_value = "1280x720", value_parser = parse_size)]
-        size: Vec<(u32, u32)>,
-        /// Pad the scene with a subdivided sphere to about this many triangles (repeatable),
-        /// 1..=4000000.
-        #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=MAX_BENCH_TRIANGLES))]
-        triangles: Vec<u64>,
-        /// Timed runs per backend and case (after one warm-up run), at least 1. GPU frames
-        /// after the warm-up reuse its buffers and bind groups: `--frames` says so.
-        #[arg(long, visible_alias = "frames", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
-        runs: u32,
-        /// `cpu` times only the reference, `gpu` requires an adapter, `auto` uses one if present.
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: Backend,
-        /// Where to write the results as JSON.
-        #[arg(long, default_value = "bench.json")]
-        json: PathBuf,
-        /// Worker threads of the CPU reference, 1..=512 (default: one per core).
-        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
-        threads: Option<u64>,
-        /// A TOML file of `Settings` fields that override the scene's, as `render --settings`
-        /// (`--voxels` still sets the resolution); its path goes into the JSON.
-        #[arg(long)]
-        settings: Option<PathBuf>,
-    },
+    Bench(BenchArgs),
+}
+
+/// `conetrace bench`'s options.
+#[derive(Args)]
+pub struct BenchArgs {
+    /// A built-in scene or a TOML scene file.
+    #[arg(long, default_value = "cornell")]
+    pub scene: String,
+    /// Voxel resolutions.
+    #[arg(long, value_delimiter = ',', default_value = "64")]
+    pub voxels: Vec<u32>,
+    /// Image sizes, `WxH`.
+    #[arg(long, value_delimiter = ',', default_value = "1280x720", value_parser = parse_size)]
+    pub size: Vec<(u32, u32)>,
+    /// Pad the scene with a subdivided sphere to about this many triangles (repeatable),
+    /// 1..=4000000.
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=MAX_BENCH_TRIANGLES))]
+    pub triangles: Vec<u64>,
+    /// Timed runs per backend and case (after one warm-up run), at least 1. GPU frames
+    /// after the warm-up reuse its buffers and bind groups: `--frames` says so.
+    #[arg(long, visible_alias = "frames", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// `cpu` times only the reference, `gpu` requires an adapter, `auto` uses one if present.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Where to write the results as JSON.
+    #[arg(long, default_value = "bench.json")]
+    pub json: PathBuf,
+    /// Worker threads of the CPU reference, 1..=512 (default: one per core).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// A TOML file of `Settings` fields that override the scene's, as `render --settings`
+    /// (`--voxels` still sets the resolution); its path goes into the JSON.
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]

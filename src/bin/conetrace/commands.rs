@@ -21,7 +21,7 @@ use conetrace::view::ViewOptions;
 use conetrace::voxel_view::{level0_npy, voxel_view};
 use conetrace::{load_scene, write_png};
 
-use crate::args::{choose_backend, thread_pool, Backend, FrameArgs};
+use crate::args::{choose_backend, thread_pool, Backend, BenchArgs, FrameArgs};
 
 /// A scene by name or file with its warnings printed.
 fn load_scene_warn(name: &str) -> Result<(Scene, Option<Settings>)> {
@@ -286,15 +286,18 @@ pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
     Ok(())
 }
 
-pub fn bench(
-    scene: String,
-    voxels: Vec<u32>,
-    sizes: Vec<(u32, u32)>,
-    triangles: Vec<u64>,
-    runs: u32,
-    backend: Backend,
-    (json, threads, settings_file): (PathBuf, Option<u64>, Option<PathBuf>),
-) -> Result<()> {
+pub fn bench(args: BenchArgs) -> Result<()> {
+    let BenchArgs {
+        scene,
+        voxels,
+        size: sizes,
+        triangles,
+        runs,
+        backend,
+        json,
+        threads,
+        settings: settings_file,
+    } = args;
     // Everything the matrix needs is checked before the first allocation.
     check_file(&json, &["json"], "--json")?;
     for &r in &voxels {

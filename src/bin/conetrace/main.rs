@@ -65,25 +65,7 @@ fn run(cli: Cli) -> Result<()> {
             out_dir,
         } => truth_commands::sweep(against, resolutions, out_dir),
         Command::Export { scene, out } => commands::export(scene, out),
-        Command::Bench {
-            scene,
-            voxels,
-            size,
-            triangles,
-            runs,
-            backend,
-            json,
-            threads,
-            settings,
-        } => commands::bench(
-            scene,
-            voxels,
-            size,
-            triangles,
-            runs,
-            backend,
-            (json, threads, settings),
-        ),
+        Command::Bench(args) => commands::bench(args),
     }
 }
 
