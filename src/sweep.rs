@@ -65,8 +65,18 @@ pub fn target_lines(rows: &[(u32, Metrics)]) -> Vec<String> {
     ]
 }
 
+/// [`target_lines`] under a heading, as `sweep.md` ends and `sweep` prints them.
+pub fn targets_section(rows: &[(u32, Metrics)]) -> String {
+    let mut out = String::from("Targets:\n\n");
+    for line in target_lines(rows) {
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out
+}
+
 /// The Markdown table of a sweep, under a line naming the scene and the truth it was measured
-/// against, and over the targets it meets and misses ([`target_lines`]).
+/// against, and over the targets it meets and misses ([`targets_section`]).
 pub fn markdown_table(
     scene: &Scene,
     truth: &TruthImage,
@@ -87,11 +97,8 @@ pub fn markdown_table(
         out.push_str(&table_row(*r, m));
         out.push('\n');
     }
-    out.push_str("\nTargets:\n\n");
-    for line in target_lines(rows) {
-        out.push_str(&line);
-        out.push('\n');
-    }
+    out.push('\n');
+    out.push_str(&targets_section(rows));
     out
 }
 

@@ -11,7 +11,7 @@ use conetrace::reference::truth::{TruthImage, TruthSettings};
 use conetrace::report::{escape_html, write_report, Report};
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Named, Scene, Settings};
-use conetrace::sweep::{table_row, target_lines, TABLE_HEADER};
+use conetrace::sweep::{table_row, targets_section, TABLE_HEADER};
 use conetrace::truth_file::{read_truth_with_provenance, scene_hash, write_truth, Provenance};
 use conetrace::truth_part::{merge_parts, read_part, write_part, Part};
 use conetrace::truth_run::{path_trace, path_trace_sums};
@@ -264,10 +264,7 @@ pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> 
         &|prepared| frame.render_vct(prepared),
         &mut |r, m| println!("{}", table_row(r, m)),
     )?;
-    println!("\nTargets:");
-    for line in target_lines(&rows) {
-        println!("{line}");
-    }
+    print!("\n{}", targets_section(&rows));
     println!(
         "wrote {}, {} and {}",
         out_dir.join("sweep.md").display(),
