@@ -69,6 +69,15 @@ pub fn animated_scene(
     scene_with_overrides(name, overrides, None)
 }
 
+/// The settings a command runs with: those of `file` (`--settings`) if given, which replace
+/// the scene file's `[settings]` whole, else the scene's, else the defaults.
+pub fn settings_with(file: Option<&Path>, scene_settings: Option<Settings>) -> Result<Settings> {
+    Ok(match file {
+        Some(path) => load_settings_file(path)?,
+        None => scene_settings.unwrap_or_default(),
+    })
+}
+
 fn scene_with_overrides(
     name: &str,
     overrides: &Overrides,
@@ -76,10 +85,7 @@ fn scene_with_overrides(
 ) -> Result<(Scene, Settings, Option<Animation>, Vec<String>)> {
     let loaded = load_scene(name)?;
     let mut scene = loaded.scene;
-    let mut settings = loaded.settings.unwrap_or_default();
-    if let Some(path) = &overrides.settings_file {
-        settings = load_settings_file(path)?;
-    }
+    let mut settings = settings_with(overrides.settings_file.as_deref(), loaded.settings)?;
     if let Some((w, h)) = default_size {
         scene.camera.width = w;
         scene.camera.height = h;

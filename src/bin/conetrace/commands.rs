@@ -12,10 +12,10 @@ use conetrace::export::export_scene;
 use conetrace::gpu::{GpuRenderer, Readback};
 use conetrace::metrics::Metrics;
 use conetrace::output::{check_dir, check_file, write_atomic};
+use conetrace::overrides::settings_with;
 use conetrace::reference;
 use conetrace::shared::animation::MAX_FPS;
 use conetrace::shared::scene::validate_resolution;
-use conetrace::shared::scene_file::load_settings_file;
 use conetrace::shared::{prepare, Scene, Settings, StageTimes};
 use conetrace::view::ViewOptions;
 use conetrace::voxel_view::{level0_npy, voxel_view};
@@ -304,10 +304,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         validate_resolution(r).context("--voxels")?;
     }
     let (base, file_settings) = load_scene_warn(&scene)?;
-    let settings = match &settings_file {
-        Some(path) => load_settings_file(path)?,
-        None => file_settings.unwrap_or_default(),
-    };
+    let settings = settings_with(settings_file.as_deref(), file_settings)?;
     for &(w, h) in &sizes {
         let mut s = base.clone();
         s.camera.width = w;
