@@ -87,7 +87,10 @@ fn the_reference_output_is_unchanged() {
         (
             "glass",
             VoxelizeMode::Surface,
-            [0x884d9427d71788b1, 0x70573112902c9c37, 0x642d0472f18c5817],
+            // Changed deliberately: a refraction cone leaves the sphere fitted to the front and
+            // back surfaces (`curved_exit`), not the back point's normal as from a slab, which
+            // reflected cones back into the sphere in rings.
+            [0xbdb5862fd1b5a903, 0x70573112902c9c37, 0x642d0472f18c5817],
         ),
         (
             "emissive",

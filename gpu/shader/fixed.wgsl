@@ -177,6 +177,10 @@ fn mul_unit(c: i32, t: i32) -> i32 {
     return c * (t >> Q12_BITS) + ((c * (t & (ONE - 1))) >> Q12_BITS);
 }
 
+fn div12(a: i32, b: i32) -> i32 {
+    return ((a / b) << Q12_BITS) + (((a % b) << Q12_BITS) / b);
+}
+
 fn cross12(a: vec3<i32>, b: vec3<i32>) -> vec3<i32> {
     return vec3<i32>(
         (a.y * b.z - a.z * b.y) >> Q12_BITS,

@@ -59,20 +59,23 @@ fn refract_dir(v: vec3<i32>, n: vec3<i32>, eta: i32) -> vec3<i32> {
 }
 
 // The start and direction of a refraction cone (the CPU's `refraction_exit`): out through
-// the back layer's surface (resolve_back_pixels keeps only one behind the front surface).
+// the sphere fitted to the front and back surfaces, else the back layer's surface as through
+// a slab (resolve_back_pixels keeps only one behind the front surface).
 struct Exit {
     origin: vec3<i32>,
     dir: vec3<i32>,
 }
 
-fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, offset: vec3<i32>, inside: vec3<i32>, px: u32) -> Exit {
+fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, n: vec3<i32>, offset: vec3<i32>, inside: vec3<i32>, px: u32) -> Exit {
     let b = back_pixels[px];
     if (b.triangle == NO_TRIANGLE) {
         return Exit(pos - offset, inside);
     }
-    let nb = b.normal;
-    let thickness = length3(b.position - pos);
-    let exit = pos + scale_unit(inside, thickness);
+    var exit = curved_exit(pos, n, b.position, b.normal, inside);
+    if (!exit.found) {
+        exit = CurvedExit(true, pos + scale_unit(inside, length3(b.position - pos)), b.normal);
+    }
+    let nb = exit.normal;
     let s = snell(inside, nb, m.eta_exit);
     var out = s.dir;
     if (!s.refracts) {
@@ -80,7 +83,7 @@ fn refraction_exit(m: KernelMaterial, view: vec3<i32>, pos: vec3<i32>, offset: v
         out = normalize3(vec3<i32>(mul12(d, inside.x) - view.x, mul12(d, inside.y) - view.y, mul12(d, inside.z) - view.z));
     }
     let start = vec3<i32>(mul12(nb.x, params.cone_start), mul12(nb.y, params.cone_start), mul12(nb.z, params.cone_start));
-    return Exit(exit - start, out);
+    return Exit(exit.point - start, out);
 }
 
 // 1 + the index of `n` among the blended normals, or 0.
@@ -148,7 +151,7 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     }
     color += m.emission;
     if (MIRRORS && has_flag(FLAG_REFRACTION) && m.transparency > 0) {
-        let exit = refraction_exit(m, view, pos, offset, refract_dir(view, n, m.eta), px);
+        let exit = refraction_exit(m, view, pos, n, offset, refract_dir(view, n, m.eta), px);
         let r = trace_cone(exit.origin, exit.dir, m.specular_aperture, SPECULAR_STEPS + g.material, params.cone_max_distance, CONE_RADIANCE, n, false, 0u);
         for (var c = 0u; c < 3u; c++) {
             color[c] = lerp12(color[c], mul12(m.refraction_tint[c], r[c]), m.transparency);

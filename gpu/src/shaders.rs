@@ -6,6 +6,7 @@
 
 use conetrace_shared::blend_normals::MAX_BLEND_NORMALS;
 use conetrace_shared::cones::{DIFFUSE_STEPS, SHADOW_STEPS, SPECULAR_STEPS};
+use conetrace_shared::curved_exit;
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::{EMPTY_BLOCKS_MAX, EMPTY_REACH, FACES, NO_TRIANGLE};
 use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
@@ -29,7 +30,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 19] = [
+const FILES: [(&str, &str); 20] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -54,6 +55,7 @@ const FILES: [(&str, &str); 19] = [
     ("sampler", include_str!("../shader/sampler.wgsl")),
     ("log2", include_str!("../shader/log2.wgsl")),
     ("cone", include_str!("../shader/cone.wgsl")),
+    ("curved_exit", include_str!("../shader/curved_exit.wgsl")),
     ("shade", include_str!("../shader/shade.wgsl")),
 ];
 
@@ -102,6 +104,9 @@ pub fn constants() -> String {
         ("VOXEL_MAX", VOXEL_MAX),
         ("MAX_INCOMING", MAX_INCOMING),
         ("SAMPLE_MAX", SAMPLE_MAX),
+        ("MIN_COS", curved_exit::MIN_COS),
+        ("MIN_AGREEMENT", curved_exit::MIN_AGREEMENT),
+        ("MAX_RADIUS", curved_exit::MAX_RADIUS),
     ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }
@@ -138,7 +143,15 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             Depth::Pairs => &["bounds", "jobs", "visibility", "visibility_pairs"],
             Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],
         },
-        Stage::Shade => &["sides", "light", "sampler", "log2", "cone", "shade"],
+        Stage::Shade => &[
+            "sides",
+            "light",
+            "sampler",
+            "log2",
+            "cone",
+            "curved_exit",
+            "shade",
+        ],
     }
 }
 

@@ -12,6 +12,7 @@
 
 use rayon::prelude::*;
 
+use conetrace_shared::curved_exit::curved_exit;
 use conetrace_shared::fixed::{
     add3, dot12, isqrt, length3, lerp12, mul12, mul_shr, normalize3, pack_rgba8, scale_unit, sub3,
     ONE,
@@ -88,10 +89,12 @@ fn any_positive(c: [i32; 3]) -> bool {
     c[0] > 0 || c[1] > 0 || c[2] > 0
 }
 
-/// Where a cone refracted into a transparent pixel's object leaves it: out through the back
-/// layer's surface at the same pixel (its normal faces the camera, so against the ray inside),
-/// refracted again with `eta_exit`, starting `cone_start` beyond it; or, where the pixel has
-/// no back surface behind its front one, straight on from inside the front surface.
+/// Where a cone refracted into a transparent pixel's object leaves it, refracted again with
+/// `eta_exit` and starting `cone_start` beyond it: where it meets the sphere that fits the
+/// front surface and the back layer's behind it (`curved_exit`); else, as through a slab, as
+/// far along the ray as the back surface lies behind the pixel, through that surface's normal
+/// (it faces the camera, so against the ray inside); or, where the pixel has no back surface
+/// behind its front one, straight on from inside the front surface.
 fn refraction_exit(
     p: &FrameParams,
     m: &KernelMaterial,
@@ -103,10 +106,11 @@ fn refraction_exit(
     let pos = g.position[px];
     match back {
         Some(b) if b.triangle[px] != NO_TRIANGLE && b.depth[px] > g.depth[px] => {
-            let nb = b.normal[px];
-            // The exit lies as far along the refracted ray as the back face behind the pixel.
-            let thickness = length3(sub3(b.position[px], pos));
-            let exit = add3(pos, scale_unit(inside, thickness));
+            let (exit, nb) = curved_exit(pos, g.normal[px], b.position[px], b.normal[px], inside)
+                .unwrap_or_else(|| {
+                    let thickness = length3(sub3(b.position[px], pos));
+                    (add3(pos, scale_unit(inside, thickness)), b.normal[px])
+                });
             let out = snell(inside, nb, m.eta_exit).unwrap_or_else(|| {
                 let d = 2 * dot12(view, inside);
                 normalize3([0, 1, 2].map(|c| mul12(d, inside[c]) - view[c]))

@@ -277,6 +277,14 @@ pub fn mul_unit(c: i32, t: i32) -> i32 {
     c.wrapping_mul(whole).wrapping_add((c * frac) >> Q12_BITS)
 }
 
+/// `a / b` in `Q12` (`floor(a·4096 / b)`) for `a >= 0` and `0 < b < 2^19` whose quotient
+/// `a / b` is below 2^19: the whole part and the remainder's fraction divided apart, so that no
+/// product passes 2^31 (WGSL has no 64-bit division). Both languages' `/` and `%` truncate.
+#[inline]
+pub fn div12(a: i32, b: i32) -> i32 {
+    ((a / b) << Q12_BITS) + (((a % b) << Q12_BITS) / b)
+}
+
 /// `a + b`, componentwise.
 #[inline]
 pub fn add3(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
@@ -484,6 +492,25 @@ mod tests {
             .map(|c| c.rem_euclid(2 * ONE + 1) - ONE);
             for v in [v, [ONE, -ONE, 0], [-ONE, ONE, 1]] {
                 assert_eq!(scale_unit(v, t), scale_wide(v, t), "{v:?} * {t}");
+            }
+        }
+    }
+
+    /// `div12` is the exact floored `Q12` quotient wherever its bounds hold.
+    #[test]
+    fn div12_is_the_floored_quotient() {
+        let s = samples();
+        for &a in s.iter().filter(|&&a| a >= 0) {
+            for &b in s.iter().step_by(13) {
+                let b = (b.unsigned_abs() >> 13) as i32;
+                if b == 0 || a / b >= 1 << 19 {
+                    continue;
+                }
+                assert_eq!(
+                    div12(a, b) as i64,
+                    ((a as i64) << 12) / b as i64,
+                    "{a} / {b}"
+                );
             }
         }
     }

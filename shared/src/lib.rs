@@ -24,6 +24,8 @@ pub mod log2;
 pub mod types;
 pub mod frame;
 pub mod sides;
+// Kernel geometry both backends compute alike.
+pub mod curved_exit;
 
 // Host preparation, in the order `prepare` runs it.
 pub mod prepare;
