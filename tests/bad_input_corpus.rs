@@ -440,6 +440,8 @@ fn settings_edits() -> Vec<(String, String)> {
         ("diffuse_cone_count = 0", "diffuse_cone_count"),
         ("diffuse_cone_count = 10", "diffuse_cone_count"),
         ("diffuse_cone_count = -7", "diffuse_cone_count"),
+        ("specular_extra_bounce = 1", "specular_extra_bounce"),
+        ("specular_extra_bounce = \"yes\"", "specular_extra_bounce"),
         ("resolution = 0", "resolution"),
         ("resolution = 7", "resolution"),
         ("resolution = 48", "resolution"),

@@ -45,6 +45,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
         },
     ));
     out.push((
+        "specular_extra_bounce = false".into(),
+        Settings {
+            specular_extra_bounce: false,
+            ..base.clone()
+        },
+    ));
+    out.push((
         "face_blend = occluding".into(),
         Settings {
             face_blend: FaceBlend::Occluding,

@@ -216,8 +216,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     // Four samples per pixel: the visibility and shade passes four times (the blended
     // levels' pass too, which works only at the first); two bounces:
     // injection and the mips twice, each later bounce's sums cleared by the resolve before;
-    // glass: the back layer's four passes. Still one submission and nothing made once the
-    // shape is known; the CPU's bytes.
+    // glass: the back layer's four passes, and injection and the mips once more for the
+    // specular cones' extra bounce (the grid copied for the diffuse cones in between). Still
+    // one submission and nothing made once the shape is known; the CPU's bytes.
     for (scene, more, dispatches) in [
         (
             "cornell",
@@ -235,7 +236,7 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
             },
             3 + 2 * (2 + mips) + 6,
         ),
-        ("glass", settings.clone(), 5 + mips + 6 + 4),
+        ("glass", settings.clone(), 5 + mips + 6 + 4 + (2 + mips)),
     ] {
         let prep = small(scene, 64, 36, &more);
         gpu.render(&prep, Readback::default()).unwrap();

@@ -82,15 +82,18 @@ fn the_reference_output_is_unchanged() {
         (
             "glossy",
             VoxelizeMode::Surface,
-            [0x2ac49264a4558cc4, 0x2395179015d8bd01, 0x502291034c09ace9],
+            // Changed deliberately: specular cones read a grid of one bounce more than the
+            // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do.
+            [0xfd4f5407ef8273fb, 0x2395179015d8bd01, 0x502291034c09ace9],
         ),
         (
             "glass",
             VoxelizeMode::Surface,
             // Changed deliberately: a refraction cone leaves the sphere fitted to the front and
             // back surfaces (`curved_exit`), not the back point's normal as from a slab, which
-            // reflected cones back into the sphere in rings.
-            [0xbdb5862fd1b5a903, 0x70573112902c9c37, 0x642d0472f18c5817],
+            // reflected cones back into the sphere in rings; then its refraction cones read a
+            // grid of one bounce more (`specular_extra_bounce`).
+            [0x340e0bb32c69aeae, 0x70573112902c9c37, 0x642d0472f18c5817],
         ),
         (
             "emissive",

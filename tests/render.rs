@@ -251,6 +251,7 @@ fn a_one_voxel_wall_holds_the_light() {
 /// A supersampled frame is the rounded mean of its sample points' linear colours: each point
 /// rasterized and shaded on its own, summed, averaged and encoded by hand, gives the image
 /// `render` makes. The points really differ (their G-buffers do), and so do the images.
+/// (Without the specular cones' extra bounce, whose grid `build_grid` does not make.)
 #[test]
 fn supersampling_is_the_mean_of_its_sample_points() {
     use conetrace::reference::{build_grid, shade, visibility};
@@ -259,6 +260,7 @@ fn supersampling_is_the_mean_of_its_sample_points() {
         let settings = Settings {
             resolution: 32,
             samples_per_pixel,
+            specular_extra_bounce: false,
             ..Settings::default()
         };
         let prep = small("glossy", 64, 36, &settings);
@@ -385,4 +387,43 @@ fn bench_runs_with_a_settings_file() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("c.json")).unwrap()).unwrap();
     assert!(json["settings_file"].is_null(), "{json}");
+}
+
+/// With `specular_extra_bounce` (the default), the specular, refraction and shadow cones read a
+/// grid of one bounce more than the diffuse cones': in `glossy` and `glass` exactly pixels of
+/// specular or transparent materials change, and the frame's grid (the diffuse cones') does
+/// not; a scene without such materials renders the same bytes either way.
+#[test]
+fn only_mirror_pixels_see_the_extra_bounce() {
+    for (scene, mirrors) in [("glossy", true), ("glass", true), ("cornell", false)] {
+        let on = Settings {
+            resolution: 32,
+            ..Settings::default()
+        };
+        let off = Settings {
+            specular_extra_bounce: false,
+            ..on.clone()
+        };
+        let prep = small(scene, 64, 36, &on);
+        assert_eq!(prep.specular_extra_bounce(), mirrors, "{scene}");
+        let (a, b) = (render(&prep), render(&small(scene, 64, 36, &off)));
+        assert!(a.grid == b.grid, "{scene}: the diffuse cones' grid changed");
+        let changed: Vec<usize> = (0..a.image.len())
+            .filter(|&px| a.image[px] != b.image[px])
+            .collect();
+        assert_eq!(
+            changed.is_empty(),
+            !mirrors,
+            "{scene}: {} pixels",
+            changed.len()
+        );
+        for px in changed {
+            let m = &prep.materials[a.gbuffer.material[px] as usize];
+            let specular = m.specular.iter().any(|&c| c > 0);
+            assert!(
+                specular || m.transparency > 0,
+                "{scene}: pixel {px} of a matte material changed"
+            );
+        }
+    }
 }

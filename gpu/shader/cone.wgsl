@@ -79,6 +79,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     cone_facing.opacity_only = shadow;
     cone_facing.blended = blended;
     cone_facing.blend = blend;
+    cone_facing.ahead = kind != CONE_DIFFUSE;
     // The last step, at the cone's end (cone.rs says why).
     var ending = false;
     while ((t < max_distance || ending) && acc.w < OPAQUE) {

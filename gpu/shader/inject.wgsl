@@ -30,6 +30,10 @@
 // The blended levels (shade.wgsl's), which the shared sampler names; no cone of a bounce
 // reads them.
 @group(0) @binding(21) var<storage, read> blended: array<vec2<u32>>;
+// Shade's grid of the specular cones' extra bounce, which the shared sampler names too; a
+// bounce's cones are diffuse and read the grid above.
+@group(0) @binding(22) var<storage, read> ahead_rg: array<u32>;
+@group(0) @binding(23) var<storage, read> ahead_ba: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);

@@ -13,16 +13,29 @@ struct Facing {
     // compiled apart: a CPU adapter runs both sides of a branch its lanes take apart.
     blended: bool,
     blend: u32,
+    // A specular, refraction or shadow cone's: it reads `ahead_rg` / `ahead_ba`, the grid of
+    // the specular cones' extra bounce (the host binds the grid itself there without one).
+    ahead: bool,
 }
 
 // Texel word `i` as the cone reads it: a cone that keeps opacity alone loads only the half
 // that holds it.
 fn channels(i: u32, facing: Facing) -> vec4<i32> {
-    let ba = grid_ba[i];
+    var ba: u32;
+    if (facing.ahead) {
+        ba = ahead_ba[i];
+    } else {
+        ba = grid_ba[i];
+    }
     if (facing.opacity_only) {
         return vec4<i32>(0, 0, 0, i32(half16(ba, 1u)));
     }
-    let rg = grid_rg[i];
+    var rg: u32;
+    if (facing.ahead) {
+        rg = ahead_rg[i];
+    } else {
+        rg = grid_rg[i];
+    }
     return vec4<i32>(i32(half16(rg, 0u)), i32(half16(rg, 1u)), i32(half16(ba, 0u)), i32(half16(ba, 1u)));
 }
 
@@ -155,7 +168,7 @@ fn facing(dir: vec3<i32>) -> Facing {
     if (has_flag(FLAG_OCCLUDING_FACES)) {
         full = min(weight << vec3<u32>(2u), vec3<i32>(ONE));
     }
-    return Facing(face, weight, full, false, false, 0u);
+    return Facing(face, weight, full, false, false, 0u, false);
 }
 
 fn sample_grid(level_q8: i32, facing: Facing, p: vec3<i32>) -> vec4<i32> {

@@ -20,6 +20,10 @@
 // Written by `blend_levels`: every blended direction's levels above 0, one texel a word pair
 // (sampler.wgsl's `blended_channels`).
 @group(0) @binding(17) var<storage, read_write> blended: array<vec2<u32>>;
+// The grid of one bounce more that the specular, refraction and shadow cones read
+// (`Prepared::specular_extra_bounce`; the grid above, the diffuse cones', without one).
+@group(0) @binding(18) var<storage, read> ahead_rg: array<u32>;
+@group(0) @binding(19) var<storage, read> ahead_ba: array<u32>;
 
 // Whether the frame traces specular or refraction cones (Prepared::has_mirror_cones): a
 // frame that does not is shaded by a pipeline without their code, which a CPU adapter

@@ -77,6 +77,15 @@ impl FrameBuffers {
             (Stage::Mips, "job") => self.mip_jobs.get(copy),
             (_, "pixel_sample") => self.pixel_samples.get(copy),
             (_, "bounce") => self.bounce_jobs.get(copy),
+            // With the specular cones' extra bounce, the grid ends one bounce beyond the
+            // diffuse cones', which read the copy made before it; the other cones read the
+            // grid itself, as every cone does without one.
+            (Stage::Shade, "grid_rg") => self.get("diffuse_rg").or_else(|| self.get(name)),
+            (Stage::Shade, "grid_ba") => self.get("diffuse_ba").or_else(|| self.get(name)),
+            // The inject stage writes the grid, and its cones never read these.
+            (Stage::Inject, "ahead_rg" | "ahead_ba") => self.get("no_ahead"),
+            (_, "ahead_rg") => self.get("grid_rg"),
+            (_, "ahead_ba") => self.get("grid_ba"),
             _ => self.get(name),
         }
     }

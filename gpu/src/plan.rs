@@ -30,6 +30,9 @@ pub struct Plan {
     pub back_layer: bool,
     /// Whether the frame traces specular or refraction cones (`Prepared::has_mirror_cones`).
     pub mirrors: bool,
+    /// Whether they read a grid of one bounce more than the diffuse cones'
+    /// (`Prepared::specular_extra_bounce`).
+    pub extra_bounce: bool,
     pub level_offsets: Vec<u32>,
     pub grid_words: u64,
     /// Each level's first word of footprint bits, then their total (`frame::footprint_offsets`).
@@ -105,8 +108,11 @@ pub struct Shape {
     pub mip_levels_per_pass: u32,
     /// Sample points per pixel: the visibility and shade passes run once for each.
     pub samples: usize,
-    /// Bounces: the inject and mips passes run once for each.
+    /// Bounces: the inject and mips passes run once for each (the extra bounce included).
     pub bounces: usize,
+    /// Whether the last bounce is the specular cones' extra one: before it, the grid is
+    /// copied into `diffuse_rg` / `diffuse_ba`, which the diffuse cones then read.
+    pub extra_bounce: bool,
 }
 
 impl Shape {
@@ -190,8 +196,17 @@ impl Plan {
             mip_passes: self.mip_parents.len(),
             mip_levels_per_pass: self.mip_levels_per_pass,
             samples: self.samples as usize,
-            bounces: self.bounces as usize,
+            bounces: (self.bounces + self.extra_bounce as u32) as usize,
+            extra_bounce: self.extra_bounce,
         };
+        // What the inject stage binds for the sampler's grid of the extra bounce, which it
+        // never reads (a binding is never empty).
+        shape.sizes.push(("no_ahead", 16));
+        // The diffuse cones' grid, kept apart from the extra bounce's.
+        if self.extra_bounce {
+            shape.sizes.push(("diffuse_rg", self.grid_words * 4));
+            shape.sizes.push(("diffuse_ba", self.grid_words * 4));
+        }
         // The packed (depth, triangle) of the one-pass rasterizer.
         if self.depth == Depth::Packed {
             shape.sizes.push(("nearest", self.pixels * 8));
@@ -385,6 +400,7 @@ pub fn plan(
         bounces: p.bounces,
         back_layer: prep.has_back_layer(),
         mirrors: prep.has_mirror_cones(),
+        extra_bounce: prep.specular_extra_bounce(),
         level_offsets,
         grid_words,
         footprint_offsets,
@@ -447,7 +463,9 @@ fn describe(name: &str) -> &str {
         "fragments" => "fragment list (8 bytes per voxel fragment)",
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "normal_x"
         | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
-        "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
+        "grid_rg" | "grid_ba" | "diffuse_rg" | "diffuse_ba" => {
+            "voxel grid buffer (half of each voxel, all mip levels)"
+        }
         "blended" => "blended levels (a copy of the levels above 0 per diffuse cone direction)",
         "footprints" => "footprint bits (one per trilinear footprint, all mip levels)",
         "empty_space" => "empty-space distances (two per block of level 0)",

@@ -381,6 +381,9 @@ impl GpuRenderer {
         // coverage once, injection and mips once per bounce, visibility and shading once per
         // sample point. A round's bind group copy is its bounce or sample, a mip pass's its level.
         let mut dispatches = Vec::new();
+        // With the specular cones' extra bounce, where the grid is copied for the diffuse
+        // cones: before the first dispatch of the last bounce.
+        let mut copy_at = None;
         let rounds = [
             (Repeat::Once, 1),
             (Repeat::PerBounce, shape.bounces),
@@ -388,6 +391,9 @@ impl GpuRenderer {
         ];
         for (repeat, count) in rounds {
             for round in 0..count {
+                if repeat == Repeat::PerBounce && shape.extra_bounce && round + 1 == count {
+                    copy_at = Some(dispatches.len());
+                }
                 // The passes of this renderer's `depth` (the others have no pipeline).
                 let passes = PASSES
                     .iter()
@@ -500,6 +506,16 @@ impl GpuRenderer {
         }
         let fragment_count = res.buffers.get("fragment_count").expect("allocated");
         for (i, (_, pipeline, label, bind_group, groups)) in dispatches.iter().enumerate() {
+            if copy_at == Some(i) {
+                for (grid, copy) in [("grid_rg", "diffuse_rg"), ("grid_ba", "diffuse_ba")] {
+                    let from = res.buffers.get(grid).expect("allocated");
+                    let to = res
+                        .buffers
+                        .get(copy)
+                        .expect("allocated with the extra bounce");
+                    encoder.copy_buffer_to_buffer(from, 0, to, 0, from.size());
+                }
+            }
             let timestamp_writes =
                 res.stamps
                     .as_ref()
@@ -522,7 +538,13 @@ impl GpuRenderer {
         }
         let mut mapped: Vec<wgpu::Buffer> = Vec::new();
         for name in &reads {
-            let src = res.buffers.get(name).expect("allocated");
+            // The grid read back is the diffuse cones' (the CPU's `Frame::grid`).
+            let source = match (*name, shape.extra_bounce) {
+                ("grid_rg", true) => "diffuse_rg",
+                ("grid_ba", true) => "diffuse_ba",
+                _ => name,
+            };
+            let src = res.buffers.get(source).expect("allocated");
             let (_, dst) = res.staging[slot]
                 .iter()
                 .find(|(n, _)| n == name)

@@ -52,9 +52,10 @@ pub struct Frame {
     pub timings: StageTimes,
 }
 
-/// Voxelization, injection and mips: the voxel grid of a prepared frame, by the fast path.
+/// Voxelization, injection and mips: the voxel grid of a prepared frame (the one its diffuse
+/// cones read), by the fast path.
 pub fn build_grid(prep: &Prepared, timings: &mut StageTimes) -> VoxelGrid {
-    grid_by(prep, None, timings, Path::FAST)
+    grid_by(prep, None, timings, Path::FAST, false).0
 }
 
 /// A rasterization of one layer at one sample point.
@@ -88,15 +89,17 @@ impl Path {
     };
 }
 
-/// `still`: the sums of the triangles that do not move, when only the moving ones are
-/// voxelized again (an animation's frames). Injection and mips run once per bounce, each
-/// bounce after the first gathering from the grid of the one before.
+/// The grid the diffuse cones read and, with `extra`, the grid of one bounce more that the
+/// other cones read. `still`: the sums of the triangles that do not move, when only the moving
+/// ones are voxelized again (an animation's frames). Injection and mips run once per bounce,
+/// each bounce after the first gathering from the grid of the one before.
 fn grid_by(
     prep: &Prepared,
     still: Option<&StaticCoverage>,
     timings: &mut StageTimes,
     path: Path,
-) -> VoxelGrid {
+    extra: bool,
+) -> (VoxelGrid, Option<VoxelGrid>) {
     let coverage = timings.time(Stage::Voxelize, || match still {
         Some(still) => voxelize::coverage_pass_from(prep, still),
         None => voxelize::coverage_pass(prep),
@@ -108,8 +111,8 @@ fn grid_by(
         true => coverage.normals.clone(),
         false => Vec::new(),
     };
-    let mut grid: Option<VoxelGrid> = None;
-    for _ in 0..p.bounces {
+    let (mut before, mut grid): (Option<VoxelGrid>, Option<VoxelGrid>) = (None, None);
+    for _ in 0..p.bounces + extra as u32 {
         let level0 = timings.time(Stage::Inject, || {
             (path.inject)(prep, &coverage, grid.as_ref())
         });
@@ -117,14 +120,19 @@ fn grid_by(
             let sides = Some(sides.as_slice()).filter(|s| !s.is_empty());
             (path.mips)(level0, p.resolution, anisotropic, sides)
         });
-        grid = Some(VoxelGrid {
+        let next = VoxelGrid {
             resolution: p.resolution,
             anisotropic,
             levels,
             sides: sides.clone(),
-        });
+        };
+        before = grid.replace(next);
     }
-    grid.expect("every frame has a bounce")
+    let last = grid.expect("every frame has a bounce");
+    match extra {
+        true => (before.expect("the extra bounce follows one"), Some(last)),
+        false => (last, None),
+    }
 }
 
 /// Renders a prepared frame on the CPU by the fast path, in the current rayon thread pool.
@@ -148,14 +156,21 @@ pub fn render_moving(prep: &Prepared, still: &StaticCoverage) -> Frame {
 fn render_by(prep: &Prepared, still: Option<&StaticCoverage>, path: Path) -> Frame {
     let start = Instant::now();
     let mut timings = StageTimes::default();
-    let grid = grid_by(prep, still, &mut timings, path);
+    let extra = prep.specular_extra_bounce();
+    let (grid, ahead) = grid_by(prep, still, &mut timings, path, extra);
     let p = &prep.params;
     // Visibility and shading once per sample point, into one sum per pixel.
     let mut sums = vec![[0; 3]; (p.width * p.height) as usize];
     let mut gbuffer = None;
     let materials = &prep.materials[..];
     let back_layer = prep.has_back_layer();
-    let shader = timings.time(Stage::Shade, || (path.shader)(prep, &grid));
+    let shader = timings.time(Stage::Shade, || {
+        let shader = (path.shader)(prep, &grid);
+        match &ahead {
+            Some(ahead) => shader.with_ahead(ahead),
+            None => shader,
+        }
+    });
     for point in sample_points(p.samples_per_pixel) {
         let (g, back) = timings.time(Stage::Visibility, || {
             let layer = |l| (path.rasterize)(&prep.raster_triangles, p, point, (l, materials));

@@ -266,10 +266,12 @@ enum Reader<'a> {
 
 /// What shading a frame reads, made once per frame and used for each of its sample points:
 /// the grid through a cone reader (the fast path's zero-bordered copy is a copy of every
-/// level) and the cones' step schedules.
+/// level), the grid of one bounce more that the specular, refraction and shadow cones read
+/// where the frame has one, and the cones' step schedules.
 pub struct Shader<'a> {
     prep: &'a Prepared,
     reader: Reader<'a>,
+    ahead: Option<Reader<'a>>,
     cones: Cones<'a>,
 }
 
@@ -279,6 +281,7 @@ impl Shader<'_> {
         Shader {
             prep,
             reader: Reader::Fast(TracedGrid::new(grid)),
+            ahead: None,
             cones: Cones::new(prep),
         }
     }
@@ -288,6 +291,7 @@ impl Shader<'_> {
         Shader {
             prep,
             reader: Reader::Twin(TwinGrid::new(grid)),
+            ahead: None,
             cones: Cones::new(prep),
         }
     }
@@ -306,7 +310,11 @@ impl Shader<'_> {
         match &self.reader {
             Reader::Fast(traced) => {
                 let blends = DiffuseBlends::new(&prep.params, traced, &prep.blend_normals);
-                let plain = Directed::plain(traced);
+                let ahead = match &self.ahead {
+                    Some(Reader::Fast(ahead)) => ahead,
+                    _ => traced,
+                };
+                let plain = Directed::plain(ahead);
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
                     // A pixel without blends reads the grid itself, as fast as before them.
                     let color = match blends.directed(traced, g.normal[px]) {
@@ -315,7 +323,7 @@ impl Shader<'_> {
                             shade_pixel(prep, cones, readers, g, back, px)
                         }
                         None => {
-                            let readers = (traced, [traced; DIFFUSE_CONES], None);
+                            let readers = (ahead, [traced; DIFFUSE_CONES], None);
                             shade_pixel(prep, cones, readers, g, back, px)
                         }
                     };
@@ -323,11 +331,32 @@ impl Shader<'_> {
                 });
             }
             Reader::Twin(twin) => {
+                let ahead = match &self.ahead {
+                    Some(Reader::Twin(ahead)) => ahead,
+                    _ => twin,
+                };
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
-                    let readers = (twin, [twin; DIFFUSE_CONES], None);
+                    let readers = (ahead, [twin; DIFFUSE_CONES], None);
                     add(sum, shade_pixel(prep, cones, readers, g, back, px));
                 });
             }
+        }
+    }
+}
+
+impl<'a> Shader<'a> {
+    /// The same shading, its specular, refraction and shadow cones reading `grid`, of one
+    /// bounce more (`Prepared::specular_extra_bounce`), through a reader of the same kind.
+    pub fn with_ahead(self, grid: &'a VoxelGrid) -> Self {
+        let ahead = match self.reader {
+            Reader::Fast(_) => Reader::Fast(TracedGrid::new(grid)),
+            Reader::Twin(_) => Reader::Twin(TwinGrid::new(grid)),
+        };
+        Shader {
+            prep: self.prep,
+            reader: self.reader,
+            ahead: Some(ahead),
+            cones: self.cones,
         }
     }
 }

@@ -67,6 +67,15 @@ impl Prepared {
             .any(|m| m.specular.iter().any(|&c| c > 0) && m.transparency < ONE);
         (self.params.has(flags::INDIRECT_SPECULAR) && specular) || self.has_back_layer()
     }
+
+    /// Whether the frame builds a second grid, one bounce beyond the diffuse cones', for its
+    /// specular, refraction and shadow cones: with `specular_extra_bounce`, where some pixel
+    /// traces a specular or refraction cone. What a mirror or glass shows then has the light
+    /// of the bounce after it, as a truth path through them does (`truth --bounces N` counts
+    /// mirrors and glass as no bounce). Both backends ask here.
+    pub fn specular_extra_bounce(&self) -> bool {
+        self.params.has(flags::SPECULAR_EXTRA_BOUNCE) && self.has_mirror_cones()
+    }
 }
 
 /// Prepares a validated scene for the kernels.
@@ -191,7 +200,8 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             | flag(
                 settings.anisotropic && settings.face_blend == FaceBlend::Occluding,
                 flags::OCCLUDING_FACES,
-            ),
+            )
+            | flag(settings.specular_extra_bounce, flags::SPECULAR_EXTRA_BOUNCE),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),
         cone_max_distance: to_q12((settings.cone_max_distance * volume.resolution as f32) as f64),

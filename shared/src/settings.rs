@@ -243,6 +243,12 @@ pub struct Settings {
     /// one bounce the pixels' diffuse cones gather; each more re-injects the indirect light
     /// that diffuse cones from every voxel fragment gather into the grid, before the pixels'.
     pub bounces: u32,
+    /// Specular and refraction cones (and shadow cones, which read the same opacity) read a
+    /// grid of one bounce more than the diffuse cones': what a mirror or glass shows has its
+    /// own indirect light, as the truth's paths through them do, at the cost of one more
+    /// injection and mips in a frame with specular or transparent materials (README, "Accuracy
+    /// against the truth"). `false`: the diffuse cones' grid.
+    pub specular_extra_bounce: bool,
 
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
     /// a wall stays opaque to a wide cone that meets it face on, at every level.
@@ -331,6 +337,7 @@ impl Default for Settings {
             refraction: true,
             ambient_occlusion: true,
             bounces: 1,
+            specular_extra_bounce: true,
             anisotropic: true,
             one_sided_voxels: true,
             face_blend: FaceBlend::Linear,

@@ -50,6 +50,10 @@ pub mod flags {
     pub const ONE_SIDED: u32 = ANISOTROPIC << 1;
     /// `face_blend = "occluding"` with `anisotropic`.
     pub const OCCLUDING_FACES: u32 = ONE_SIDED << 1;
+    /// `specular_extra_bounce = true`: specular, refraction and shadow cones read a grid of one
+    /// bounce more than the diffuse cones' (where the frame traces specular or refraction
+    /// cones: `Prepared::specular_extra_bounce`).
+    pub const SPECULAR_EXTRA_BOUNCE: u32 = OCCLUDING_FACES << 1;
 }
 
 /// Per-frame constants of every kernel.
