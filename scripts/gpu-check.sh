@@ -26,6 +26,15 @@ printf 'diffuse_cone_count = 7\n' > "$log/cones7.toml"
 ./target/release/conetrace bench --backend gpu --voxels 64 --size 1280x720 --frames 5 \
   --settings "$log/cones7.toml" --json "$log/bench-cones7.json" | tee "$log/bench-cones7.txt"
 
+# The glass scene with and without the specular cones' extra bounce (BENCHMARKS.md, "mirrors and
+# glass one bounce ahead").
+printf 'specular_extra_bounce = false\n' > "$log/no-extra.toml"
+./target/release/conetrace bench --backend gpu --scene glass --voxels 64 --size 1280x720 --frames 5 \
+  --json "$log/bench-glass.json" | tee "$log/bench-glass.txt"
+./target/release/conetrace bench --backend gpu --scene glass --voxels 64 --size 1280x720 --frames 5 \
+  --settings "$log/no-extra.toml" --json "$log/bench-glass-no-extra.json" \
+  | tee "$log/bench-glass-no-extra.txt"
+
 # The viewer's frame rate at 1280x720, 64^3, in a virtual X server (its title line names the
 # adapter that presented: a GPU whose driver cannot present to Xvfb shows up as such).
 if command -v xvfb-run >/dev/null 2>&1; then
@@ -43,6 +52,7 @@ grep "test result" "$log/differential.txt" | tail -n1
 echo "differential tests: $([ "$tests" -eq 0 ] && echo identical bytes on every stage || echo FAILED, see $log/differential.txt)"
 grep -E "^cornell at|^\| total" "$log/bench.txt"
 echo "with diffuse_cone_count = 7: $(grep -E "^\| total" "$log/bench-cones7.txt")"
+echo "glass: $(grep -E "^\| total" "$log/bench-glass.txt"); without the extra bounce: $(grep -E "^\| total" "$log/bench-glass-no-extra.txt")"
 echo "view: $(cat "$log/view.txt")"
 echo "targets (BENCHMARKS.md): GPU total at 1280x720 <= 1 ms at 64^3 and <= 3 ms at 128^3"
 exit "$tests"
