@@ -239,7 +239,7 @@ impl Viewer {
             .map(|t| t.name())
             .collect();
         format!(
-            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}",
+            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}{}",
             self.gpu.context.adapter.name,
             if self.cpu.is_some() {
                 " (frames on the CPU)"
@@ -254,6 +254,10 @@ impl Viewer {
             if self.settings.bounces == 1 { "" } else { "s" },
             self.settings.samples_per_pixel,
             self.settings.diffuse_cone_count,
+            match self.settings.specular_extra_bounce {
+                true => "",
+                false => " · mirrors without the extra bounce",
+            },
             self.level
                 .map(|l| format!(" · mip level {l}"))
                 .unwrap_or_default(),
@@ -325,6 +329,10 @@ impl Viewer {
                     9 => 7,
                     _ => 9,
                 }
+            }
+            // Mirrors and glass one bounce ahead of the diffuse cones, or on their grid.
+            KeyCode::KeyX => {
+                self.settings.specular_extra_bounce = !self.settings.specular_extra_bounce
             }
             KeyCode::KeyL => {
                 let levels = self.settings.resolution.trailing_zeros() + 1;

@@ -23,9 +23,14 @@ fn gpu_view_screenshot_is_the_render() {
     // go to the window without leaving the device; one frame has two bounces and four samples.
     let animation = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/animation.toml");
     let more: &[&str] = &["--bounces", "2", "--samples-per-pixel", "4"];
-    // Another with seven diffuse cones, which its title line says.
+    // Another with seven diffuse cones and its mirrors on the diffuse cones' grid, which its
+    // title line says.
     let cones7 = dir.join("cones7.toml");
-    std::fs::write(&cones7, "diffuse_cone_count = 7\n").unwrap();
+    std::fs::write(
+        &cones7,
+        "diffuse_cone_count = 7\nspecular_extra_bounce = false\n",
+    )
+    .unwrap();
     let fewer: &[&str] = &["--settings", cones7.to_str().unwrap()];
     for (i, (scene, backend, extra)) in [
         ("cornell", "gpu", more),
@@ -58,6 +63,11 @@ fn gpu_view_screenshot_is_the_render() {
             "· 9 cones"
         };
         assert!(stderr.contains(cones), "the title line: {stderr}");
+        assert_eq!(
+            stderr.contains("mirrors without the extra bounce"),
+            extra == fewer,
+            "the title line: {stderr}"
+        );
         let rendered = format!("{i}-render.png");
         let render = ["render", "--scene", scene, "--backend", backend, "--quiet"];
         let args = [&render[..], &size, extra, &["--out", &rendered]].concat();

@@ -14,7 +14,8 @@ struct Facing {
     blended: bool,
     blend: u32,
     // A specular, refraction or shadow cone's: it reads `ahead_rg` / `ahead_ba`, the grid of
-    // the specular cones' extra bounce (the host binds the grid itself there without one).
+    // the specular cones' extra bounce (the host binds the grid itself there without one; the
+    // inject stage, whose cones are all diffuse, binds a stand-in it never reads).
     ahead: bool,
 }
 
