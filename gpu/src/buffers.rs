@@ -44,6 +44,10 @@ pub const STILL_SUMS: [(&str, &str); 6] = [
     ("fragment_count", "still_fragment_count"),
 ];
 
+/// The grid's two halves, each with the copy the diffuse cones read in a frame with the
+/// specular cones' extra bounce (made before it: `Shape::extra_bounce`).
+pub const DIFFUSE_GRID: [(&str, &str); 2] = [("grid_rg", "diffuse_rg"), ("grid_ba", "diffuse_ba")];
+
 /// The buffers of frames of one shape, by the name they are bound as.
 pub struct FrameBuffers {
     pub shape: Shape,
@@ -63,6 +67,14 @@ impl FrameBuffers {
         self.named.iter().find(|(n, _)| *n == name).map(|(_, b)| b)
     }
 
+    /// The buffer `name`, or for a half of the grid the one the diffuse cones read: its copy
+    /// where the frame has one ([`DIFFUSE_GRID`]).
+    pub fn diffuse_view(&self, name: &str) -> Option<&wgpu::Buffer> {
+        let copy = DIFFUSE_GRID.iter().find(|(half, _)| *half == name);
+        copy.and_then(|(_, copy)| self.get(copy))
+            .or_else(|| self.get(name))
+    }
+
     /// The buffer bound as `name` in `stage`'s module, for the `copy`-th bind group of the
     /// stage. `job_starts` is the job table of whatever the stage walks (`jobs.wgsl` reads it
     /// under one name); `job` is the mips pass's level.
@@ -80,8 +92,7 @@ impl FrameBuffers {
             // With the specular cones' extra bounce, the grid ends one bounce beyond the
             // diffuse cones', which read the copy made before it; the other cones read the
             // grid itself, as every cone does without one.
-            (Stage::Shade, "grid_rg") => self.get("diffuse_rg").or_else(|| self.get(name)),
-            (Stage::Shade, "grid_ba") => self.get("diffuse_ba").or_else(|| self.get(name)),
+            (Stage::Shade, "grid_rg" | "grid_ba") => self.diffuse_view(name),
             // The inject stage writes the grid, and its cones never read these.
             (Stage::Inject, "ahead_rg" | "ahead_ba") => self.get("no_ahead"),
             (_, "ahead_rg") => self.get("grid_rg"),

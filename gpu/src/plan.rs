@@ -9,7 +9,7 @@ use conetrace_shared::log2::LOG2_FRACTION_WORDS;
 use conetrace_shared::types::{flags, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
-use crate::buffers::STILL_SUMS;
+use crate::buffers::{DIFFUSE_GRID, STILL_SUMS};
 use crate::error::GpuError;
 use crate::jobs::{pixel_spans, voxel_rows, JobTable};
 use crate::layout::{
@@ -204,8 +204,9 @@ impl Plan {
         shape.sizes.push(("no_ahead", 16));
         // The diffuse cones' grid, kept apart from the extra bounce's.
         if self.extra_bounce {
-            shape.sizes.push(("diffuse_rg", self.grid_words * 4));
-            shape.sizes.push(("diffuse_ba", self.grid_words * 4));
+            for (_, copy) in DIFFUSE_GRID {
+                shape.sizes.push((copy, self.grid_words * 4));
+            }
         }
         // The packed (depth, triangle) of the one-pass rasterizer.
         if self.depth == Depth::Packed {
@@ -455,6 +456,9 @@ fn describe(name: &str) -> &str {
     if let Some((sum, _)) = STILL_SUMS.iter().find(|(_, kept)| *kept == name) {
         return describe(sum);
     }
+    if let Some((half, _)) = DIFFUSE_GRID.iter().find(|(_, copy)| *copy == name) {
+        return describe(half);
+    }
     match name {
         "voxel_triangles" => "voxel triangle buffer",
         "raster_triangles" => "raster triangle buffer",
@@ -463,9 +467,7 @@ fn describe(name: &str) -> &str {
         "fragments" => "fragment list (8 bytes per voxel fragment)",
         "counts" | "alpha_sums" | "opacity" | "sum_r" | "sum_g" | "sum_b" | "normal_x"
         | "normal_y" | "normal_z" | "normals" => "voxel count buffer (one u32 per voxel)",
-        "grid_rg" | "grid_ba" | "diffuse_rg" | "diffuse_ba" => {
-            "voxel grid buffer (half of each voxel, all mip levels)"
-        }
+        "grid_rg" | "grid_ba" => "voxel grid buffer (half of each voxel, all mip levels)",
         "blended" => "blended levels (a copy of the levels above 0 per diffuse cone direction)",
         "footprints" => "footprint bits (one per trilinear footprint, all mip levels)",
         "empty_space" => "empty-space distances (two per block of level 0)",

@@ -17,7 +17,9 @@ use std::time::Instant;
 use conetrace_shared::types::flags;
 use conetrace_shared::{Prepared, Stage};
 
-use crate::buffers::{allocate, bind, upload, FrameBuffers, StageKit, STILL_SUMS, SUMS};
+use crate::buffers::{
+    allocate, bind, upload, FrameBuffers, StageKit, DIFFUSE_GRID, STILL_SUMS, SUMS,
+};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::passes::{PassSpec, Repeat, Work, PASSES};
@@ -507,7 +509,7 @@ impl GpuRenderer {
         let fragment_count = res.buffers.get("fragment_count").expect("allocated");
         for (i, (_, pipeline, label, bind_group, groups)) in dispatches.iter().enumerate() {
             if copy_at == Some(i) {
-                for (grid, copy) in [("grid_rg", "diffuse_rg"), ("grid_ba", "diffuse_ba")] {
+                for (grid, copy) in DIFFUSE_GRID {
                     let from = res.buffers.get(grid).expect("allocated");
                     let to = res
                         .buffers
@@ -539,12 +541,7 @@ impl GpuRenderer {
         let mut mapped: Vec<wgpu::Buffer> = Vec::new();
         for name in &reads {
             // The grid read back is the diffuse cones' (the CPU's `Frame::grid`).
-            let source = match (*name, shape.extra_bounce) {
-                ("grid_rg", true) => "diffuse_rg",
-                ("grid_ba", true) => "diffuse_ba",
-                _ => name,
-            };
-            let src = res.buffers.get(source).expect("allocated");
+            let src = res.buffers.diffuse_view(name).expect("allocated");
             let (_, dst) = res.staging[slot]
                 .iter()
                 .find(|(n, _)| n == name)

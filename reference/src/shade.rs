@@ -259,9 +259,11 @@ pub fn shade_image(
 }
 
 /// The grid as one of the cone tracer's readers sees it.
+/// Each beside the grid of one bounce more that the specular, refraction and shadow cones
+/// read, where the frame has one (`Shader::with_ahead`): a reader of the same kind.
 enum Reader<'a> {
-    Fast(TracedGrid),
-    Twin(TwinGrid<'a>),
+    Fast(TracedGrid, Option<TracedGrid>),
+    Twin(TwinGrid<'a>, Option<TwinGrid<'a>>),
 }
 
 /// What shading a frame reads, made once per frame and used for each of its sample points:
@@ -271,7 +273,6 @@ enum Reader<'a> {
 pub struct Shader<'a> {
     prep: &'a Prepared,
     reader: Reader<'a>,
-    ahead: Option<Reader<'a>>,
     cones: Cones<'a>,
 }
 
@@ -280,8 +281,7 @@ impl Shader<'_> {
     pub fn fast<'a>(prep: &'a Prepared, grid: &'a VoxelGrid) -> Shader<'a> {
         Shader {
             prep,
-            reader: Reader::Fast(TracedGrid::new(grid)),
-            ahead: None,
+            reader: Reader::Fast(TracedGrid::new(grid), None),
             cones: Cones::new(prep),
         }
     }
@@ -290,8 +290,7 @@ impl Shader<'_> {
     pub fn twin<'a>(prep: &'a Prepared, grid: &'a VoxelGrid) -> Shader<'a> {
         Shader {
             prep,
-            reader: Reader::Twin(TwinGrid::new(grid)),
-            ahead: None,
+            reader: Reader::Twin(TwinGrid::new(grid), None),
             cones: Cones::new(prep),
         }
     }
@@ -308,12 +307,9 @@ impl Shader<'_> {
             }
         };
         match &self.reader {
-            Reader::Fast(traced) => {
+            Reader::Fast(traced, ahead) => {
                 let blends = DiffuseBlends::new(&prep.params, traced, &prep.blend_normals);
-                let ahead = match &self.ahead {
-                    Some(Reader::Fast(ahead)) => ahead,
-                    _ => traced,
-                };
+                let ahead = ahead.as_ref().unwrap_or(traced);
                 let plain = Directed::plain(ahead);
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
                     // A pixel without blends reads the grid itself, as fast as before them.
@@ -330,11 +326,8 @@ impl Shader<'_> {
                     add(sum, color);
                 });
             }
-            Reader::Twin(twin) => {
-                let ahead = match &self.ahead {
-                    Some(Reader::Twin(ahead)) => ahead,
-                    _ => twin,
-                };
+            Reader::Twin(twin, ahead) => {
+                let ahead = ahead.as_ref().unwrap_or(twin);
                 sums.par_iter_mut().enumerate().for_each(|(px, sum)| {
                     let readers = (ahead, [twin; DIFFUSE_CONES], None);
                     add(sum, shade_pixel(prep, cones, readers, g, back, px));
@@ -348,16 +341,11 @@ impl<'a> Shader<'a> {
     /// The same shading, its specular, refraction and shadow cones reading `grid`, of one
     /// bounce more (`Prepared::specular_extra_bounce`), through a reader of the same kind.
     pub fn with_ahead(self, grid: &'a VoxelGrid) -> Self {
-        let ahead = match self.reader {
-            Reader::Fast(_) => Reader::Fast(TracedGrid::new(grid)),
-            Reader::Twin(_) => Reader::Twin(TwinGrid::new(grid)),
+        let reader = match self.reader {
+            Reader::Fast(traced, _) => Reader::Fast(traced, Some(TracedGrid::new(grid))),
+            Reader::Twin(twin, _) => Reader::Twin(twin, Some(TwinGrid::new(grid))),
         };
-        Shader {
-            prep: self.prep,
-            reader: self.reader,
-            ahead: Some(ahead),
-            cones: self.cones,
-        }
+        Shader { reader, ..self }
     }
 }
 
