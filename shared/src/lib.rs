@@ -39,6 +39,7 @@ pub mod material;
 pub mod cones;
 pub mod gamma;
 pub mod blend_normals;
+pub mod rays;
 
 pub use builtin::{builtin_scene, BUILTIN_SCENES};
 pub use error::SceneError;

@@ -14,17 +14,16 @@
 //! samples into slices ([`TruthSettings::slices`]) merges back into the very same image.
 
 pub mod bsdf;
-mod rays;
 pub mod sampling;
 
 use glam::Vec3;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
+use conetrace_shared::rays::{Hit, SceneRays};
 use conetrace_shared::{Scene, SceneError};
 
 use bsdf::Bsdf;
-use rays::{Hit, SceneRays};
 use sampling::{power_heuristic, sample_triangle, AliasTable, Rng, Sampler};
 
 /// The default path-length limit: room for a glass sphere's entry and exit and a mirror or two
