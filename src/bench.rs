@@ -37,6 +37,9 @@ pub struct BenchCase {
     pub triangles: usize,
     pub runs: usize,
     pub rows: Vec<StageRow>,
+    /// Median wall time of the host preparation both backends share (`prepare`: triangles
+    /// snapped, materials, the caustics' photons), which no stage row counts.
+    pub prepare_ms: f64,
     /// Peak resident memory of this process during the CPU runs (Linux only).
     pub cpu_peak_rss_bytes: Option<u64>,
     pub gpu_buffer_bytes: Option<u64>,
@@ -178,7 +181,14 @@ pub fn bench_case(
     runs: usize,
     progress: &dyn Fn(),
 ) -> Result<BenchCase> {
+    let start = Instant::now();
     let prep = prepare(scene, settings)?;
+    let mut prepares = vec![start.elapsed().as_secs_f64() * 1e3];
+    for _ in 1..runs {
+        let start = Instant::now();
+        prepare(scene, settings)?;
+        prepares.push(start.elapsed().as_secs_f64() * 1e3);
+    }
     let stages: Vec<Option<Stage>> = rows().collect();
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
@@ -262,6 +272,7 @@ pub fn bench_case(
         triangles: prep.voxel_triangles.len(),
         runs,
         rows,
+        prepare_ms: median(prepares),
         cpu_peak_rss_bytes,
         gpu_buffer_bytes,
         gpu_frame_wall_ms: (!walls.is_empty()).then(|| median(walls)),
@@ -375,9 +386,13 @@ pub fn format_case(c: &BenchCase) -> String {
             opt(r.gpu_throughput, &|v| format!("{} {}", si(v), r.unit)),
         ));
     }
+    out.push_str(&format!(
+        "\nHost preparation (both backends) {:.2} ms",
+        c.prepare_ms
+    ));
     if let Some(rss) = c.cpu_peak_rss_bytes {
         out.push_str(&format!(
-            "\nCPU peak RSS {:.1} MiB",
+            ", CPU peak RSS {:.1} MiB",
             rss as f64 / (1 << 20) as f64
         ));
     }

@@ -442,6 +442,8 @@ fn settings_edits() -> Vec<(String, String)> {
         ("diffuse_cone_count = -7", "diffuse_cone_count"),
         ("specular_extra_bounce = 1", "specular_extra_bounce"),
         ("specular_extra_bounce = \"yes\"", "specular_extra_bounce"),
+        ("caustics = 1", "caustics"),
+        ("caustics = \"photons\"", "caustics"),
         ("resolution = 0", "resolution"),
         ("resolution = 7", "resolution"),
         ("resolution = 48", "resolution"),

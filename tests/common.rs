@@ -52,6 +52,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
         },
     ));
     out.push((
+        "caustics = false".into(),
+        Settings {
+            caustics: false,
+            ..base.clone()
+        },
+    ));
+    out.push((
         "face_blend = occluding".into(),
         Settings {
             face_blend: FaceBlend::Occluding,

@@ -92,8 +92,9 @@ fn the_reference_output_is_unchanged() {
             // Changed deliberately: a refraction cone leaves the sphere fitted to the front and
             // back surfaces (`curved_exit`), not the back point's normal as from a slab, which
             // reflected cones back into the sphere in rings; then its refraction cones read a
-            // grid of one bounce more (`specular_extra_bounce`).
-            [0x340e0bb32c69aeae, 0x70573112902c9c37, 0x642d0472f18c5817],
+            // grid of one bounce more (`specular_extra_bounce`); then the light through the
+            // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
+            [0x1df53ecba4d7ae84, 0x32a57f6925e63f7b, 0x642d0472f18c5817],
         ),
         (
             "emissive",

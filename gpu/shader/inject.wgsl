@@ -34,6 +34,9 @@
 // bounce's cones are diffuse and read the grid above.
 @group(0) @binding(22) var<storage, read> ahead_rg: array<u32>;
 @group(0) @binding(23) var<storage, read> ahead_ba: array<u32>;
+// The light through glass (caustics.wgsl), with FLAG_CAUSTICS.
+@group(0) @binding(24) var<storage, read> caustic_samples: array<KernelCaustic>;
+@group(0) @binding(25) var<storage, read> caustic_bins: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);
@@ -84,8 +87,13 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     if (bounce.index > 0u && any(albedo != vec3<i32>(0)) && m.transparency < ONE) {
         let origin = center + vec3<i32>(mul12(n.x, params.cone_start), mul12(n.y, params.cone_start), mul12(n.z, params.cone_start));
         let indirect = diffuse_cones(origin, n, false, 0u);
+        // The light through glass is of the bounce the cones gather, so only here.
+        var through_glass = vec3<i32>(0);
+        if (has_flag(FLAG_CAUSTICS)) {
+            through_glass = caustic_light(center, n);
+        }
         for (var c = 0u; c < 3u; c++) {
-            radiance[c] += mul12(mul12(albedo[c], indirect[c]), params.indirect_diffuse_strength);
+            radiance[c] += mul12(mul12(albedo[c], indirect[c] + through_glass[c]), params.indirect_diffuse_strength);
         }
     }
     var out = vec3<u32>(0u);

@@ -24,6 +24,9 @@
 // (`Prepared::specular_extra_bounce`; the grid above, the diffuse cones', without one).
 @group(0) @binding(18) var<storage, read> ahead_rg: array<u32>;
 @group(0) @binding(19) var<storage, read> ahead_ba: array<u32>;
+// The light through glass (caustics.wgsl), with FLAG_CAUSTICS.
+@group(0) @binding(20) var<storage, read> caustic_samples: array<KernelCaustic>;
+@group(0) @binding(21) var<storage, read> caustic_bins: array<u32>;
 
 // Whether the frame traces specular or refraction cones (Prepared::has_mirror_cones): a
 // frame that does not is shaded by a pipeline without their code, which a CPU adapter
@@ -131,8 +134,12 @@ fn shade_pixel(px: u32) -> vec3<i32> {
             cones = diffuse_cones(origin, n, false, 0u);
         }
         if (has_flag(FLAG_INDIRECT_DIFFUSE)) {
+            var through_glass = vec3<i32>(0);
+            if (has_flag(FLAG_CAUSTICS)) {
+                through_glass = caustic_light(pos, n);
+            }
             for (var c = 0u; c < 3u; c++) {
-                color[c] += mul12(mul12(m.diffuse[c], cones[c]), params.indirect_diffuse_strength);
+                color[c] += mul12(mul12(m.diffuse[c], cones[c] + through_glass[c]), params.indirect_diffuse_strength);
             }
         }
         var ao = ONE;

@@ -81,11 +81,19 @@ struct KernelMaterial {
     specular_exponent: u32,
     specular_aperture: i32,
     eta_exit: i32,
+    coverage8: u32,
 }
 
 struct KernelLight {
     position: vec3<i32>,
     color: vec3<i32>,
+}
+
+// One sample of the light through glass (shared/src/caustics.rs).
+struct KernelCaustic {
+    position: vec3<i32>,
+    normal: vec3<i32>,
+    value: vec3<i32>,
 }
 
 // One G-buffer entry; `triangle` is NO_TRIANGLE where nothing covers the pixel.

@@ -31,7 +31,7 @@ const MAX_GROUPS_PER_DIMENSION: u32 = 65535u;
 fn emit_fragment(tri: u32, v: vec3<i32>) {
     let i = voxel_of(v);
     atomicAdd(&counts[i], 1u);
-    atomicAdd(&alpha_sums[i], materials[voxel_triangles[tri].material].opacity8);
+    atomicAdd(&alpha_sums[i], materials[voxel_triangles[tri].material].coverage8);
     let n = bitcast<vec3<u32>>(voxel_triangles[tri].normal);
     atomicAdd(&normal_x[i], n.x);
     atomicAdd(&normal_y[i], n.y);

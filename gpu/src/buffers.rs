@@ -190,7 +190,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
 pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
     let coverage = plan.coverage_table.as_ref().map(|t| t.starts.as_slice());
-    let inputs: [(&str, &[u8]); 11] = [
+    let inputs: [(&str, &[u8]); 13] = [
         ("params", bytemuck::bytes_of(&plan.params)),
         (
             "voxel_triangles",
@@ -202,6 +202,14 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
         ),
         ("materials", bytemuck::cast_slice(&plan.materials)),
         ("lights", bytemuck::cast_slice(&plan.lights)),
+        (
+            "caustic_samples",
+            bytemuck::cast_slice(&plan.caustic_samples),
+        ),
+        (
+            "caustic_bins",
+            bytemuck::cast_slice(&prep.caustics.bin_starts),
+        ),
         ("gamma_lut", bytemuck::cast_slice(&prep.gamma_lut)),
         ("cone_steps", bytemuck::cast_slice(&plan.cone_steps)),
         ("opacity_scale", bytemuck::cast_slice(&prep.opacity_scale)),

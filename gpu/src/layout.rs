@@ -9,7 +9,7 @@ use bytemuck::{Pod, Zeroable};
 
 use conetrace_shared::blend_normals::{blended_texels, MAX_BLEND_NORMALS};
 use conetrace_shared::types::{
-    FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
+    FrameParams, KernelCaustic, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
 };
 
 use crate::shaders::MAX_LEVELS;
@@ -184,7 +184,8 @@ pub struct GpuMaterial {
     pub specular_exponent: u32,
     pub specular_aperture: i32,
     pub eta_exit: i32,
-    pub _pad: [u32; 3],
+    pub coverage8: u32,
+    pub _pad: [u32; 2],
 }
 
 impl From<&KernelMaterial> for GpuMaterial {
@@ -201,7 +202,8 @@ impl From<&KernelMaterial> for GpuMaterial {
             specular_exponent: m.specular_exponent,
             specular_aperture: m.specular_aperture,
             eta_exit: m.eta_exit,
-            _pad: [0; 3],
+            coverage8: m.coverage8,
+            _pad: [0; 2],
         }
     }
 }
@@ -220,6 +222,25 @@ impl From<&KernelLight> for GpuLight {
             position: padded(l.position),
             color: l.color,
             _pad: 0,
+        }
+    }
+}
+
+/// `KernelCaustic`: one sample of the light through glass.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuCaustic {
+    pub position: Vec3Padded,
+    pub normal: Vec3Padded,
+    pub value: Vec3Padded,
+}
+
+impl From<&KernelCaustic> for GpuCaustic {
+    fn from(c: &KernelCaustic) -> Self {
+        GpuCaustic {
+            position: padded(c.position),
+            normal: padded(c.normal),
+            value: padded(c.value),
         }
     }
 }
@@ -353,9 +374,18 @@ mod tests {
                     specular_exponent,
                     specular_aperture,
                     eta_exit,
+                    coverage8,
                 }
             ),
             layout!("KernelLight", GpuLight { position, color }),
+            layout!(
+                "KernelCaustic",
+                GpuCaustic {
+                    position,
+                    normal,
+                    value
+                }
+            ),
             layout!(
                 "GPixel",
                 GpuPixel {

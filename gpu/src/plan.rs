@@ -13,7 +13,8 @@ use crate::buffers::{DIFFUSE_GRID, STILL_SUMS};
 use crate::error::GpuError;
 use crate::jobs::{pixel_spans, voxel_rows, JobTable};
 use crate::layout::{
-    array, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle, GpuVoxelTriangle,
+    array, GpuCaustic, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle,
+    GpuVoxelTriangle,
 };
 use crate::passes::Work;
 use crate::shaders::{Depth, BLEND_RUN, WORKGROUP_SIZE};
@@ -42,6 +43,10 @@ pub struct Plan {
     pub raster_triangles: Vec<GpuRasterTriangle>,
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
+    /// The light through glass (`Prepared::caustics`): its samples; the bin table is
+    /// uploaded as it is.
+    pub caustic_samples: Vec<GpuCaustic>,
+    pub caustic_bins_len: usize,
     pub gamma_lut_len: usize,
     /// Every step table's (offset, length), then the tables (`cone.wgsl`'s `cone_steps`).
     pub cone_steps: Vec<[i32; 2]>,
@@ -150,6 +155,12 @@ impl Plan {
                     bytes(self.materials.len(), size_of::<GpuMaterial>()),
                 ),
                 ("lights", bytes(self.lights.len(), size_of::<GpuLight>())),
+                // A binding is never empty.
+                (
+                    "caustic_samples",
+                    bytes(room(self.caustic_samples.len()), size_of::<GpuCaustic>()),
+                ),
+                ("caustic_bins", bytes(self.caustic_bins_len.max(4), 4)),
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
                 ("cone_steps", bytes(room(self.cone_steps.len()), 8)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
@@ -410,6 +421,8 @@ pub fn plan(
         raster_triangles,
         materials,
         lights,
+        caustic_samples: array(&prep.caustics.samples),
+        caustic_bins_len: prep.caustics.bin_starts.len(),
         gamma_lut_len: prep.gamma_lut.len(),
         cone_steps: cone_steps(prep),
         opacity_scale_len: prep.opacity_scale.len(),
@@ -482,6 +495,8 @@ fn describe(name: &str) -> &str {
         "cone_steps" => "cone step tables",
         "log2_fractions" => "log2 table",
         "lights" => "light buffer",
+        "caustic_samples" => "caustic samples (the light through glass)",
+        "caustic_bins" => "caustic bin table (one u32 per 2³ voxels)",
         other => other,
     }
 }

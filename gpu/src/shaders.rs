@@ -6,7 +6,6 @@
 
 use conetrace_shared::blend_normals::MAX_BLEND_NORMALS;
 use conetrace_shared::cones::{DIFFUSE_STEPS, SHADOW_STEPS, SPECULAR_STEPS};
-use conetrace_shared::curved_exit;
 use conetrace_shared::fixed::{ONE, ONE_Q15, OPAQUE, Q12_BITS, VOXEL_MAX};
 use conetrace_shared::frame::{EMPTY_BLOCKS_MAX, EMPTY_REACH, FACES, NO_TRIANGLE};
 use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
@@ -15,6 +14,7 @@ use conetrace_shared::settings::Toggle;
 use conetrace_shared::snap::SNAP_DILATION;
 use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, MAX_INCOMING, SUBPIXEL_BITS};
 use conetrace_shared::Stage;
+use conetrace_shared::{caustics, curved_exit};
 
 /// Invocations per workgroup of every kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -30,7 +30,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 20] = [
+const FILES: [(&str, &str); 21] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -39,6 +39,7 @@ const FILES: [(&str, &str); 20] = [
     ("fragments", include_str!("../shader/fragments.wgsl")),
     ("voxelize", include_str!("../shader/voxelize.wgsl")),
     ("light", include_str!("../shader/light.wgsl")),
+    ("caustics", include_str!("../shader/caustics.wgsl")),
     ("inject", include_str!("../shader/inject.wgsl")),
     ("mips", include_str!("../shader/mips.wgsl")),
     ("footprints", include_str!("../shader/footprints.wgsl")),
@@ -89,6 +90,7 @@ pub fn constants() -> String {
     u32c("FLAG_ANISOTROPIC", flags::ANISOTROPIC);
     u32c("FLAG_ONE_SIDED", flags::ONE_SIDED);
     u32c("FLAG_OCCLUDING_FACES", flags::OCCLUDING_FACES);
+    u32c("FLAG_CAUSTICS", flags::CAUSTICS);
     u32c("FACES", FACES as u32);
     u32c("EMPTY_REACH", EMPTY_REACH);
     u32c("EMPTY_BLOCKS_SHIFT", EMPTY_BLOCKS_MAX.trailing_zeros());
@@ -107,6 +109,7 @@ pub fn constants() -> String {
         ("MIN_COS", curved_exit::MIN_COS),
         ("MIN_AGREEMENT", curved_exit::MIN_AGREEMENT),
         ("MAX_RADIUS", curved_exit::MAX_RADIUS),
+        ("FACING_COS", caustics::FACING_COS),
     ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }
@@ -133,6 +136,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "jobs",
             "fragments",
             "light",
+            "caustics",
             "sampler",
             "log2",
             "cone",
@@ -146,6 +150,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
         Stage::Shade => &[
             "sides",
             "light",
+            "caustics",
             "sampler",
             "log2",
             "cone",

@@ -23,6 +23,7 @@ use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX}
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
+use crate::caustics::caustic_light;
 use crate::cone::{diffuse_cones, diffuse_directions, ConeSchedule};
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index, VoxelGrid};
@@ -114,8 +115,17 @@ pub fn fragment_radiance<G: ConeTracing>(
         let origin = add3(center, n.map(|c| mul12(c, p.cone_start)));
         let cones = ([last.grid; DIFFUSE_CONES], &diffuse_directions(p, n));
         let (indirect, _) = diffuse_cones(cones, p, &last.cone, origin, n);
+        // The light through glass is of the bounce the cones gather, so only here.
+        let through_glass = if p.has(flags::CAUSTICS) {
+            caustic_light(&prep.caustics, p.resolution, center, n)
+        } else {
+            [0; 3]
+        };
         for c in 0..3 {
-            radiance[c] += mul12(mul12(albedo[c], indirect[c]), p.indirect_diffuse_strength);
+            radiance[c] += mul12(
+                mul12(albedo[c], indirect[c] + through_glass[c]),
+                p.indirect_diffuse_strength,
+            );
         }
     }
     // Premultiplied by the 8-bit opacity, rounding to nearest: at most 0xffff·255, a u32.

@@ -16,6 +16,7 @@ pub mod grid;
 pub mod fragments;
 pub mod voxelize;
 pub mod light;
+pub mod caustics;
 pub mod inject;
 pub mod mips;
 pub mod visibility;

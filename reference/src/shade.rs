@@ -22,6 +22,7 @@ use conetrace_shared::samples::{resolve, SAMPLE_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
+use crate::caustics::caustic_light;
 use crate::cone::{diffuse_cones, diffuse_directions, trace_cone, ConeKind, ConeSchedule};
 use crate::diffuse_blends::DiffuseBlends;
 use crate::grid::VoxelGrid;
@@ -162,9 +163,14 @@ pub fn shade_pixel<G: ConeTracing>(
         let dirs = dirs.copied().unwrap_or_else(|| diffuse_directions(p, n));
         let (radiance, occlusion) = diffuse_cones((diffuse, &dirs), p, &cones.diffuse, origin, n);
         if p.has(flags::INDIRECT_DIFFUSE) {
+            let through_glass = if p.has(flags::CAUSTICS) {
+                caustic_light(&prep.caustics, p.resolution, pos, n)
+            } else {
+                [0; 3]
+            };
             for c in 0..3 {
                 color[c] += mul12(
-                    mul12(m.diffuse[c], radiance[c]),
+                    mul12(m.diffuse[c], radiance[c] + through_glass[c]),
                     p.indirect_diffuse_strength,
                 );
             }

@@ -77,7 +77,7 @@ fn sums(
         let i = voxel_of(p, v);
         count[i].fetch_add(1, Ordering::Relaxed);
         alpha[i].fetch_add(
-            prep.materials[tri.material as usize].opacity8,
+            prep.materials[tri.material as usize].coverage8,
             Ordering::Relaxed,
         );
         // Signed components as two's complement: the wrapping u32 sum is the i32 sum.

@@ -38,6 +38,7 @@ pub fn kernel_material(m: &Material, settings: &Settings) -> KernelMaterial {
         refraction_tint: q12_color(m.specular_color, 1.0),
         transparency: to_q12(m.transparency as f64),
         opacity8: (255.0 * (1.0 - m.transparency as f64)).round() as u32,
+        coverage8: (255.0 * (1.0 - m.transparency as f64)).round() as u32,
         eta: to_q12(1.0 / m.refractive_index as f64),
         eta_exit: to_q12(m.refractive_index as f64),
         specular_exponent: specular_exponent(s),

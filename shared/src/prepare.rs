@@ -6,6 +6,7 @@ use glam::Vec3;
 
 use crate::blend_normals::blend_normals;
 use crate::camera::CameraFrame;
+use crate::caustics::{trace_caustics, Caustics};
 use crate::cones::{diffuse_cones, opacity_scale};
 use crate::error::SceneError;
 use crate::fixed::{to_q12, ONE};
@@ -46,6 +47,8 @@ pub struct Prepared {
     pub opacity_scale: Vec<u32>,
     /// The normals whose diffuse cones read pre-blended levels ([`crate::blend_normals`]).
     pub blend_normals: Vec<[i32; 3]>,
+    /// The light through glass, with `flags::CAUSTICS` (else empty).
+    pub caustics: Caustics,
     pub stats: PrepareStats,
 }
 
@@ -75,6 +78,12 @@ impl Prepared {
     /// mirrors and glass as no bounce). Both backends ask here.
     pub fn specular_extra_bounce(&self) -> bool {
         self.params.has(flags::SPECULAR_EXTRA_BOUNCE) && self.has_mirror_cones()
+    }
+
+    /// Whether the frame carries light through glass by its caustic samples (and sees
+    /// transparent voxels as opaque): with `caustics`, in a frame with a back layer.
+    pub fn has_caustics(&self) -> bool {
+        self.params.has(flags::CAUSTICS)
     }
 }
 
@@ -219,11 +228,23 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         .enumerate()
         .map(|(i, l)| kernel_light(i, l, &volume, settings.light_falloff))
         .collect::<Result<_, _>>()?;
-    let materials: Vec<KernelMaterial> = scene
+    let mut materials: Vec<KernelMaterial> = scene
         .materials
         .iter()
         .map(|m| kernel_material(m, settings))
         .collect();
+    // Caustics where glass refracts: its voxels opaque, the light through it traced here.
+    let transparent = materials.iter().any(|m| m.transparency > 0);
+    let mut params = params;
+    let caustics = if settings.caustics && settings.refraction && transparent {
+        params.flags |= flags::CAUSTICS;
+        for m in materials.iter_mut().filter(|m| m.transparency > 0) {
+            m.coverage8 = 255;
+        }
+        trace_caustics(scene, &volume)
+    } else {
+        Caustics::default()
+    };
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);
     Ok(Prepared {
         params,
@@ -236,6 +257,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         gamma_lut: gamma_lut(settings.gamma),
         opacity_scale: opacity_scale(settings.cone_step),
         blend_normals,
+        caustics,
         stats,
     })
 }

@@ -249,6 +249,12 @@ pub struct Settings {
     /// injection and mips in a frame with specular or transparent materials (README, "Accuracy
     /// against the truth"). `false`: the diffuse cones' grid.
     pub specular_extra_bounce: bool,
+    /// Light through glass as photons traced on the host (`shared/src/caustics.rs`): what
+    /// leaves every lit surface and reaches a diffuse one through transparent objects, refracted
+    /// in and out; the glass's voxels are then opaque to every cone (as the truth's shadow rays
+    /// see glass). `false`: the cones read a transparent material's voxels at `1 −
+    /// transparency` of their opacity, light passes them unfocused (README, "Glass").
+    pub caustics: bool,
 
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
     /// a wall stays opaque to a wide cone that meets it face on, at every level.
@@ -338,6 +344,7 @@ impl Default for Settings {
             ambient_occlusion: true,
             bounces: 1,
             specular_extra_bounce: true,
+            caustics: true,
             anisotropic: true,
             one_sided_voxels: true,
             face_blend: FaceBlend::Linear,

@@ -54,6 +54,10 @@ pub mod flags {
     /// bounce more than the diffuse cones' (where the frame traces specular or refraction
     /// cones: `Prepared::specular_extra_bounce`).
     pub const SPECULAR_EXTRA_BOUNCE: u32 = OCCLUDING_FACES << 1;
+    /// `caustics = true` in a frame with transparent materials that refracts
+    /// (`Prepared::caustics`): transparent voxels are opaque, and the light through them
+    /// comes from the caustic samples.
+    pub const CAUSTICS: u32 = SPECULAR_EXTRA_BOUNCE << 1;
 }
 
 /// Per-frame constants of every kernel.
@@ -160,8 +164,12 @@ pub struct KernelMaterial {
     /// `specular_color`: tints the refraction cone.
     pub refraction_tint: [i32; 3],
     pub transparency: i32,
-    /// Voxel alpha, `round(255 · (1 - transparency))`.
+    /// `round(255 · (1 - transparency))`: the share of a voxel's light that is the surface's own
+    /// (its radiance is premultiplied by it) …
     pub opacity8: u32,
+    /// … and the voxel alpha: `opacity8`, or 255 for a transparent material in a frame with
+    /// caustics (the light through it comes from `crate::caustics`).
+    pub coverage8: u32,
     /// `1 / refractive_index`, `Q12`: the refraction into the object …
     pub eta: i32,
     /// … and `refractive_index`, `Q12`: the refraction out of it, at its back face.
@@ -180,6 +188,19 @@ pub const MAX_INCOMING: i32 = 1 << 20;
 /// The brightest [`KernelLight::color`], `Q12` (256K): with lights taken as at least one voxel
 /// away, `color / d²` stays an `i32`.
 pub const MAX_LIGHT_COLOR: i32 = 1 << 30;
+
+/// One sample of the light that reaches a surface through glass (`crate::caustics`), as the
+/// kernels read it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KernelCaustic {
+    /// Grid position, `Q12`: the mean of the photons that landed in its voxel on its face.
+    pub position: [i32; 3],
+    /// The receiving surface's unit normal, `Q12`, on the side the light arrived from.
+    pub normal: [i32; 3],
+    /// Radiance per unit albedo, `Q12` in `0..=MAX_CAUSTIC` (4.0): a Lambertian surface of
+    /// albedo `kd` there reflects `kd · value`.
+    pub value: [i32; 3],
+}
 
 /// A point light as the kernels read it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
