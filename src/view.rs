@@ -239,7 +239,7 @@ impl Viewer {
             .map(|t| t.name())
             .collect();
         format!(
-            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}{}",
+            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}{}{}",
             self.gpu.context.adapter.name,
             if self.cpu.is_some() {
                 " (frames on the CPU)"
@@ -257,6 +257,10 @@ impl Viewer {
             match self.settings.specular_extra_bounce {
                 true => "",
                 false => " · mirrors without the extra bounce",
+            },
+            match self.settings.caustics {
+                true => "",
+                false => " · glass without caustics",
             },
             self.level
                 .map(|l| format!(" · mip level {l}"))
@@ -334,6 +338,8 @@ impl Viewer {
             KeyCode::KeyX => {
                 self.settings.specular_extra_bounce = !self.settings.specular_extra_bounce
             }
+            // The light through glass as the host's photons, or glass seen through unbent.
+            KeyCode::KeyG => self.settings.caustics = !self.settings.caustics,
             KeyCode::KeyL => {
                 let levels = self.settings.resolution.trailing_zeros() + 1;
                 self.level = match self.level {

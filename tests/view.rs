@@ -32,10 +32,15 @@ fn gpu_view_screenshot_is_the_render() {
     )
     .unwrap();
     let fewer: &[&str] = &["--settings", cones7.to_str().unwrap()];
+    // And glass without caustics, which its title line says too.
+    let plain = dir.join("plain-glass.toml");
+    std::fs::write(&plain, "caustics = false\n").unwrap();
+    let unbent: &[&str] = &["--settings", plain.to_str().unwrap()];
     for (i, (scene, backend, extra)) in [
         ("cornell", "gpu", more),
         ("glossy", "gpu", fewer),
         ("glass", "cpu", &[]),
+        ("glass", "gpu", unbent),
         (animation, "gpu", &[]),
     ]
     .into_iter()
@@ -66,6 +71,11 @@ fn gpu_view_screenshot_is_the_render() {
         assert_eq!(
             stderr.contains("mirrors without the extra bounce"),
             extra == fewer,
+            "the title line: {stderr}"
+        );
+        assert_eq!(
+            stderr.contains("glass without caustics"),
+            extra == unbent,
             "the title line: {stderr}"
         );
         let rendered = format!("{i}-render.png");
