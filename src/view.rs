@@ -260,7 +260,7 @@ impl Viewer {
             },
             match self.settings.caustics {
                 true => "",
-                false => " · glass without caustics",
+                false => " · glass and mirrors without caustics",
             },
             self.level
                 .map(|l| format!(" · mip level {l}"))
@@ -338,7 +338,7 @@ impl Viewer {
             KeyCode::KeyX => {
                 self.settings.specular_extra_bounce = !self.settings.specular_extra_bounce
             }
-            // The light through glass as the host's photons, or glass seen through unbent.
+            // The light through glass and off mirrors as the host's photons, or without them.
             KeyCode::KeyG => self.settings.caustics = !self.settings.caustics,
             KeyCode::KeyL => {
                 let levels = self.settings.resolution.trailing_zeros() + 1;

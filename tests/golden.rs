@@ -83,8 +83,10 @@ fn the_reference_output_is_unchanged() {
             "glossy",
             VoxelizeMode::Surface,
             // Changed deliberately: specular cones read a grid of one bounce more than the
-            // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do.
-            [0xfd4f5407ef8273fb, 0x2395179015d8bd01, 0x502291034c09ace9],
+            // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
+            // then the mirror's reflections of the lit room come from the host's photons
+            // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
+            [0x5005168614b2c689, 0xbe970ebed11cec01, 0x502291034c09ace9],
         ),
         (
             "glass",

@@ -74,7 +74,7 @@ fn gpu_view_screenshot_is_the_render() {
             "the title line: {stderr}"
         );
         assert_eq!(
-            stderr.contains("glass without caustics"),
+            stderr.contains("glass and mirrors without caustics"),
             extra == unbent,
             "the title line: {stderr}"
         );

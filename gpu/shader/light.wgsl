@@ -69,14 +69,14 @@ fn voxel_reflectance(m: KernelMaterial, n: vec3<i32>, l: vec3<i32>) -> vec3<i32>
     let ndl = max(dot12(n, l), 0);
     var out = vec3<i32>(0);
     for (var c = 0u; c < 3u; c++) {
-        out[c] = mul12(m.diffuse[c] + m.specular[c], ndl);
+        out[c] = mul12(m.voxel_albedo[c], ndl);
     }
     return out;
 }
 
 fn voxel_albedo(m: KernelMaterial) -> vec3<i32> {
     if (has_flag(FLAG_INVERSE_SQUARE)) {
-        return m.diffuse + m.specular;
+        return m.voxel_albedo;
     }
     return m.diffuse;
 }

@@ -82,6 +82,7 @@ struct KernelMaterial {
     specular_aperture: i32,
     eta_exit: i32,
     coverage8: u32,
+    voxel_albedo: vec3<i32>,
 }
 
 struct KernelLight {

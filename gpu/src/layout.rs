@@ -186,6 +186,7 @@ pub struct GpuMaterial {
     pub eta_exit: i32,
     pub coverage8: u32,
     pub _pad: [u32; 2],
+    pub voxel_albedo: Vec3Padded,
 }
 
 impl From<&KernelMaterial> for GpuMaterial {
@@ -204,6 +205,7 @@ impl From<&KernelMaterial> for GpuMaterial {
             eta_exit: m.eta_exit,
             coverage8: m.coverage8,
             _pad: [0; 2],
+            voxel_albedo: padded(m.voxel_albedo),
         }
     }
 }
@@ -375,6 +377,7 @@ mod tests {
                     specular_aperture,
                     eta_exit,
                     coverage8,
+                    voxel_albedo,
                 }
             ),
             layout!("KernelLight", GpuLight { position, color }),

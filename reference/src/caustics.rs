@@ -181,10 +181,71 @@ mod tests {
         assert!(none.caustics.samples.is_empty());
     }
 
-    /// Only a frame with glass that refracts has caustics; `caustics = false` keeps the glass's
-    /// voxels at their own opacity.
+    /// A white floor, a small square emitter of radiance 8 at (0.5, 0.5, 0) facing up, and a
+    /// mirror of `ks` 0.95 facing down at height 1: the floor receives the emitter's light only
+    /// off the mirror, as from its image at height 1.5 (`E = ks·Le·∫h²/d⁴ dA`).
     #[test]
-    fn only_glass_that_refracts_has_caustics() {
+    fn light_off_a_mirror_arrives_from_its_image() {
+        let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+        let mut scene = pane_scene(false);
+        scene.meshes[1] = quad(
+            "emitter",
+            [
+                v(0.35, 0.5, 0.15),
+                v(0.65, 0.5, 0.15),
+                v(0.65, 0.5, -0.15),
+                v(0.35, 0.5, -0.15),
+            ],
+            1,
+        );
+        scene.meshes.push(quad(
+            "mirror",
+            [
+                v(-1., 1., -1.),
+                v(1., 1., -1.),
+                v(1., 1., 1.),
+                v(-1., 1., 1.),
+            ],
+            2,
+        ));
+        scene.materials[2] = Material::glossy(([0.0; 3], 0.0), ([1.0; 3], 0.95, 0.0));
+        let prep = prepare(&scene, &Settings::default()).unwrap();
+        assert!(prep.has_caustics());
+        // The mirror's voxels shine only its diffuse share (none).
+        assert_eq!(prep.materials[2].voxel_albedo, [0; 3]);
+        let mut e = 0.0f64;
+        let n = 200;
+        for i in 0..n {
+            for j in 0..n {
+                let x = 0.35 + 0.3 * (i as f64 + 0.5) / n as f64;
+                let z = -0.15 + 0.3 * (j as f64 + 0.5) / n as f64;
+                let d2 = (x + 0.5).powi(2) + z * z + 1.5 * 1.5;
+                e += 0.95 * 8.0 * (0.09 / (n * n) as f64) * 1.5 * 1.5 / (d2 * d2);
+            }
+        }
+        let expected = e / std::f64::consts::PI;
+        let mut sum = 0.0;
+        for i in -2..=2 {
+            for j in -2..=2 {
+                let pos = grid_q12(
+                    &prep.volume,
+                    Vec3::new(-0.5 + 0.04 * i as f32, 0.0, 0.04 * j as f32),
+                );
+                let got = caustic_light(&prep.caustics, prep.params.resolution, pos, [0, ONE, 0]);
+                sum += from_q12(got[0]) / 25.0;
+            }
+        }
+        assert!(
+            (sum - expected).abs() < 0.08 * expected,
+            "{sum} vs {expected}"
+        );
+    }
+
+    /// Only a frame with glass that refracts or a mirror, in the physical light model, has
+    /// caustics; `caustics = false` keeps the glass's voxels at their own opacity and a
+    /// mirror's light as before.
+    #[test]
+    fn only_glass_that_refracts_or_a_mirror_has_caustics() {
         let glass = builtin_scene("glass").unwrap();
         let on = prepare(&glass, &Settings::default()).unwrap();
         assert!(on.params.has(flags::CAUSTICS) && !on.caustics.samples.is_empty());
@@ -197,6 +258,11 @@ mod tests {
                 refraction: false,
                 ..Settings::default()
             },
+            // The photons' light is the physical model's.
+            Settings {
+                light_falloff: conetrace_shared::LightFalloff::Report,
+                ..Settings::default()
+            },
         ] {
             let off = prepare(&glass, &settings).unwrap();
             assert!(!off.has_caustics() && off.caustics.bin_starts.is_empty());
@@ -204,5 +270,19 @@ mod tests {
         }
         let cornell = prepare(&builtin_scene("cornell").unwrap(), &Settings::default()).unwrap();
         assert!(!cornell.has_caustics());
+        let glossy = builtin_scene("glossy").unwrap();
+        assert!(prepare(&glossy, &Settings::default())
+            .unwrap()
+            .has_caustics());
+        let off = Settings {
+            caustics: false,
+            ..Settings::default()
+        };
+        let off = prepare(&glossy, &off).unwrap();
+        assert!(!off.has_caustics());
+        assert!(off
+            .materials
+            .iter()
+            .all(|m| m.voxel_albedo == conetrace_shared::fixed::add3(m.diffuse, m.specular)));
     }
 }

@@ -4,7 +4,7 @@
 //! direct term of the final image (per pixel). All `Q12`; distances in voxels.
 
 use conetrace_shared::fixed::{
-    add3, bit_length, dot12, length3, mul12, mul_shr, normalize3, pow12, sub3, ONE,
+    bit_length, dot12, length3, mul12, mul_shr, normalize3, pow12, sub3, ONE,
 };
 use conetrace_shared::types::{flags, FrameParams, KernelLight, KernelMaterial, MAX_INCOMING};
 
@@ -92,8 +92,8 @@ pub fn reflectance(
 }
 
 /// The fraction a voxel fragment takes in, as radiance the same in every direction: with
-/// inverse-square falloff `(kd + ks) · max(n·l, 0)` (the glossy lobe's energy spread as if
-/// diffuse), with the report's [`reflectance`] for a viewer along the normal.
+/// inverse-square falloff `voxel_albedo · max(n·l, 0)` (`kd + ks`: the glossy lobe's energy
+/// spread as if diffuse), with the report's [`reflectance`] for a viewer along the normal.
 pub fn voxel_reflectance(
     m: &KernelMaterial,
     n: [i32; 3],
@@ -104,14 +104,15 @@ pub fn voxel_reflectance(
         return reflectance(m, n, l, n, ONE, p);
     }
     let ndl = dot12(n, l).max(0);
-    [0, 1, 2].map(|c| mul12(m.diffuse[c] + m.specular[c], ndl))
+    [0, 1, 2].map(|c| mul12(m.voxel_albedo[c], ndl))
 }
 
 /// The albedo a voxel fragment reflects gathered indirect light with (a later bounce's):
-/// `kd + ks`, as direct light with inverse-square falloff, or `kd` with the report's.
+/// `voxel_albedo` (`kd + ks`), as direct light with inverse-square falloff, or `kd` with the
+/// report's.
 pub fn voxel_albedo(m: &KernelMaterial, p: &FrameParams) -> [i32; 3] {
     if p.has(flags::INVERSE_SQUARE) {
-        add3(m.diffuse, m.specular)
+        m.voxel_albedo
     } else {
         m.diffuse
     }

@@ -1,12 +1,15 @@
-//! Light through glass, traced on the host as photons: what leaves every lit surface (its
-//! emission and its point lights' direct light, scattered once) and reaches a diffuse surface
-//! through transparent objects, refracting in and out of them. Cones cannot bend, so without
-//! this a frame either lets light through glass unfocused (the glass's voxels at a tenth of
-//! their opacity) or not at all. With `caustics = true` the glass's voxels are opaque to every
-//! cone, as the truth's shadow rays see glass, and this carries what it transmits: the
-//! bright spot under the `glass` sphere, which is the lit ceiling focused by the sphere (a path
-//! tracer's point lights cannot be reached through glass, so the truth has no caustic of the
-//! light itself, and neither has this).
+//! Light through glass and off mirrors, traced on the host as photons: what leaves every lit
+//! surface (its emission and its point lights' direct light, scattered once) and reaches a
+//! diffuse surface through transparent objects (refracting in and out of them) or off perfect
+//! mirrors. Cones cannot bend, so without this a frame either lets light through glass
+//! unfocused (the glass's voxels at a tenth of their opacity) or not at all, and a mirror's
+//! voxels shine the light that reaches it as if diffuse. With `caustics = true` the glass's
+//! voxels are opaque to every cone, as the truth's shadow rays see glass, a mirror's voxels
+//! shine only its diffuse share, and this carries the rest: the bright spot under the `glass`
+//! sphere, which is the lit ceiling focused by the sphere, and the room that the `glossy`
+//! scene's mirror sphere throws onto the floor. (A path tracer's point lights cannot be
+//! reached through glass or off a mirror, so the truth has no caustic of the light itself,
+//! and neither has this.)
 //!
 //! Floating point, once per frame, shared by both backends: the kernels read only the result,
 //! a list of [`KernelCaustic`] samples (one per voxel and face of the receiving surfaces, the
@@ -25,7 +28,7 @@ use rayon::prelude::*;
 
 use crate::fixed::to_q12;
 use crate::rays::{Hit, SceneRays};
-use crate::scene::{Scene, Volume};
+use crate::scene::{Material, Scene, Volume};
 use crate::snap::grid_q12;
 use crate::types::KernelCaustic;
 
@@ -68,15 +71,40 @@ struct Surface {
     material: usize,
 }
 
+/// Whether a material is a perfect mirror, whose reflections the caustics carry: opaque,
+/// specular, with no roughness (the path tracer's delta lobe).
+pub fn is_mirror(m: &Material) -> bool {
+    m.transparency == 0.0
+        && m.specular_diffusion == 0.0
+        && m.specular_reflectivity > 0.0
+        && m.specular_color.iter().any(|&c| c > 0.0)
+}
+
+/// What a surface does to a photon that meets it.
+#[derive(Clone, Copy, PartialEq)]
+enum Interface {
+    /// It lands: a surface that is neither glass nor a mirror.
+    Lands,
+    /// Glass: it refracts or reflects (`transparency`, tint, index).
+    Glass,
+    /// A mirror: it reflects, times `ks`.
+    Mirror,
+    /// Glass in a frame without refraction: the photon ends without landing.
+    Absorbs,
+}
+
 /// What a photon needs of a material, as the path tracer reads it (`truth::bsdf`).
 struct Optics {
+    interface: Interface,
     /// Radiance per unit irradiance of the surface's direct light, `(kd + ks)·(1 − t)/π`
-    /// (the glossy lobe's energy spread as if diffuse, as a voxel's is).
+    /// (the glossy lobe's energy spread as if diffuse, as a voxel's is; `kd/π` for a mirror,
+    /// whose reflection the photons carry).
     albedo_over_pi: Vec3,
     emission: Vec3,
     transparency: f32,
     tint: Vec3,
     ior: f32,
+    ks: Vec3,
 }
 
 fn luminance(c: Vec3) -> f32 {
@@ -111,8 +139,9 @@ struct Landing {
     power: Vec3,
 }
 
-/// The frame's caustics; empty where no material is transparent or nothing lights a surface.
-pub fn trace_caustics(scene: &Scene, volume: &Volume) -> Caustics {
+/// The frame's caustics, through glass where `refraction` and off every mirror; no samples
+/// where there is neither or nothing lights a surface.
+pub fn trace_caustics(scene: &Scene, volume: &Volume, refraction: bool) -> Caustics {
     let optics: Vec<Optics> = scene
         .materials
         .iter()
@@ -120,12 +149,25 @@ pub fn trace_caustics(scene: &Scene, volume: &Volume) -> Caustics {
             let t = m.transparency;
             let kd = Vec3::from(m.diffuse_color) * m.diffuse_reflectivity;
             let ks = Vec3::from(m.specular_color) * m.specular_reflectivity;
+            let interface = match (t > 0.0, refraction, is_mirror(m)) {
+                (true, true, _) => Interface::Glass,
+                (true, false, _) => Interface::Absorbs,
+                (false, _, true) => Interface::Mirror,
+                (false, _, false) => Interface::Lands,
+            };
+            let scattered = if interface == Interface::Mirror {
+                kd
+            } else {
+                kd + ks
+            };
             Optics {
-                albedo_over_pi: (kd + ks) * (1.0 - t) * std::f32::consts::FRAC_1_PI,
+                interface,
+                albedo_over_pi: scattered * (1.0 - t) * std::f32::consts::FRAC_1_PI,
                 emission: Vec3::from(m.emissive_color) * m.emissivity,
                 transparency: t,
                 tint: Vec3::from(m.specular_color),
                 ior: m.refractive_index,
+                ks,
             }
         })
         .collect();
@@ -147,20 +189,23 @@ pub fn trace_caustics(scene: &Scene, volume: &Volume) -> Caustics {
             });
         }
     }
-    let glass: Vec<&Surface> = surfaces
+    let delta: Vec<&Surface> = surfaces
         .iter()
-        .filter(|s| optics[s.material].transparency > 0.0)
+        .filter(|s| {
+            let i = optics[s.material].interface;
+            i == Interface::Glass || i == Interface::Mirror
+        })
         .collect();
-    if glass.is_empty() {
+    if delta.is_empty() {
         return estimate(&[], volume);
     }
-    // The sphere around every transparent triangle, which photons are aimed at.
-    let (lo, hi) = glass.iter().flat_map(|s| s.vertices).fold(
+    // The sphere around every glass and mirror triangle, which photons are aimed at.
+    let (lo, hi) = delta.iter().flat_map(|s| s.vertices).fold(
         (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
         |(lo, hi), v| (lo.min(v), hi.max(v)),
     );
     let center = 0.5 * (lo + hi);
-    let radius = glass
+    let radius = delta
         .iter()
         .flat_map(|s| s.vertices)
         .map(|v| v.distance(center))
@@ -193,7 +238,7 @@ pub fn trace_caustics(scene: &Scene, volume: &Volume) -> Caustics {
     estimate(&landings, volume)
 }
 
-/// A point of a lit surface, with the radiance it sends towards the glass.
+/// A point of a lit surface, with the radiance it sends towards the glass and mirrors.
 struct Source {
     position: Vec3,
     normal: Vec3,
@@ -201,7 +246,8 @@ struct Source {
     radiance: Vec3,
     /// Its share of the surface, m².
     area: f32,
-    /// The cap of directions towards the glass's sphere: its axis and `cos` of its half-angle.
+    /// The cap of directions towards the sphere around the glass and mirrors: its axis and
+    /// `cos` of its half-angle.
     axis: Vec3,
     cos_cap: f32,
     /// `radiance · area · solid angle · cos` towards the sphere's centre, in luminance: what
@@ -273,9 +319,9 @@ impl Tracer<'_> {
                 radiance += o.albedo_over_pi * intensity * (cos / d2);
             }
         }
-        let to_glass = self.center - position;
-        let distance = to_glass.length();
-        let axis = to_glass / distance;
+        let to_center = self.center - position;
+        let distance = to_center.length();
+        let axis = to_center / distance;
         let sin = (self.radius / distance).min(1.0);
         let cos_cap = if distance <= self.radius {
             -1.0
@@ -323,8 +369,9 @@ impl Tracer<'_> {
             .collect()
     }
 
-    /// Photon `j` of a source's `count`: a direction in the cap towards the glass, through
-    /// the glass, to where it lands; `None` where it meets no glass first or never leaves it.
+    /// Photon `j` of a source's `count`: a direction in the cap, through the glass and off the
+    /// mirrors it meets, to where it lands; `None` where it meets neither first, or never
+    /// leaves them.
     fn photon(&self, s: &Source, j: usize, count: usize, offset: usize) -> Option<Landing> {
         let (u, v) = r2(j, offset as f64 * 0.618_033_988_749_895);
         // Uniform over the cap: cos θ from 1 down to cos_cap, φ round the axis.
@@ -353,12 +400,16 @@ impl Tracer<'_> {
             } else {
                 -surface.normal
             };
-            if o.transparency == 0.0 {
-                return through.then_some(Landing {
-                    position: p,
-                    normal: ng,
-                    power,
-                });
+            match o.interface {
+                Interface::Lands => {
+                    return through.then_some(Landing {
+                        position: p,
+                        normal: ng,
+                        power,
+                    })
+                }
+                Interface::Absorbs => return None,
+                Interface::Glass | Interface::Mirror => {}
             }
             // The dielectric, as the path tracer's: Snell with the shading normal, reflected
             // with the Fresnel probability (the next number of the photon's own sequence).
@@ -371,8 +422,15 @@ impl Tracer<'_> {
             let cos_i = ns.dot(wo).clamp(0.0, 1.0);
             let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
             let reflect = 2.0 * ns.dot(wo) * ns - wo;
-            power *= o.transparency;
             through = true;
+            if o.interface == Interface::Mirror {
+                power *= o.ks;
+                let side = if reflect.dot(ng) >= 0.0 { ng } else { -ng };
+                origin = p + side * self.epsilon;
+                dir = reflect;
+                continue;
+            }
+            power *= o.transparency;
             let next = if sin2_t >= 1.0 {
                 reflect
             } else {

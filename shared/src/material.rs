@@ -1,7 +1,7 @@
 //! Materials as the kernels read them: `Q12` colours, the voxel alpha, the Blinn-Phong exponent
 //! and the cone aperture of the specular and refraction cones.
 
-use crate::fixed::to_q12;
+use crate::fixed::{add3, to_q12};
 use crate::scene::Material;
 use crate::settings::{LightFalloff, Settings};
 use crate::types::KernelMaterial;
@@ -39,6 +39,10 @@ pub fn kernel_material(m: &Material, settings: &Settings) -> KernelMaterial {
         transparency: to_q12(m.transparency as f64),
         opacity8: (255.0 * (1.0 - m.transparency as f64)).round() as u32,
         coverage8: (255.0 * (1.0 - m.transparency as f64)).round() as u32,
+        voxel_albedo: add3(
+            q12_color(m.diffuse_color, m.diffuse_reflectivity),
+            q12_color(m.specular_color, m.specular_reflectivity),
+        ),
         eta: to_q12(1.0 / m.refractive_index as f64),
         eta_exit: to_q12(m.refractive_index as f64),
         specular_exponent: specular_exponent(s),

@@ -6,7 +6,7 @@ use glam::Vec3;
 
 use crate::blend_normals::blend_normals;
 use crate::camera::CameraFrame;
-use crate::caustics::{trace_caustics, Caustics};
+use crate::caustics::{is_mirror, trace_caustics, Caustics};
 use crate::cones::{diffuse_cones, opacity_scale};
 use crate::error::SceneError;
 use crate::fixed::{to_q12, ONE};
@@ -80,8 +80,9 @@ impl Prepared {
         self.params.has(flags::SPECULAR_EXTRA_BOUNCE) && self.has_mirror_cones()
     }
 
-    /// Whether the frame carries light through glass by its caustic samples (and sees
-    /// transparent voxels as opaque): with `caustics`, in a frame with a back layer.
+    /// Whether the frame carries the light through glass and off mirrors by its caustic
+    /// samples (and sees transparent voxels as opaque, a mirror's as diffuse only): with
+    /// `caustics` and inverse-square light, in a frame with glass that refracts or a mirror.
     pub fn has_caustics(&self) -> bool {
         self.params.has(flags::CAUSTICS)
     }
@@ -233,15 +234,23 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         .iter()
         .map(|m| kernel_material(m, settings))
         .collect();
-    // Caustics where glass refracts: its voxels opaque, the light through it traced here.
-    let transparent = materials.iter().any(|m| m.transparency > 0);
+    // Caustics where glass refracts or a mirror reflects, in the physical light model: the
+    // glass's voxels opaque and a mirror's shining its diffuse share, the rest traced here.
+    let glass = settings.refraction && materials.iter().any(|m| m.transparency > 0);
+    let mirrors = scene.materials.iter().any(is_mirror);
+    let physical = settings.light_falloff == LightFalloff::InverseSquare;
     let mut params = params;
-    let caustics = if settings.caustics && settings.refraction && transparent {
+    let caustics = if settings.caustics && physical && (glass || mirrors) {
         params.flags |= flags::CAUSTICS;
-        for m in materials.iter_mut().filter(|m| m.transparency > 0) {
-            m.coverage8 = 255;
+        for (k, m) in materials.iter_mut().zip(&scene.materials) {
+            if glass && k.transparency > 0 {
+                k.coverage8 = 255;
+            }
+            if is_mirror(m) {
+                k.voxel_albedo = k.diffuse;
+            }
         }
-        trace_caustics(scene, &volume)
+        trace_caustics(scene, &volume, settings.refraction)
     } else {
         Caustics::default()
     };

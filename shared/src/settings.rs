@@ -249,11 +249,14 @@ pub struct Settings {
     /// injection and mips in a frame with specular or transparent materials (README, "Accuracy
     /// against the truth"). `false`: the diffuse cones' grid.
     pub specular_extra_bounce: bool,
-    /// Light through glass as photons traced on the host (`shared/src/caustics.rs`): what
-    /// leaves every lit surface and reaches a diffuse one through transparent objects, refracted
-    /// in and out; the glass's voxels are then opaque to every cone (as the truth's shadow rays
-    /// see glass). `false`: the cones read a transparent material's voxels at `1 −
-    /// transparency` of their opacity, light passes them unfocused (README, "Glass").
+    /// Light through glass and off mirrors as photons traced on the host
+    /// (`shared/src/caustics.rs`): what leaves every lit surface and reaches a diffuse one
+    /// through transparent objects, refracted in and out, or off perfect mirrors; the glass's
+    /// voxels are then opaque to every cone (as the truth's shadow rays see glass) and a
+    /// mirror's shine only its diffuse share. With `light_falloff = "inverse-square"` only.
+    /// `false`: the cones read a transparent material's voxels at `1 − transparency` of their
+    /// opacity (light passes them unfocused) and a mirror's voxels shine `kd + ks` (README,
+    /// "Caustics").
     pub caustics: bool,
 
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that

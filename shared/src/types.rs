@@ -54,9 +54,9 @@ pub mod flags {
     /// bounce more than the diffuse cones' (where the frame traces specular or refraction
     /// cones: `Prepared::specular_extra_bounce`).
     pub const SPECULAR_EXTRA_BOUNCE: u32 = OCCLUDING_FACES << 1;
-    /// `caustics = true` in a frame with transparent materials that refracts
-    /// (`Prepared::caustics`): transparent voxels are opaque, and the light through them
-    /// comes from the caustic samples.
+    /// `caustics = true` in a frame with glass that refracts or a mirror
+    /// (`Prepared::has_caustics`): transparent voxels are opaque, and the light through them
+    /// and off mirrors comes from the caustic samples.
     pub const CAUSTICS: u32 = SPECULAR_EXTRA_BOUNCE << 1;
 }
 
@@ -170,6 +170,10 @@ pub struct KernelMaterial {
     /// … and the voxel alpha: `opacity8`, or 255 for a transparent material in a frame with
     /// caustics (the light through it comes from `crate::caustics`).
     pub coverage8: u32,
+    /// What a voxel fragment reflects, of direct light and (in a later bounce) of gathered
+    /// light, as if diffuse, with inverse-square falloff: `kd + ks`, or `kd` for a mirror in
+    /// a frame with caustics (what it reflects comes from `crate::caustics`).
+    pub voxel_albedo: [i32; 3],
     /// `1 / refractive_index`, `Q12`: the refraction into the object …
     pub eta: i32,
     /// … and `refractive_index`, `Q12`: the refraction out of it, at its back face.
@@ -189,8 +193,8 @@ pub const MAX_INCOMING: i32 = 1 << 20;
 /// away, `color / d²` stays an `i32`.
 pub const MAX_LIGHT_COLOR: i32 = 1 << 30;
 
-/// One sample of the light that reaches a surface through glass (`crate::caustics`), as the
-/// kernels read it.
+/// One sample of the light that reaches a surface through glass or off a mirror
+/// (`crate::caustics`), as the kernels read it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KernelCaustic {
     /// Grid position, `Q12`: the mean of the photons that landed in its voxel on its face.
