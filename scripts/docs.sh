@@ -39,6 +39,13 @@ printf 'diffuse_level_cap = 1.0\n' > /tmp/docs-nocap.toml
 convert /tmp/docs-nocap.png -crop 320x260+300+400 +repage -scale 200% docs/crops/levelcap-before.png
 convert docs/cornell.png -crop 320x260+300+400 +repage -scale 200% docs/crops/levelcap-after.png
 
+# Contact occlusion: the floor under the glossy scene's spheres without it (the cones start
+# inside the spheres: a bright ring) and with it (the default), cropped and enlarged 2×.
+printf 'contact_occlusion = false\n' > /tmp/docs-nocontact.toml
+"$ct" render --scene glossy --settings /tmp/docs-nocontact.toml --out /tmp/docs-nocontact.png --quiet
+convert /tmp/docs-nocontact.png -crop 520x130+420+540 +repage -scale 200% docs/crops/contact-before.png
+convert docs/glossy.png -crop 520x130+420+540 +repage -scale 200% docs/crops/contact-after.png
+
 # Supersampling: the glossy spheres at 320×180 with 1 and 16 samples per pixel, 4× crops.
 for n in 1 16; do
   "$ct" render --scene glossy --width 320 --height 180 --samples-per-pixel "$n" --out "/tmp/docs-aa-$n.png" --quiet

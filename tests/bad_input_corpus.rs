@@ -443,6 +443,7 @@ fn settings_edits() -> Vec<(String, String)> {
         ("specular_extra_bounce = 1", "specular_extra_bounce"),
         ("specular_extra_bounce = \"yes\"", "specular_extra_bounce"),
         ("caustics = 1", "caustics"),
+        ("contact_occlusion = \"on\"", "contact_occlusion"),
         ("caustics = \"photons\"", "caustics"),
         ("resolution = 0", "resolution"),
         ("resolution = 7", "resolution"),

@@ -59,6 +59,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
         },
     ));
     out.push((
+        "contact_occlusion = false".into(),
+        Settings {
+            contact_occlusion: false,
+            ..base.clone()
+        },
+    ));
+    out.push((
         "face_blend = occluding".into(),
         Settings {
             face_blend: FaceBlend::Occluding,

@@ -65,19 +65,21 @@ fn the_reference_output_is_unchanged() {
     // truth's point lights cast hard shadows; the wider penumbra darkened lit floor beside
     // every occluder: PSNR +0.1–0.9 dB on every point-lit scene at 32³–256³), then the
     // diffuse cones' tilt from 45° to 60°, where they tile the hemisphere (PSNR +0.2–1.7 dB
-    // on every scene).
+    // on every scene); then what faces a surface nearer than its cones start began to shadow
+    // it and to be seen by its diffuse cones (`contact_occlusion`: the contact shadow under
+    // a sphere resting on the floor), which moves pixels of every scene but not its grid.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x57d6c0d2c36e58f9, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0x4c9b4fc67d9cefd4, 0x20aad113f044de08, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0xec29d7ec306f670b, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            [0x728847f9bc06f6a8, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -86,7 +88,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0x5005168614b2c689, 0xbe970ebed11cec01, 0x502291034c09ace9],
+            [0xf639fa17e6e24667, 0xbe970ebed11cec01, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -96,12 +98,12 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x1df53ecba4d7ae84, 0x32a57f6925e63f7b, 0x642d0472f18c5817],
+            [0x548429730b6b1807, 0x32a57f6925e63f7b, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x60aa7106b60b3e68, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
+            [0xb16b230dd21b489d, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

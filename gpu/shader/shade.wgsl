@@ -121,6 +121,11 @@ fn shade_pixel(px: u32) -> vec3<i32> {
     let origin = pos + offset;
     let opaque = ONE - m.transparency;
     var color = vec3<i32>(0);
+    // What faces the surface nearer than the cones start (the same opacity in either grid).
+    var near = vec4<i32>(0);
+    if (has_flag(FLAG_CONTACT)) {
+        near = near_surface(pos, n);
+    }
 
     let wants_ao = has_flag(FLAG_AMBIENT_OCCLUSION) && params.ambient > 0;
     let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
@@ -133,6 +138,9 @@ fn shade_pixel(px: u32) -> vec3<i32> {
         } else {
             cones = diffuse_cones(origin, n, false, 0u);
         }
+        // The cones' light is seen behind what faces the surface nearer than they start.
+        let behind = ONE - near.w;
+        cones = near + vec4<i32>(mul12(behind, cones.x), mul12(behind, cones.y), mul12(behind, cones.z), mul12(behind, cones.w));
         if (has_flag(FLAG_INDIRECT_DIFFUSE)) {
             var through_glass = vec3<i32>(0);
             if (has_flag(FLAG_CAUSTICS)) {
@@ -179,7 +187,8 @@ fn shade_pixel(px: u32) -> vec3<i32> {
             var visibility = ONE;
             if (has_flag(FLAG_SHADOWS)) {
                 let reach = ray.distance - params.cone_start - ONE;
-                visibility = ONE - trace_cone(origin, ray.dir, params.shadow_aperture, SHADOW_STEPS, reach, CONE_SHADOW, n, false, 0u).w;
+                let cone = trace_cone(origin, ray.dir, params.shadow_aperture, SHADOW_STEPS, reach, CONE_SHADOW, n, false, 0u);
+                visibility = mul12(ONE - near.w, ONE - cone.w);
             }
             for (var c = 0u; c < 3u; c++) {
                 color[c] += mul_shr(lit[c], visibility, 12u);

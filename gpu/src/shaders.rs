@@ -30,7 +30,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 21] = [
+const FILES: [(&str, &str); 22] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -57,6 +57,7 @@ const FILES: [(&str, &str); 21] = [
     ("log2", include_str!("../shader/log2.wgsl")),
     ("cone", include_str!("../shader/cone.wgsl")),
     ("curved_exit", include_str!("../shader/curved_exit.wgsl")),
+    ("contact", include_str!("../shader/contact.wgsl")),
     ("shade", include_str!("../shader/shade.wgsl")),
 ];
 
@@ -91,6 +92,7 @@ pub fn constants() -> String {
     u32c("FLAG_ONE_SIDED", flags::ONE_SIDED);
     u32c("FLAG_OCCLUDING_FACES", flags::OCCLUDING_FACES);
     u32c("FLAG_CAUSTICS", flags::CAUSTICS);
+    u32c("FLAG_CONTACT", flags::CONTACT);
     u32c("FACES", FACES as u32);
     u32c("EMPTY_REACH", EMPTY_REACH);
     u32c("EMPTY_BLOCKS_SHIFT", EMPTY_BLOCKS_MAX.trailing_zeros());
@@ -155,6 +157,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "log2",
             "cone",
             "curved_exit",
+            "contact",
             "shade",
         ],
     }

@@ -397,6 +397,9 @@ mod tests {
                 false => 0,
             }
         }
+        fn voxel(&self, v: [i32; 3]) -> (u64, u32) {
+            self.inner.voxel(v)
+        }
     }
 
     /// Shadow and radiance cones across an empty room to a wall gather the same with the

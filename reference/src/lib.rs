@@ -24,6 +24,7 @@ pub mod footprints;
 pub mod empty_space;
 pub mod sampler;
 pub mod cone;
+pub mod contact;
 pub mod traced_grid;
 pub mod diffuse_blends;
 pub mod shade;

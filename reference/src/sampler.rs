@@ -20,7 +20,7 @@ use conetrace_shared::sides::face_weight;
 
 use crate::empty_space::EmptySpace;
 use crate::footprints::Footprints;
-use crate::grid::VoxelGrid;
+use crate::grid::{voxel_index, VoxelGrid};
 use crate::mips::weighted;
 
 /// Premultiplied RGBA in `Q12`.
@@ -49,6 +49,9 @@ pub trait ConeTracing: Sync {
     /// How far from `q`, inside the volume, a footprint may reach and read only zeros
     /// (`EmptySpace::room`).
     fn empty_room(&self, q: [i32; 3]) -> i32;
+    /// Level 0's value and packed side (`sides.rs`; 0 without one-sided voxels, and 0 may be
+    /// given for an empty voxel) of voxel `v`; zeros outside the volume.
+    fn voxel(&self, v: [i32; 3]) -> (u64, u32);
 }
 
 /// The grid as `sampler.wgsl` reads it: the footprint bits first, then the eight texels at
@@ -186,6 +189,18 @@ impl ConeTracing for TwinGrid<'_> {
 
     fn empty_room(&self, q: [i32; 3]) -> i32 {
         self.empty.room(q)
+    }
+
+    fn voxel(&self, v: [i32; 3]) -> (u64, u32) {
+        let side = self.grid.resolution as i32;
+        if v.iter().any(|&c| c < 0 || c >= side) {
+            return (0, 0);
+        }
+        let i = voxel_index(self.grid.resolution, v[0] as u32, v[1] as u32, v[2] as u32);
+        (
+            self.grid.levels[0][i],
+            self.grid.sides.get(i).copied().unwrap_or(0),
+        )
     }
 }
 

@@ -24,6 +24,7 @@ use conetrace_shared::Prepared;
 
 use crate::caustics::caustic_light;
 use crate::cone::{diffuse_cones, diffuse_directions, trace_cone, ConeKind, ConeSchedule};
+use crate::contact::near_surface;
 use crate::diffuse_blends::DiffuseBlends;
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
@@ -156,12 +157,22 @@ pub fn shade_pixel<G: ConeTracing>(
     let origin = add3(pos, offset);
     let opaque = ONE - m.transparency;
     let mut color = [0; 3];
+    // What faces the surface nearer than the cones start (the same opacity in either grid).
+    let near = if p.has(flags::CONTACT) {
+        near_surface(diffuse[0], p, pos, n)
+    } else {
+        [0; 4]
+    };
 
     let wants_ao = p.has(flags::AMBIENT_OCCLUSION) && p.ambient > 0;
     let diffuse_surface = any_positive(m.diffuse) && opaque > 0;
     if diffuse_surface && (p.has(flags::INDIRECT_DIFFUSE) || wants_ao) {
         let dirs = dirs.copied().unwrap_or_else(|| diffuse_directions(p, n));
         let (radiance, occlusion) = diffuse_cones((diffuse, &dirs), p, &cones.diffuse, origin, n);
+        // The cones' light is seen behind what faces the surface nearer than they start.
+        let behind = ONE - near[3];
+        let radiance = [0, 1, 2].map(|c| near[c] + mul12(behind, radiance[c]));
+        let occlusion = near[3] + mul12(behind, occlusion);
         if p.has(flags::INDIRECT_DIFFUSE) {
             let through_glass = if p.has(flags::CAUSTICS) {
                 caustic_light(&prep.caustics, p.resolution, pos, n)
@@ -231,7 +242,7 @@ pub fn shade_pixel<G: ConeTracing>(
             }
             let visibility = if p.has(flags::SHADOWS) {
                 let reach = ray.distance - p.cone_start - ONE;
-                ONE - trace_cone(
+                let cone = trace_cone(
                     grid,
                     p,
                     origin,
@@ -239,7 +250,8 @@ pub fn shade_pixel<G: ConeTracing>(
                     &cones.shadow,
                     reach,
                     ConeKind::Shadow,
-                )[3]
+                );
+                mul12(ONE - near[3], ONE - cone[3])
             } else {
                 ONE
             };

@@ -223,6 +223,22 @@ impl ConeTracing for TracedGrid {
     fn empty_room(&self, q: [i32; 3]) -> i32 {
         self.empty.room(q)
     }
+
+    fn voxel(&self, v: [i32; 3]) -> (u64, u32) {
+        let level = &self.levels[0];
+        let side = level.stride as i32 - 2;
+        if v.iter().any(|&c| c < 0 || c >= side) {
+            return (0, 0);
+        }
+        let [x, y, z] = v.map(|c| c as usize + 1);
+        let i = x + level.stride * (y + level.stride * z);
+        let value = level.texels[i];
+        // An empty voxel's side is never read: a load saved where most are empty.
+        match value >> 48 {
+            0 => (value, 0),
+            _ => (value, self.sides.get(i).copied().unwrap_or(0)),
+        }
+    }
 }
 
 /// The anisotropic levels of a grid as one cone direction reads them: each texel of every
@@ -315,6 +331,10 @@ impl ConeTracing for Directed<'_> {
     #[inline(always)]
     fn empty_room(&self, q: [i32; 3]) -> i32 {
         self.traced.empty_room(q)
+    }
+
+    fn voxel(&self, v: [i32; 3]) -> (u64, u32) {
+        self.traced.voxel(v)
     }
 }
 

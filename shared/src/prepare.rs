@@ -211,7 +211,11 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
                 settings.anisotropic && settings.face_blend == FaceBlend::Occluding,
                 flags::OCCLUDING_FACES,
             )
-            | flag(settings.specular_extra_bounce, flags::SPECULAR_EXTRA_BOUNCE),
+            | flag(settings.specular_extra_bounce, flags::SPECULAR_EXTRA_BOUNCE)
+            | flag(
+                settings.anisotropic && settings.one_sided_voxels && settings.contact_occlusion,
+                flags::CONTACT,
+            ),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),
         cone_max_distance: to_q12((settings.cone_max_distance * volume.resolution as f32) as f64),

@@ -258,6 +258,12 @@ pub struct Settings {
     /// opacity (light passes them unfocused) and a mirror's voxels shine `kd + ks` (README,
     /// "Caustics").
     pub caustics: bool,
+    /// With `one_sided_voxels`: the level-0 voxels within `cone_start` of a surface along its
+    /// normal whose surfaces face back toward it shadow it and are what its diffuse cones see
+    /// first (`reference/src/contact.rs`), since every cone starts past them; without it, a
+    /// floor under a sphere resting on it is lit in a bright ring, the cones starting inside
+    /// the sphere (README, "Contact").
+    pub contact_occlusion: bool,
 
     /// Six directional mip pyramids (Crassin et al. 2011) instead of one isotropic one, so that
     /// a wall stays opaque to a wide cone that meets it face on, at every level.
@@ -348,6 +354,7 @@ impl Default for Settings {
             bounces: 1,
             specular_extra_bounce: true,
             caustics: true,
+            contact_occlusion: true,
             anisotropic: true,
             one_sided_voxels: true,
             face_blend: FaceBlend::Linear,

@@ -58,6 +58,9 @@ pub mod flags {
     /// (`Prepared::has_caustics`): transparent voxels are opaque, and the light through them
     /// and off mirrors comes from the caustic samples.
     pub const CAUSTICS: u32 = SPECULAR_EXTRA_BOUNCE << 1;
+    /// `contact_occlusion = true` with one-sided voxels: what faces a surface nearer than its
+    /// cones start shadows it and is seen by its diffuse cones (`reference/src/contact.rs`).
+    pub const CONTACT: u32 = CAUSTICS << 1;
 }
 
 /// Per-frame constants of every kernel.
