@@ -1,8 +1,8 @@
-// Twin of reference/src/caustics.rs: the light through glass at one surface point, from the
-// frame's caustic samples (shared/src/caustics.rs) less than a voxel away on surfaces facing
-// within about 45° of its normal, weighed by 1 − d² and averaged. The stage declares
-// `caustic_samples` (KernelCaustic, sorted by bin of 2³ voxels) and `caustic_bins` (each bin's
-// first sample, then their count). FACING_COS is generated from the Rust constant.
+// Twin of reference/src/caustics.rs: the light through glass and off mirrors at one surface
+// point, from the frame's caustic samples (shared/src/caustics.rs) less than a voxel away on
+// surfaces facing within about 45° of its normal, weighed by 1 − d² and averaged. The stage
+// declares `caustic_samples` (KernelCaustic, sorted by bin of 2³ voxels) and `caustic_bins`
+// (each bin's first sample, then their count). FACING_COS is generated from the Rust constant.
 
 fn caustic_light(pos: vec3<i32>, n: vec3<i32>) -> vec3<i32> {
     let bins = i32(params.resolution / 2u);

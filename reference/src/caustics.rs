@@ -1,4 +1,4 @@
-//! The light through glass at one surface point, from the frame's caustic samples
+//! The light through glass and off mirrors at one surface point, from the frame's caustic samples
 //! (`conetrace_shared::caustics`, traced on the host): the samples less than a voxel away on
 //! surfaces facing within about 45° of the point's normal, weighed by `1 − d²` (`d` in voxels)
 //! and averaged. The host's estimate is already smooth over two voxels; this only carries it
@@ -8,7 +8,7 @@
 use conetrace_shared::caustics::{Caustics, FACING_COS};
 use conetrace_shared::fixed::{dot12, sub3, ONE};
 
-/// Radiance per unit albedo (`Q12`) arriving through glass at `pos` (grid `Q12`) on a surface
+/// Radiance per unit albedo (`Q12`) arriving through glass or off a mirror at `pos` (grid `Q12`) on a surface
 /// of unit normal `n`; 0 where no sample is near.
 pub fn caustic_light(c: &Caustics, resolution: u32, pos: [i32; 3], n: [i32; 3]) -> [i32; 3] {
     let bins = (resolution / 2) as i32;

@@ -32,12 +32,13 @@ use crate::scene::{Material, Scene, Volume};
 use crate::snap::grid_q12;
 use crate::types::KernelCaustic;
 
-/// Photons traced per light-carrying source, per voxel² of the grid's cross-section
-/// (`resolution²`): what keeps about as many photons per receiving voxel at every resolution.
-pub const PHOTONS_PER_FACE: usize = 16;
+/// Photons a frame traces per voxel² of the grid's cross-section, `16·N²` in all: about as many
+/// photons per receiving voxel at every resolution.
+const PHOTONS_PER_FACE: usize = 16;
 /// Source points per voxel² of surface area.
 const SOURCES_PER_VOXEL_AREA: f32 = 1.0;
-/// The most photons a frame traces (and source points it lights).
+/// The most photons a frame traces (at 512³, `16·N²` would be 4M), and source points it
+/// lights.
 const MAX_PHOTONS: usize = 1 << 21;
 /// Refractions and internal reflections a photon may take inside glass before it is dropped.
 const MAX_CHAIN: usize = 8;
