@@ -67,19 +67,20 @@ fn the_reference_output_is_unchanged() {
     // diffuse cones' tilt from 45° to 60°, where they tile the hemisphere (PSNR +0.2–1.7 dB
     // on every scene); then what faces a surface nearer than its cones start began to shadow
     // it and to be seen by its diffuse cones (`contact_occlusion`: the contact shadow under
-    // a sphere resting on the floor), which moves pixels of every scene but not its grid.
+    // a sphere resting on the floor; then with its edge interpolated across the surface),
+    // which moves pixels of every scene but not its grid.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x4c9b4fc67d9cefd4, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0x560c94d95db80aa6, 0x20aad113f044de08, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
             // holds for the input triangles, not only for their snapped vertices.
-            [0x728847f9bc06f6a8, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            [0x3776ac15eccac8eb, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -88,7 +89,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0xf639fa17e6e24667, 0xbe970ebed11cec01, 0x502291034c09ace9],
+            [0xb481e3d03efc664f, 0xbe970ebed11cec01, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -98,12 +99,12 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x548429730b6b1807, 0x32a57f6925e63f7b, 0x642d0472f18c5817],
+            [0x2b37591b4930893b, 0x32a57f6925e63f7b, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0xb16b230dd21b489d, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
+            [0x8c2250adc23f990a, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();
