@@ -4,11 +4,6 @@
 // surfaces face back toward it), composited front to back (the diffuse cones' grid; the
 // opacity is the same in either).
 
-fn normal_axis(packed: u32, axis: u32) -> i32 {
-    // The field's sign bit moved to bit 31, then shifted back arithmetically.
-    return bitcast<i32>(packed << (22u - 10u * axis)) >> 22u;
-}
-
 // Voxel `v` of level 0 as a surface of normal `n` sees it: its premultiplied RGBA where its
 // own surfaces face back against `n` (cos below −1/2), else nothing.
 fn facing_voxel(v: vec3<i32>, n: vec3<i32>) -> vec4<i32> {

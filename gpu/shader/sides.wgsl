@@ -15,11 +15,16 @@ fn pack_normal(sum: vec3<u32>, count: u32) -> u32 {
     return packed;
 }
 
+// Component `axis` of a packed normal, Q9.
+fn normal_axis(packed: u32, axis: u32) -> i32 {
+    // The field's sign bit moved to bit 31, then shifted back arithmetically.
+    return bitcast<i32>(packed << (22u - 10u * axis)) >> 22u;
+}
+
 // 1 (Q12) while the voxel's surfaces face back along `face` or
 // are edge on, down to 0 at a cosine of -1/8.
 fn face_weight(packed: u32, face: u32) -> i32 {
-    // The field's sign bit moved to bit 31, then shifted back arithmetically.
-    let n = bitcast<i32>(packed << (22u - 10u * (face / 2u))) >> 22u;
+    let n = normal_axis(packed, face / 2u);
     var cos = n;
     if (face % 2u == 0u) {
         cos = -n;

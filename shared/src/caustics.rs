@@ -27,6 +27,7 @@ use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
 use crate::fixed::to_q12;
+use crate::optics::{facing_normals, reflect, refract};
 use crate::rays::{Hit, SceneRays};
 use crate::scene::{Material, Scene, Volume};
 use crate::snap::grid_q12;
@@ -251,6 +252,8 @@ struct Source {
     /// `cos` of its half-angle.
     axis: Vec3,
     cos_cap: f32,
+    /// The cap's solid angle, `2π·(1 − cos_cap)`.
+    solid_angle: f32,
     /// `radiance · area · solid angle · cos` towards the sphere's centre, in luminance: what
     /// the photons are shared out by.
     weight: f32,
@@ -339,6 +342,7 @@ impl Tracer<'_> {
             area,
             axis,
             cos_cap,
+            solid_angle,
             weight,
         })
     }
@@ -385,8 +389,7 @@ impl Tracer<'_> {
         if cos_n <= 0.0 {
             return None;
         }
-        let solid_angle = std::f32::consts::TAU * (1.0 - s.cos_cap);
-        let mut power = s.radiance * (s.area * cos_n * solid_angle / count as f32);
+        let mut power = s.radiance * (s.area * cos_n * s.solid_angle / count as f32);
         let mut origin = s.position + s.normal * self.epsilon;
         let mut dir = dir;
         let mut through = false;
@@ -395,12 +398,8 @@ impl Tracer<'_> {
             let surface = &self.surfaces[hit.triangle];
             let o = &self.optics[surface.material];
             let p = origin + dir * hit.t;
-            let front = surface.normal.dot(dir) < 0.0;
-            let ng = if front {
-                surface.normal
-            } else {
-                -surface.normal
-            };
+            let (ng, ns, front) =
+                facing_normals(surface.normal, surface.normals, hit.barycentrics, dir);
             match o.interface {
                 Interface::Lands => {
                     return through.then_some(Landing {
@@ -412,38 +411,27 @@ impl Tracer<'_> {
                 Interface::Absorbs => return None,
                 Interface::Glass | Interface::Mirror => {}
             }
-            // The dielectric, as the path tracer's: Snell with the shading normal, reflected
-            // with the Fresnel probability (the next number of the photon's own sequence).
-            let (w1, w2) = hit.barycentrics;
-            let [n0, n1, n2] = surface.normals;
-            let ns = (n0 * (1.0 - w1 - w2) + n1 * w1 + n2 * w2).normalize_or(ng);
-            let ns = if ns.dot(ng) < 0.0 { -ns } else { ns };
-            let eta = if front { 1.0 / o.ior } else { o.ior };
+            // A mirror reflects; the dielectric, as the path tracer's, refracts with the shading
+            // normal or reflects (total internal reflection, or with the Fresnel probability:
+            // the next number of the photon's own sequence).
             let wo = -dir;
-            let cos_i = ns.dot(wo).clamp(0.0, 1.0);
-            let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
-            let reflect = 2.0 * ns.dot(wo) * ns - wo;
             through = true;
-            if o.interface == Interface::Mirror {
+            let next = if o.interface == Interface::Mirror {
                 power *= o.ks;
-                let side = if reflect.dot(ng) >= 0.0 { ng } else { -ng };
-                origin = p + side * self.epsilon;
-                dir = reflect;
-                continue;
-            }
-            power *= o.transparency;
-            let next = if sin2_t >= 1.0 {
-                reflect
+                reflect(wo, ns)
             } else {
-                let cos_t = (1.0 - sin2_t).sqrt();
-                let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-                let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-                let fresnel = 0.5 * (rs * rs + rp * rp);
-                if fresnel_choice(j + offset, bounce) < fresnel {
-                    reflect
-                } else {
-                    power *= o.tint;
-                    (-eta * wo + (eta * cos_i - cos_t) * ns).normalize()
+                power *= o.transparency;
+                let eta = if front { 1.0 / o.ior } else { o.ior };
+                match refract(wo, ns, eta) {
+                    Some((fresnel, _)) if fresnel_choice(j + offset, bounce) < fresnel => {
+                        reflect(wo, ns)
+                    }
+                    Some((_, wi)) => {
+                        power *= o.tint;
+                        wi
+                    }
+                    // Total internal reflection.
+                    None => reflect(wo, ns),
                 }
             };
             let side = if next.dot(ng) >= 0.0 { ng } else { -ng };

@@ -40,6 +40,7 @@ pub mod cones;
 pub mod gamma;
 pub mod blend_normals;
 pub mod rays;
+pub mod optics;
 pub mod caustics;
 
 pub use builtin::{builtin_scene, BUILTIN_SCENES};

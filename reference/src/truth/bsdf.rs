@@ -15,6 +15,7 @@
 use glam::Vec3;
 
 use conetrace_shared::material::specular_exponent;
+use conetrace_shared::optics::{reflect, refract};
 use conetrace_shared::Material;
 
 use crate::truth::sampling::{cos_power_pdf, sample_cos_power, Rng};
@@ -45,10 +46,6 @@ pub struct BsdfSample {
     /// Density of the non-delta lobes for MIS; 0 for a delta lobe.
     pub pdf: f32,
     pub delta: bool,
-}
-
-fn reflect(wo: Vec3, n: Vec3) -> Vec3 {
-    2.0 * n.dot(wo) * n - wo
 }
 
 impl Bsdf {
@@ -139,36 +136,23 @@ impl Bsdf {
         }
         // The smooth dielectric.
         let eta = if entering { 1.0 / self.ior } else { self.ior };
-        let cos_i = n.dot(wo).clamp(0.0, 1.0);
-        let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
         let scale = self.transparency / self.p[2];
-        if sin2_t >= 1.0 {
-            return Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Vec3::splat(scale),
-                pdf: 0.0,
-                delta: true,
-            });
-        }
-        let cos_t = (1.0 - sin2_t).sqrt();
-        let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-        let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-        let fresnel = 0.5 * (rs * rs + rp * rp);
-        if u1 < fresnel {
-            Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Vec3::splat(scale),
-                pdf: 0.0,
-                delta: true,
-            })
-        } else {
-            let wi = (-eta * wo + (eta * cos_i - cos_t) * n).normalize();
-            Some(BsdfSample {
+        let reflected = BsdfSample {
+            wi: reflect(wo, n),
+            weight: Vec3::splat(scale),
+            pdf: 0.0,
+            delta: true,
+        };
+        match refract(wo, n, eta) {
+            Some((fresnel, _)) if u1 < fresnel => Some(reflected),
+            Some((_, wi)) => Some(BsdfSample {
                 wi,
                 weight: self.tint * scale,
                 pdf: 0.0,
                 delta: true,
-            })
+            }),
+            // Total internal reflection.
+            None => Some(reflected),
         }
     }
 }

@@ -20,6 +20,7 @@ use glam::Vec3;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
+use conetrace_shared::optics::facing_normals;
 use conetrace_shared::rays::{Hit, SceneRays};
 use conetrace_shared::{Scene, SceneError};
 
@@ -280,15 +281,7 @@ impl PathTracer {
     /// the hit's barycentrics.
     fn surface(&self, hit: &Hit, dir: Vec3) -> (Vec3, Vec3, bool) {
         let t = &self.triangles[hit.triangle];
-        let ng = t.normal;
-        let (w1, w2) = hit.barycentrics;
-        let [n0, n1, n2] = t.normals;
-        let ns = (n0 * (1.0 - w1 - w2) + n1 * w1 + n2 * w2).normalize_or(ng);
-        let front = ng.dot(dir) < 0.0;
-        // Both normals face the incoming ray: surfaces are two-sided.
-        let ng = if front { ng } else { -ng };
-        let ns = if ns.dot(ng) < 0.0 { -ns } else { ns };
-        (ng, ns, front)
+        facing_normals(t.normal, t.normals, hit.barycentrics, dir)
     }
 
     /// Solid-angle density with which next-event estimation picks direction `dir` to the point
