@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 // Reading input and writing output.
 pub mod overrides;
 pub mod output;
+pub mod terminal;
 // The commands' work, in the order the README introduces them.
 pub mod voxel_view;
 pub mod verify;

@@ -1,6 +1,7 @@
 //! `conetrace truth`'s render loop: the path tracer with a progress bar (samples per second,
 //! ETA), and Ctrl-C stopping it after the current pass with what has converged.
 
+use crate::tell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -51,9 +52,12 @@ pub fn path_trace_sums(
         .expect("a valid template"),
     );
     if !quiet {
-        eprintln!(
+        tell!(
             "path tracing {}×{} at {} spp, {} bounces (Ctrl-C keeps what has converged)",
-            scene.camera.width, scene.camera.height, settings.spp, settings.bounces
+            scene.camera.width,
+            scene.camera.height,
+            settings.spp,
+            settings.bounces
         );
     }
     let start = Instant::now();
@@ -74,7 +78,7 @@ pub fn path_trace_sums(
         } else {
             ""
         };
-        eprintln!("stopped after {done} of {planned} spp{why}");
+        tell!("stopped after {done} of {planned} spp{why}");
     }
     Ok((sums, done))
 }

@@ -8,6 +8,7 @@
 //! `--screenshot FILE --exit-after-frames N` renders N frames in the real window and saves the
 //! last one as presented (read back from the surface texture where the surface allows it).
 
+use crate::tell;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -215,12 +216,12 @@ impl Viewer {
                 }
             };
             if !presenter.can_capture {
-                eprintln!(
+                tell!(
                     "note: the surface cannot be read back; the screenshot is the rendered frame"
                 );
             }
             write_png(&path, self.size.0, self.size.1, &pixels)?;
-            eprintln!("wrote {}", path.display());
+            tell!("wrote {}", path.display());
             self.want_screenshot = false;
         }
         window.pre_present_notify();
@@ -444,7 +445,7 @@ impl ApplicationHandler for Viewer {
                             window.set_title(&title);
                         }
                         if self.options.exit_after_frames == Some(self.frames) {
-                            eprintln!("{title}");
+                            tell!("{title}");
                             event_loop.exit();
                         }
                     }
@@ -479,7 +480,7 @@ pub fn view(options: ViewOptions) -> Result<()> {
     }
     let (base, settings, animation, warnings) = animated_scene(&options.scene, &options.overrides)?;
     for w in &warnings {
-        eprintln!("warning: {w}");
+        tell!("warning: {w}");
     }
     // Checked once before the window opens: a bad scene is an error, not an empty window.
     prepare(&base, &settings)?;
@@ -503,7 +504,7 @@ pub fn view(options: ViewOptions) -> Result<()> {
         fov_deg: c.fov_deg,
     };
     let size = (c.width, c.height);
-    eprintln!("{KEYS}");
+    tell!("{KEYS}");
     // A run that ends by itself shows the animation's first frame: the same as `render`.
     let playing = options.exit_after_frames.is_none();
     let mut viewer = Viewer {

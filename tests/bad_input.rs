@@ -573,3 +573,25 @@ fn the_occluding_blend_without_anisotropic_voxels_is_warned_about() {
         assert_eq!(says, warned, "{settings}: {stderr}");
     }
 }
+
+/// A reader that closes the pipe early (`conetrace render | head -1`) costs the text, never
+/// the run: the binary neither panics nor stops before writing its image.
+#[test]
+fn a_closed_pipe_loses_text_not_the_image() {
+    let dir = scratch_dir("closed-pipe");
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_conetrace"))
+        .args([
+            "render", "--width", "48", "--height", "27", "--voxels", "16",
+        ])
+        .args(["--out", "out.png", "--backend", "cpu"])
+        .current_dir(&dir)
+        .stdout(writer.try_clone().unwrap())
+        .stderr(writer)
+        .status()
+        .unwrap();
+    assert!(out.success(), "{out}");
+    let image = image::open(dir.join("out.png")).unwrap();
+    assert_eq!((image.width(), image.height()), (48, 27));
+}

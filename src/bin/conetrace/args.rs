@@ -1,5 +1,6 @@
 //! The command line's arguments (clap), and how they turn into the library's inputs.
 
+use conetrace::tell;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -333,7 +334,7 @@ impl FrameArgs {
             frame_scene(&self.scene, &self.overrides(), default_size)?;
         if !self.quiet {
             for w in &warnings {
-                eprintln!("warning: {w}");
+                tell!("warning: {w}");
             }
         }
         Ok((scene, settings))
@@ -345,7 +346,7 @@ impl FrameArgs {
         let prepared = prepare(&scene, &settings)?;
         if !self.quiet {
             let s = &prepared.stats;
-            eprintln!(
+            tell!(
                 "scene `{}`: {} triangles, {} lights, {}x{} pixels, {}³ voxels ({:?})",
                 scene.name,
                 s.input_triangles,
@@ -356,13 +357,13 @@ impl FrameArgs {
                 settings.voxelize
             );
             if s.degenerate_triangles > 0 {
-                eprintln!(
+                tell!(
                     "warning: skipped {} degenerate (zero-area) triangles",
                     s.degenerate_triangles
                 );
             }
             if s.clipped_for_voxels > 0 {
-                eprintln!(
+                tell!(
                     "note: {} triangles reach far outside the voxel volume and were clipped for voxelization",
                     s.clipped_for_voxels
                 );
@@ -417,14 +418,14 @@ pub fn choose_backend(backend: Backend, quiet: bool) -> Result<Option<GpuRendere
             Ok(gpu) => gpu,
             Err(e) => {
                 if !quiet {
-                    eprintln!("backend: CPU ({e})");
+                    tell!("backend: CPU ({e})");
                 }
                 return Ok(None);
             }
         },
     };
     if !quiet {
-        eprintln!("backend: GPU, {}", gpu.context.adapter.name);
+        tell!("backend: GPU, {}", gpu.context.adapter.name);
     }
     Ok(Some(gpu))
 }

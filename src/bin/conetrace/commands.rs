@@ -1,6 +1,7 @@
 //! One function per command: check the inputs, call the library, print what it did. The
 //! truth's commands (`truth`, `merge`, `compare`, `sweep`) are in `truth_commands.rs`.
 
+use conetrace::{say, tell};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -27,13 +28,13 @@ use crate::args::{choose_backend, thread_pool, Backend, BenchArgs, FrameArgs};
 fn load_scene_warn(name: &str) -> Result<(Scene, Option<Settings>)> {
     let loaded = load_scene(name)?;
     for w in &loaded.warnings {
-        eprintln!("warning: {w}");
+        tell!("warning: {w}");
     }
     Ok((loaded.scene, loaded.settings))
 }
 
 pub(crate) fn print_metrics(m: &Metrics) {
-    println!(
+    say!(
         "RMSE {:.4}  relative MSE {:.4}  PSNR {:.2} dB  SSIM {:.4}  brightness VCT/truth {:.3} (mean luminance {:.5} / {:.5})",
         m.rmse, m.rel_mse, m.psnr_db, m.ssim, m.brightness_ratio, m.vct_luminance, m.truth_luminance
     );
@@ -41,13 +42,13 @@ pub(crate) fn print_metrics(m: &Metrics) {
 
 /// Each stage's time, then the host's own steps (the GPU's upload and readback), then the total.
 fn print_timings(timings: &StageTimes, host: &[(&str, Duration)]) {
-    eprintln!("{:<12} {:>10}", "stage", "ms");
+    tell!("{:<12} {:>10}", "stage", "ms");
     let stages = timings.stages.iter().map(|(s, d)| (s.name(), *d));
     for (name, d) in stages.chain(host.iter().copied()) {
-        eprintln!("{:<12} {:>10.2}", name, d.as_secs_f64() * 1e3);
+        tell!("{:<12} {:>10.2}", name, d.as_secs_f64() * 1e3);
     }
     if timings.total > Duration::ZERO {
-        eprintln!(
+        tell!(
             "{:<12} {:>10.2}",
             "total",
             timings.total.as_secs_f64() * 1e3
@@ -73,7 +74,7 @@ pub fn render(frame: FrameArgs, out: PathBuf) -> Result<()> {
     write_png(&out, prepared.params.width, prepared.params.height, &image)?;
     if !frame.quiet {
         print_timings(&timings, &host);
-        eprintln!("wrote {}", out.display());
+        tell!("wrote {}", out.display());
     }
     Ok(())
 }
@@ -96,7 +97,7 @@ pub fn animate(
     let animation = Frames::new(&frame.scene, &frame.overrides(), frames, fps)?;
     if !frame.quiet {
         for w in &animation.warnings {
-            eprintln!("warning: {w}");
+            tell!("warning: {w}");
         }
     }
     // Every frame prepared before any is rendered would cost memory; the first one here
@@ -112,7 +113,7 @@ pub fn animate(
     };
     let n = animation.times.len();
     if !frame.quiet {
-        eprintln!(
+        tell!(
             "animation `{}`: {n} frames at {:.2} fps, {width}x{height} pixels, {}³ voxels, {} of {} triangles moving",
             animation.base.name,
             animation.fps,
@@ -139,7 +140,7 @@ pub fn animate(
         })?;
     bar.finish_and_clear();
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    println!(
+    say!(
         "{n} frames: mean {:.1} ms, p95 {:.1} ms per frame (prepare {:.1} ms)",
         ms(times.mean),
         ms(times.p95),
@@ -150,15 +151,15 @@ pub fn animate(
         .iter()
         .map(|(s, d)| format!("{} {:.1}", s.name(), ms(*d)))
         .collect();
-    println!("mean per stage (ms): {}", stages.join(", "));
+    say!("mean per stage (ms): {}", stages.join(", "));
     if let Some(worst) = changes.iter().map(|c| c.max).max() {
         let mean = changes.iter().map(|c| c.mean).sum::<f64>() / changes.len() as f64;
-        println!(
+        say!(
             "frame to frame: mean |change| {mean:.3} of 255, largest {worst} (every pair in frames.csv)"
         );
     }
     if !frame.quiet {
-        eprintln!(
+        tell!(
             "wrote {n} frames, animation.png and frames.csv in {}",
             out_dir.display()
         );
@@ -167,7 +168,7 @@ pub fn animate(
             .take_while(|i| out_dir.join(format!("frame_{i:04}.png")).exists())
             .count();
         if older > 0 {
-            eprintln!(
+            tell!(
                 "note: {} also holds {older} frame_NNNN.png of an earlier, longer run (from frame_{n:04}.png on), not of this one",
                 out_dir.display()
             );
@@ -215,7 +216,7 @@ pub fn voxels(
     if let Some(path) = &npy {
         write_atomic(path, &level0_npy(&grid)?)?;
         let v = &prepared.volume;
-        println!(
+        say!(
             "wrote {}: {n}³ voxels, a[z, y, x, c] uint16 Q12 (4096 = 1.0); volume min corner {:?}, size {} (voxel {})",
             path.display(),
             v.min_corner().to_array(),
@@ -240,7 +241,7 @@ pub fn voxels(
             &pixels,
         )?;
         if !frame.quiet {
-            eprintln!(
+            tell!(
                 "level {level}: {}³ voxels, {} occupied, {:.0} ms -> {}",
                 grid.side(level as usize),
                 grid.occupied(level as usize),
@@ -263,18 +264,22 @@ pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
     // The adapter's limits before the CPU reference spends its time and memory.
     gpu.check(&prepared)?;
     let p = &prepared.params;
-    println!(
+    say!(
         "CPU reference against {}: {} at {}³, {}×{}",
-        gpu.context.adapter.name, frame.scene, p.resolution, p.width, p.height
+        gpu.context.adapter.name,
+        frame.scene,
+        p.resolution,
+        p.width,
+        p.height
     );
     let v = pool.install(|| conetrace::verify::verify(&prepared, &gpu))?;
     for line in v.lines() {
-        println!("{line}");
+        say!("{line}");
     }
     if !v.report.is_match() {
         if v.images_differ() {
             let diff = v.write_pictures(&out_dir, &frame.scene.replace('/', "_"))?;
-            println!("pictures: {} (and -cpu.png, -gpu.png)", diff.display());
+            say!("pictures: {} (and -cpu.png, -gpu.png)", diff.display());
         }
         bail!(
             "the GPU differs from the CPU reference in {} of {} stages",
@@ -282,7 +287,7 @@ pub fn verify(frame: FrameArgs, out_dir: PathBuf) -> Result<()> {
             v.compared.len()
         );
     }
-    println!("identical: every byte of every stage");
+    say!("identical: every byte of every stage");
     Ok(())
 }
 
@@ -343,18 +348,18 @@ pub fn bench(args: BenchArgs) -> Result<()> {
                 bar.set_message(label.to_string());
                 bar.inc(1)
             },
-            &mut |case| bar.suspend(|| println!("{}", format_case(case))),
+            &mut |case| bar.suspend(|| say!("{}", format_case(case))),
         )
     })?;
     bar.finish_and_clear();
     report.settings_file = settings_file.map(|p| p.display().to_string());
-    println!(
+    say!(
         "memory copy bandwidth (read + written): {:.1} GB/s on {} threads",
         report.memory_copy_bytes_per_s / 1e9,
         report.cpu_threads
     );
     write_atomic(&json, serde_json::to_string_pretty(&report)?.as_bytes())?;
-    println!("wrote {}", json.display());
+    say!("wrote {}", json.display());
     Ok(())
 }
 
@@ -364,6 +369,6 @@ pub fn export(scene: String, out: PathBuf) -> Result<()> {
     // Exactly what `render` would accept: the same scene, settings and volume checks.
     prepare(&scene, &settings.unwrap_or_default())?;
     export_scene(&scene, &out)?;
-    println!("wrote {}", out.display());
+    say!("wrote {}", out.display());
     Ok(())
 }

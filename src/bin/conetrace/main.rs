@@ -7,6 +7,7 @@ mod truth_commands;
 
 use anyhow::{bail, Result};
 use clap::Parser;
+use conetrace::{say, tell};
 
 use conetrace::gpu::{list_adapters, GpuError};
 use conetrace::shared::BUILTIN_SCENES;
@@ -36,7 +37,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Verify { frame, out_dir } => commands::verify(frame, out_dir),
         Command::Scenes => {
             for (name, about) in BUILTIN_SCENES {
-                println!("{name:<10} {about}");
+                say!("{name:<10} {about}");
             }
             Ok(())
         }
@@ -46,7 +47,7 @@ fn run(cli: Cli) -> Result<()> {
                 bail!("{}", GpuError::NoAdapter("no Vulkan adapter".into()));
             }
             for a in adapters {
-                println!("{a}");
+                say!("{a}");
             }
             Ok(())
         }
@@ -73,7 +74,7 @@ fn main() -> std::process::ExitCode {
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            tell!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }
     }

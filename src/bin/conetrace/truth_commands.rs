@@ -1,6 +1,7 @@
 //! The commands of the ground truth: `truth` and `merge` make it, `compare` and `sweep`
 //! measure VCT against it.
 
+use conetrace::{say, tell};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -46,7 +47,7 @@ fn read_truth_for(
             path.display(),
             p.scene,
         ),
-        None if !quiet => eprintln!(
+        None if !quiet => tell!(
             "warning: {} carries no conetrace provenance (another renderer's image?): its scene, samples and bounces are unknown",
             path.display()
         ),
@@ -78,7 +79,7 @@ pub fn merge(parts: Vec<PathBuf>, out: PathBuf, gamma: f32) -> Result<()> {
     let (truth, provenance) = merge_parts(&parts)?;
     let png = write_truth(&out, &truth, gamma, Some(&provenance))?;
     let slices = parts[0].1.slices;
-    println!(
+    say!(
         "wrote {} and {}: {} of {slices} slices, {} spp",
         out.display(),
         png.display(),
@@ -97,7 +98,7 @@ fn truth_for(
     if let Some(path) = &against.truth_file {
         let (truth, provenance) = read_truth_for(path, scene, against.frame.quiet)?;
         match &provenance {
-            Some(p) if p.bounces != settings.bounces && !against.frame.quiet => eprintln!(
+            Some(p) if p.bounces != settings.bounces && !against.frame.quiet => tell!(
                 "warning: {} traces {} bounces, VCT {}: the difference includes the missing transport",
                 path.display(),
                 p.bounces,
@@ -163,7 +164,7 @@ pub fn truth(
         };
         write_part(&out, &part)?;
         if !frame.quiet {
-            eprintln!(
+            tell!(
                 "wrote {}: slice {slice} of {slices} ({done} spp); `conetrace merge` adds the parts up",
                 out.display()
             );
@@ -176,7 +177,7 @@ pub fn truth(
     let provenance = rendered(&scene, &truth_settings, image.spp);
     let png = write_truth(&out, &image, settings.gamma, Some(&provenance))?;
     if !frame.quiet {
-        eprintln!(
+        tell!(
             "wrote {} and {} ({} spp)",
             out.display(),
             png.display(),
@@ -198,11 +199,11 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
     print_metrics(&m);
     let noise = noise_test(&vct, &truth, settings.gamma);
     match &noise {
-        Some(n) => println!(
+        Some(n) => say!(
             "beyond 3σ of the truth's noise: {:.1}% of pixels",
             100.0 * n.beyond_3_sigma
         ),
-        None => println!(
+        None => say!(
             "the truth has no standard-error image: differences are not tested against its noise"
         ),
     }
@@ -239,7 +240,7 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
             notes: &notes,
         },
     )?;
-    println!("wrote {}", out_dir.join("index.html").display());
+    say!("wrote {}", out_dir.join("index.html").display());
     Ok(())
 }
 
@@ -254,7 +255,7 @@ pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> 
     // The rest of preparation's checks do not depend on the resolution.
     prepare(&scene, &settings)?;
     let (truth, provenance) = truth_for(&against, &scene, &settings)?;
-    println!("{TABLE_HEADER}");
+    say!("{TABLE_HEADER}");
     let rows = conetrace::sweep::sweep(
         &scene,
         &settings,
@@ -262,10 +263,10 @@ pub fn sweep(against: AgainstTruth, resolutions: Vec<u32>, out_dir: PathBuf) -> 
         &resolutions,
         &out_dir,
         &|prepared| frame.render_vct(prepared),
-        &mut |r, m| println!("{}", table_row(r, m)),
+        &mut |r, m| say!("{}", table_row(r, m)),
     )?;
-    print!("\n{}", targets_section(&rows));
-    println!(
+    conetrace::terminal::print(false, format_args!("\n{}", targets_section(&rows)));
+    say!(
         "wrote {}, {} and {}",
         out_dir.join("sweep.md").display(),
         out_dir.join("sweep.json").display(),
