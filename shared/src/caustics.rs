@@ -23,13 +23,13 @@
 use std::collections::HashMap;
 
 use glam::Vec3;
-use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
 use crate::fixed::to_q12;
 use crate::optics::{facing_normals, reflect, refract};
 use crate::rays::{Hit, SceneRays};
 use crate::scene::{Material, Scene, Volume};
+use crate::scene_triangles::{scene_triangles, SceneTriangle};
 use crate::snap::grid_q12;
 use crate::types::KernelCaustic;
 
@@ -61,16 +61,6 @@ pub struct Caustics {
     /// The first sample of each bin, `x + bins·(y + bins·z)`, then the sample count:
     /// `bins³ + 1` entries for `bins = resolution / 2` (empty in a frame without caustics).
     pub bin_starts: Vec<u32>,
-}
-
-/// A triangle as the photons see it.
-struct Surface {
-    vertices: [Vec3; 3],
-    normals: [Vec3; 3],
-    /// The winding's unit normal.
-    normal: Vec3,
-    area: f32,
-    material: usize,
 }
 
 /// Whether a material is a perfect mirror, whose reflections the caustics carry: opaque,
@@ -173,25 +163,8 @@ pub fn trace_caustics(scene: &Scene, volume: &Volume, refraction: bool) -> Caust
             }
         })
         .collect();
-    let mut surfaces = Vec::new();
-    for mesh in &scene.meshes {
-        for t in mesh.indices.chunks_exact(3) {
-            let idx = [t[0], t[1], t[2]].map(|i| i as usize);
-            let vertices = idx.map(|i| mesh.positions[i]);
-            let cross = (vertices[1] - vertices[0]).cross(vertices[2] - vertices[0]);
-            if cross.length_squared() == 0.0 || !cross.is_finite() {
-                continue;
-            }
-            surfaces.push(Surface {
-                vertices,
-                normals: idx.map(|i| mesh.normals[i]),
-                normal: cross.normalize(),
-                area: 0.5 * cross.length(),
-                material: mesh.material,
-            });
-        }
-    }
-    let delta: Vec<&Surface> = surfaces
+    let surfaces = scene_triangles(scene);
+    let delta: Vec<&SceneTriangle> = surfaces
         .iter()
         .filter(|s| {
             let i = optics[s.material].interface;
@@ -212,16 +185,8 @@ pub fn trace_caustics(scene: &Scene, volume: &Volume, refraction: bool) -> Caust
         .flat_map(|s| s.vertices)
         .map(|v| v.distance(center))
         .fold(0.0, f32::max);
-    let triangles: Vec<Triangle> = surfaces
-        .iter()
-        .map(|s| Triangle {
-            v0: s.vertices[0].into(),
-            v1: s.vertices[1].into(),
-            v2: s.vertices[2].into(),
-        })
-        .collect();
     let tracer = Tracer {
-        rays: SceneRays::new(&triangles),
+        rays: SceneRays::new(&surfaces),
         surfaces: &surfaces,
         optics: &optics,
         lights: scene
@@ -261,7 +226,7 @@ struct Source {
 
 struct Tracer<'a> {
     rays: SceneRays,
-    surfaces: &'a [Surface],
+    surfaces: &'a [SceneTriangle],
     optics: &'a [Optics],
     /// Position and `color × intensity` of every point light.
     lights: Vec<(Vec3, Vec3)>,
@@ -297,7 +262,7 @@ impl Tracer<'_> {
             .collect()
     }
 
-    fn source(&self, s: &Surface, k: usize, n: usize) -> Option<Source> {
+    fn source(&self, s: &SceneTriangle, k: usize, n: usize) -> Option<Source> {
         let o = &self.optics[s.material];
         let (u, v) = r2(k, 0.0);
         let r = u.sqrt();
@@ -305,13 +270,7 @@ impl Tracer<'_> {
         let b0 = 1.0 - b1 - b2;
         let [a, b, c] = s.vertices;
         let position = a * b0 + b * b1 + c * b2;
-        // The winding's normal, turned to the side its vertex normals face.
-        let side = s.normals[0] + s.normals[1] + s.normals[2];
-        let normal = if s.normal.dot(side) < 0.0 {
-            -s.normal
-        } else {
-            s.normal
-        };
+        let normal = s.facing_normal();
         let mut radiance = o.emission;
         let origin = position + normal * self.epsilon;
         for &(light, intensity) in &self.lights {

@@ -15,6 +15,8 @@ use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 
+use crate::scene_triangles::SceneTriangle;
+
 /// A triangle ready for Möller–Trumbore: `e1 = v0 − v1`, `e2 = v2 − v0`, `n = e1 × e2`.
 #[derive(Clone, Copy, Debug)]
 struct LeafTriangle {
@@ -74,9 +76,18 @@ pub struct Hit {
 }
 
 impl SceneRays {
-    pub fn new(triangles: &[Triangle]) -> SceneRays {
+    /// The BVH over `triangles`; a hit names its triangle by its index there.
+    pub fn new(triangles: &[SceneTriangle]) -> SceneRays {
+        let triangles: Vec<Triangle> = triangles
+            .iter()
+            .map(|t| Triangle {
+                v0: t.vertices[0].into(),
+                v1: t.vertices[1].into(),
+                v2: t.vertices[2].into(),
+            })
+            .collect();
         let bvh = build_cwbvh_from_tris(
-            triangles,
+            &triangles,
             BvhBuildParams::medium_build(),
             &mut Duration::default(),
         );

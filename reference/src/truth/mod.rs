@@ -17,11 +17,11 @@ pub mod bsdf;
 pub mod sampling;
 
 use glam::Vec3;
-use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
 use conetrace_shared::optics::facing_normals;
 use conetrace_shared::rays::{Hit, SceneRays};
+use conetrace_shared::scene_triangles::{scene_triangles, SceneTriangle};
 use conetrace_shared::{Scene, SceneError};
 
 use bsdf::Bsdf;
@@ -149,7 +149,9 @@ impl TruthImage {
 /// The scene, ready for ray queries.
 pub struct PathTracer {
     rays: SceneRays,
-    triangles: Vec<TriangleShading>,
+    triangles: Vec<SceneTriangle>,
+    /// Per triangle, the probability that next-event estimation picks it (0: not emissive).
+    picks: Vec<f32>,
     bsdfs: Vec<Bsdf>,
     emission: Vec<Vec3>,
     /// Emissive triangles and a table that picks one by area × luminance.
@@ -170,33 +172,6 @@ struct CameraRays {
     height: u32,
 }
 
-/// What shading needs of a triangle, computed once.
-struct TriangleShading {
-    vertices: [Vec3; 3],
-    /// The unit geometric normal (by winding).
-    normal: Vec3,
-    area: f32,
-    normals: [Vec3; 3],
-    material: u32,
-    /// The probability that next-event estimation picks this triangle (0: not emissive).
-    pick: f32,
-}
-
-impl TriangleShading {
-    fn new(vertices: [Vec3; 3], normals: [Vec3; 3], material: u32) -> TriangleShading {
-        let [a, b, c] = vertices;
-        let cross = (b - a).cross(c - a);
-        TriangleShading {
-            vertices,
-            normal: cross.normalize(),
-            area: 0.5 * cross.length(),
-            normals,
-            material,
-            pick: 0.0,
-        }
-    }
-}
-
 fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
@@ -204,23 +179,7 @@ fn luminance(c: Vec3) -> f32 {
 impl PathTracer {
     pub fn new(scene: &Scene) -> Result<PathTracer, SceneError> {
         scene.validate()?;
-        let mut triangles = Vec::new();
-        let mut shading = Vec::new();
-        for mesh in &scene.meshes {
-            for t in mesh.indices.chunks_exact(3) {
-                let p = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
-                if (p[1] - p[0]).cross(p[2] - p[0]).length_squared() == 0.0 {
-                    continue;
-                }
-                triangles.push(Triangle {
-                    v0: p[0].into(),
-                    v1: p[1].into(),
-                    v2: p[2].into(),
-                });
-                let normals = [t[0], t[1], t[2]].map(|i| mesh.normals[i as usize]);
-                shading.push(TriangleShading::new(p, normals, mesh.material as u32));
-            }
-        }
+        let triangles = scene_triangles(scene);
         if triangles.is_empty() {
             return Err(SceneError::Invalid(format!(
                 "scene `{}` has no triangles to trace",
@@ -234,16 +193,17 @@ impl PathTracer {
             .collect();
         let mut emitters = Vec::new();
         let mut weights = Vec::new();
-        for (i, t) in shading.iter().enumerate() {
-            let le = emission[t.material as usize];
+        for (i, t) in triangles.iter().enumerate() {
+            let le = emission[t.material];
             if luminance(le) > 0.0 {
                 emitters.push(i as u32);
                 weights.push(t.area * luminance(le));
             }
         }
         let total: f32 = weights.iter().sum();
+        let mut picks = vec![0.0; triangles.len()];
         for (&tri, w) in emitters.iter().zip(&weights) {
-            shading[tri as usize].pick = w / total;
+            picks[tri as usize] = w / total;
         }
         let (lo, hi) = scene.bounds().unwrap_or((Vec3::ZERO, Vec3::ONE));
         let c = &scene.camera;
@@ -255,7 +215,8 @@ impl PathTracer {
         let tan_x = tan_y * c.width as f32 / c.height as f32;
         Ok(PathTracer {
             rays: SceneRays::new(&triangles),
-            triangles: shading,
+            triangles,
+            picks,
             bsdfs: scene.materials.iter().map(Bsdf::new).collect(),
             emission,
             emitter_table: AliasTable::new(&weights),
@@ -287,15 +248,15 @@ impl PathTracer {
     /// Solid-angle density with which next-event estimation picks direction `dir` to the point
     /// at distance `t` on triangle `tri`; 0 for a triangle that does not emit.
     fn emitter_pdf(&self, tri: usize, dir: Vec3, t: f32) -> f32 {
-        let tr = &self.triangles[tri];
-        if tr.pick == 0.0 {
+        let (tr, pick) = (&self.triangles[tri], self.picks[tri]);
+        if pick == 0.0 {
             return 0.0;
         }
         let cos_l = tr.normal.dot(dir).abs();
         if cos_l <= 0.0 {
             return 0.0;
         }
-        tr.pick / tr.area * t * t / cos_l
+        pick / tr.area * t * t / cos_l
     }
 
     /// Whether the segment from `origin` to `target`, shortened by `fraction`, is clear.
@@ -332,7 +293,7 @@ impl PathTracer {
             let (f, bsdf_pdf) = bsdf.eval(n, wo, wi);
             // Short of the emitter, so that it does not shadow itself.
             if light_pdf > 0.0 && f != Vec3::ZERO && self.visible(origin, q, 1.0 - 1e-4) {
-                let le = self.emission[self.triangles[tri].material as usize];
+                let le = self.emission[self.triangles[tri].material];
                 out += f * le * (n.dot(wi) / light_pdf * power_heuristic(light_pdf, bsdf_pdf));
             }
         }
@@ -362,7 +323,7 @@ impl PathTracer {
             };
             let p = origin + dir * hit.t;
             let (ng, ns, front) = self.surface(&hit, dir);
-            let m = self.triangles[hit.triangle].material as usize;
+            let m = self.triangles[hit.triangle].material;
             let le = self.emission[m];
             if le != Vec3::ZERO {
                 let weight = if depth == 0 || last_delta {
