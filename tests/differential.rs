@@ -197,7 +197,8 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     };
     // The image, the fragment list's count (and indirect dispatch), the timestamps.
     assert_eq!(c.bytes_read_back, image_bytes + 16 + stamps, "{c:?}");
-    let inputs = 4 * prep.gamma_lut.len() as u64 + 80 * prep.voxel_triangles.len() as u64;
+    let inputs = 4 * (prep.gamma_lut.len() + prep.emitter_columns.len()) as u64
+        + 80 * prep.voxel_triangles.len() as u64;
     assert!(
         c.bytes_uploaded > inputs && c.bytes_uploaded < 2 * inputs + (1 << 16),
         "{c:?}"

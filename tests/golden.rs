@@ -79,8 +79,10 @@ fn the_reference_output_is_unchanged() {
             "cornell",
             VoxelizeMode::Conservative,
             // Changed deliberately: conservative boxes grow by SNAP_DILATION so that coverage
-            // holds for the input triangles, not only for their snapped vertices.
-            [0x3776ac15eccac8eb, 0xc4dd9b047563e7ae, 0x32c559b59a4c6c85],
+            // holds for the input triangles, not only for their snapped vertices; then its
+            // glowing ball shines by the share of each column it covers (`emitter_columns`),
+            // no longer a voxel wider all round.
+            [0x6bee68bfbdf4ac, 0x1dc1854cb6f0ec08, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",

@@ -427,3 +427,40 @@ fn only_mirror_pixels_see_the_extra_bounce() {
         }
     }
 }
+
+/// An emitter sends the light of its area at every resolution: `bias-panel`'s glowing square
+/// (0.8 × 0.8, emission 1), seen along its normal in level 0, holds 0.64 of emission × area
+/// within 3% from 32³ to 128³. Each conservative voxel it touched had shone as a whole voxel
+/// of it, which made the panel up to a voxel wider on each side: 1.34 times its light at 32³.
+#[test]
+fn an_emitter_sends_the_light_of_its_area() {
+    let loaded = conetrace::load_scene("examples/bias-panel.toml").unwrap();
+    for resolution in [32, 64, 128] {
+        let settings = Settings {
+            resolution,
+            ..Settings::default()
+        };
+        let prep = conetrace::shared::prepare(&loaded.scene, &settings).unwrap();
+        let grid = conetrace::reference::build_grid(&prep, &mut Default::default());
+        let n = resolution as usize;
+        // Per column along y (the panel's normal), the brightest voxel: the panel's own, as the
+        // floor's voxels hold no light of their own.
+        let mut light = 0.0;
+        for z in 0..n {
+            for x in 0..n {
+                let brightest = (0..n)
+                    .map(|y| channel16(grid.levels[0][(z * n + y) * n + x], 0))
+                    .max()
+                    .unwrap();
+                light += brightest as f64 / 4096.0;
+            }
+        }
+        let voxel = prep.volume.size as f64 / n as f64;
+        let flux = light * voxel * voxel;
+        eprintln!("{resolution}³: {flux:.4} of 0.64");
+        assert!(
+            (flux / 0.64 - 1.0).abs() < 0.03,
+            "{resolution}³: {flux:.4} of 0.64"
+        );
+    }
+}

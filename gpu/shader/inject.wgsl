@@ -37,6 +37,9 @@
 // The light through glass (caustics.wgsl), with FLAG_CAUSTICS.
 @group(0) @binding(24) var<storage, read> caustic_samples: array<KernelCaustic>;
 @group(0) @binding(25) var<storage, read> caustic_bins: array<u32>;
+// How much of each column the emitters cover, six grids of N² sixteenths
+// (shared/src/emitter_columns.rs); one zero where the frame has none.
+@group(0) @binding(26) var<storage, read> emitter_columns: array<u32>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);
@@ -63,11 +66,29 @@ fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 
     return transmittance;
 }
 
+// Twin of inject::fragment_emission: the emission times the share of the fragment's column,
+// along its triangle's dominant axis and on the side it faces, that the emitters cover.
+fn fragment_emission(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<i32> {
+    let m = materials[tri.material];
+    let n = params.resolution;
+    if (all(m.emission == vec3<i32>(0)) || arrayLength(&emitter_columns) < 6u * n * n) {
+        return m.emission;
+    }
+    let w = tri.axis;
+    let p = projection_axes(w);
+    let s = triangle_setup(tri);
+    let face = 2u * w + select(0u, 1u, s.n[w] <= 0);
+    let column = (face * n + u32(voxel[p.y])) * n + u32(voxel[p.x]);
+    let share = i32(min(emitter_columns[column], 16u));
+    // Sixteenths, rounded: a whole share leaves the emission as it is.
+    return (clamp(m.emission, vec3<i32>(0), vec3<i32>(VOXEL_MAX)) * share + 8) >> vec3<u32>(4u);
+}
+
 fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     let m = materials[tri.material];
     let center = (voxel << vec3<u32>(12u)) + vec3<i32>(ONE / 2);
     let n = tri.normal;
-    var radiance = m.emission;
+    var radiance = fragment_emission(tri, voxel);
     for (var i = 0u; i < params.light_count; i++) {
         let light = lights[i];
         let ray = light_ray(light, center);

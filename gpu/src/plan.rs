@@ -47,6 +47,7 @@ pub struct Plan {
     /// uploaded as it is.
     pub caustic_samples: Vec<GpuCaustic>,
     pub caustic_bins_len: usize,
+    pub emitter_columns_len: usize,
     pub gamma_lut_len: usize,
     /// Every step table's (offset, length), then the tables (`cone.wgsl`'s `cone_steps`).
     pub cone_steps: Vec<[i32; 2]>,
@@ -161,6 +162,8 @@ impl Plan {
                     bytes(room(self.caustic_samples.len()), size_of::<GpuCaustic>()),
                 ),
                 ("caustic_bins", bytes(self.caustic_bins_len.max(4), 4)),
+                // Its exact length: `inject.wgsl` reads none from a shorter one.
+                ("emitter_columns", bytes(self.emitter_columns_len.max(1), 4)),
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
                 ("cone_steps", bytes(room(self.cone_steps.len()), 8)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
@@ -423,6 +426,7 @@ pub fn plan(
         lights,
         caustic_samples: array(&prep.caustics.samples),
         caustic_bins_len: prep.caustics.bin_starts.len(),
+        emitter_columns_len: prep.emitter_columns.len(),
         gamma_lut_len: prep.gamma_lut.len(),
         cone_steps: cone_steps(prep),
         opacity_scale_len: prep.opacity_scale.len(),
@@ -497,6 +501,7 @@ fn describe(name: &str) -> &str {
         "lights" => "light buffer",
         "caustic_samples" => "caustic samples (the light through glass)",
         "caustic_bins" => "caustic bin table (one u32 per 2³ voxels)",
+        "emitter_columns" => "emitter column sums (six u32 per N² columns)",
         other => other,
     }
 }

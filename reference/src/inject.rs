@@ -1,7 +1,7 @@
 //! The inject stage: direct light into the voxels, after the voxelize stage's coverage.
 //!
-//! 1. **Radiance**: every fragment computes its direct light (emission, plus Blinn-Phong from
-//!    each point light at the voxel centre as the same radiance in every direction, see
+//! 1. **Radiance**: every fragment computes its direct light (emission, by the share of its
+//!    column its emitter covers, [`fragment_emission`], plus Blinn-Phong from each point light at the voxel centre as the same radiance in every direction, see
 //!    [`voxel_reflectance`], optionally shadowed through the opacity grid), and in every bounce
 //!    after the first the indirect light the nine diffuse cones gather from the voxel centre
 //!    through the last bounce's grid, times [`voxel_albedo`]; clamps it to the voxel format's
@@ -19,6 +19,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
+use conetrace_shared::bounds::projection_axes;
+use conetrace_shared::emitter_columns::{column_index, face_of, winding_normal, WHOLE};
 use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
@@ -90,7 +92,7 @@ pub fn fragment_radiance<G: ConeTracing>(
         (voxel[2] << 12) + ONE / 2,
     ];
     let n = tri.normal;
-    let mut radiance = m.emission;
+    let mut radiance = fragment_emission(prep, tri, voxel);
     for light in &prep.lights {
         let ray = light_ray(light, center);
         let lit = reflected(
@@ -130,6 +132,25 @@ pub fn fragment_radiance<G: ConeTracing>(
     }
     // Premultiplied by the 8-bit opacity, rounding to nearest: at most 0xffff·255, a u32.
     radiance.map(|r| (r.clamp(0, VOXEL_MAX) as u32 * m.opacity8 + 127) / 255)
+}
+
+/// The emission of an emissive fragment: its material's, times the share of its column, along
+/// its triangle's dominant axis and on the side it faces, that the frame's emitters cover
+/// (`shared/src/emitter_columns.rs`), at most whole; the whole where the frame has no column
+/// sums (no emitters, or surface voxels).
+pub fn fragment_emission(prep: &Prepared, tri: &VoxelTriangle, voxel: [i32; 3]) -> [i32; 3] {
+    let p = &prep.params;
+    let m = &prep.materials[tri.material as usize];
+    let n = p.resolution;
+    if m.emission == [0; 3] || prep.emitter_columns.len() < 6 * (n * n) as usize {
+        return m.emission;
+    }
+    let w = tri.axis as usize;
+    let (u, t) = projection_axes(tri.axis);
+    let face = face_of(winding_normal(&tri.v)[w], w);
+    let share = prep.emitter_columns[column_index(n, face, voxel[u], voxel[t])].min(WHOLE) as i32;
+    // Sixteenths, rounded: a whole share leaves the emission as it is.
+    m.emission.map(|e| (e.clamp(0, VOXEL_MAX) * share + 8) >> 4)
 }
 
 /// An 8-bit opacity as the voxel's `Q12` alpha, rounding to nearest (255 is exactly 1.0).

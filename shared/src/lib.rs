@@ -39,6 +39,7 @@ pub mod material;
 pub mod cones;
 pub mod gamma;
 pub mod blend_normals;
+pub mod emitter_columns;
 pub mod scene_triangles;
 pub mod rays;
 pub mod optics;

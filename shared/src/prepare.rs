@@ -8,6 +8,7 @@ use crate::blend_normals::blend_normals;
 use crate::camera::CameraFrame;
 use crate::caustics::{is_mirror, trace_caustics, Caustics};
 use crate::cones::{diffuse_cones, opacity_scale};
+use crate::emitter_columns::emitter_columns;
 use crate::error::SceneError;
 use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
@@ -49,6 +50,9 @@ pub struct Prepared {
     pub blend_normals: Vec<[i32; 3]>,
     /// The light through glass, with `flags::CAUSTICS` (else empty).
     pub caustics: Caustics,
+    /// How much of each column the emitters cover, per face ([`crate::emitter_columns`]);
+    /// empty in a frame without emitters or with surface voxels.
+    pub emitter_columns: Vec<u32>,
     pub stats: PrepareStats,
 }
 
@@ -259,6 +263,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         Caustics::default()
     };
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);
+    let emitter_columns = emitter_columns(&voxel_triangles, &materials, &params);
     Ok(Prepared {
         params,
         volume,
@@ -271,6 +276,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         opacity_scale: opacity_scale(settings.cone_step),
         blend_normals,
         caustics,
+        emitter_columns,
         stats,
     })
 }
