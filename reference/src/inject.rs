@@ -1,7 +1,8 @@
 //! The inject stage: direct light into the voxels, after the voxelize stage's coverage.
 //!
 //! 1. **Radiance**: every fragment computes its direct light (emission, by the share of its
-//!    column its emitter covers, [`fragment_emission`], plus Blinn-Phong from each point light at the voxel centre as the same radiance in every direction, see
+//!    column that the emitters cover, [`fragment_emission`], plus Blinn-Phong from each point
+//!    light at the voxel centre as the same radiance in every direction, see
 //!    [`voxel_reflectance`], optionally shadowed through the opacity grid), and in every bounce
 //!    after the first the indirect light the nine diffuse cones gather from the voxel centre
 //!    through the last bounce's grid, times [`voxel_albedo`]; clamps it to the voxel format's
