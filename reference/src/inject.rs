@@ -21,8 +21,9 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use rayon::prelude::*;
 
 use conetrace_shared::bounds::projection_axes;
-use conetrace_shared::emitter_columns::{column_index, face_of, winding_normal, WHOLE};
+use conetrace_shared::emitter_columns::{column_index, face_of, WHOLE};
 use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
+use conetrace_shared::snap::integer_normal;
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
 
@@ -148,7 +149,7 @@ pub fn fragment_emission(prep: &Prepared, tri: &VoxelTriangle, voxel: [i32; 3]) 
     }
     let w = tri.axis as usize;
     let (u, t) = projection_axes(tri.axis);
-    let face = face_of(winding_normal(&tri.v)[w], w);
+    let face = face_of(integer_normal(&tri.v)[w], w);
     let share = prep.emitter_columns[column_index(n, face, voxel[u], voxel[t])].min(WHOLE) as i32;
     // Sixteenths, rounded: a whole share leaves the emission as it is.
     m.emission.map(|e| (e.clamp(0, VOXEL_MAX) * share + 8) >> 4)

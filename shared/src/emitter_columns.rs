@@ -14,26 +14,16 @@
 //! Integers from the snapped vertices, computed once on the host for both backends.
 
 use crate::bounds::projection_axes;
+use crate::snap::integer_normal;
 use crate::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
 
 /// Sixteen points per column square: a share of 16 is the whole column.
 pub const WHOLE: u32 = 16;
 
 /// The face (`+x, −x, +y, −y, +z, −z`) a triangle's winding faces along axis `a`, from its
-/// integer normal's component there.
-pub fn face_of(normal_a: i32, a: usize) -> usize {
+/// integer normal's component there (`snap::integer_normal`).
+pub fn face_of(normal_a: i64, a: usize) -> usize {
     2 * a + usize::from(normal_a <= 0)
-}
-
-/// The integer normal `(v1 − v0) × (v2 − v0)` of snapped vertices.
-pub fn winding_normal(v: &[[i32; 3]; 3]) -> [i32; 3] {
-    let e1 = [0, 1, 2].map(|i| v[1][i] - v[0][i]);
-    let e2 = [0, 1, 2].map(|i| v[2][i] - v[0][i]);
-    [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ]
 }
 
 /// Index of column `(u, v)` of face `face` in a grid of `n` voxels a side.
@@ -57,7 +47,7 @@ pub fn emitter_columns(
     let bits = p.coord_bits;
     let mut sums = vec![0u32; 6 * (n * n) as usize];
     for t in triangles.iter().filter(|t| emits(t)) {
-        let normal = winding_normal(&t.v);
+        let normal = integer_normal(&t.v);
         for a in 0..3 {
             if normal[a] == 0 {
                 continue;
