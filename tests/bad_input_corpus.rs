@@ -445,6 +445,8 @@ fn settings_edits() -> Vec<(String, String)> {
         ("caustics = 1", "caustics"),
         ("contact_occlusion = \"on\"", "contact_occlusion"),
         ("caustics = \"photons\"", "caustics"),
+        ("direct_shadows = \"maps\"", "maps"),
+        ("direct_shadows = true", "direct_shadows"),
         ("resolution = 0", "resolution"),
         ("resolution = 7", "resolution"),
         ("resolution = 48", "resolution"),

@@ -3,7 +3,7 @@
 
 use conetrace::reference::{render, Frame};
 use conetrace::shared::{
-    builtin_scene, prepare, FaceBlend, LightFalloff, Prepared, Settings, Toggle,
+    builtin_scene, prepare, DirectShadows, FaceBlend, LightFalloff, Prepared, Settings, Toggle,
 };
 
 /// A built-in scene prepared at a small size, with `settings`.
@@ -62,6 +62,13 @@ pub fn setting_variants(base: &Settings) -> Vec<(String, Settings)> {
         "contact_occlusion = false".into(),
         Settings {
             contact_occlusion: false,
+            ..base.clone()
+        },
+    ));
+    out.push((
+        "direct_shadows = cones".into(),
+        Settings {
+            direct_shadows: DirectShadows::Cones,
             ..base.clone()
         },
     ));

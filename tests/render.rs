@@ -6,7 +6,7 @@ mod common;
 use common::small;
 use conetrace::reference::{render, visibility::NO_TRIANGLE, Frame};
 use conetrace::shared::fixed::{channel16, channel8};
-use conetrace::shared::{FaceBlend, Settings, Toggle, BUILTIN_SCENES};
+use conetrace::shared::{DirectShadows, FaceBlend, Settings, Toggle, BUILTIN_SCENES};
 
 /// Cornell materials, by index in `builtin.rs`.
 const WHITE_WALLS: u32 = 0;
@@ -87,14 +87,19 @@ fn indirect_light_bleeds_red_and_green_onto_white() {
     );
 }
 
+/// `direct_shadows = "cones"`: a shadow cone's penumbra.
 #[test]
-fn shadows_are_soft() {
-    let on = render(&small("cornell", 160, 90, &Settings::default()));
+fn cone_shadows_are_soft() {
+    let cones = Settings {
+        direct_shadows: DirectShadows::Cones,
+        ..Settings::default()
+    };
+    let on = render(&small("cornell", 160, 90, &cones));
     let off = render(&small(
         "cornell",
         160,
         90,
-        &without(&Settings::default(), Toggle::Shadows),
+        &without(&cones, Toggle::Shadows),
     ));
     let (mut shadowed, mut penumbra) = (0, 0);
     for px in 0..on.image.len() {
@@ -113,6 +118,74 @@ fn shadows_are_soft() {
         penumbra > shadowed / 4,
         "hard shadows: {penumbra} of {shadowed} in the penumbra"
     );
+}
+
+/// The `glossy` scene's direct light alone (with its shadows) at `resolution`.
+fn direct_light(resolution: u32, shadows: DirectShadows) -> Vec<u32> {
+    let settings = Settings {
+        direct_shadows: shadows,
+        ..Settings::default()
+    };
+    direct_light_with(resolution, settings)
+}
+
+fn direct_light_with(resolution: u32, settings: Settings) -> Vec<u32> {
+    let mut settings = Settings {
+        resolution,
+        ..settings
+    };
+    for toggle in [
+        Toggle::IndirectDiffuse,
+        Toggle::IndirectSpecular,
+        Toggle::AmbientOcclusion,
+    ] {
+        *toggle.field(&mut settings) = false;
+    }
+    render(&small("glossy", 160, 90, &settings)).image
+}
+
+/// Share of pixels whose channels differ by more than 8 levels.
+fn changed_share(a: &[u32], b: &[u32]) -> f64 {
+    let changed = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| (0..3).any(|c| channel8(**x, c).abs_diff(channel8(**y, c)) > 8))
+        .count();
+    changed as f64 / a.len() as f64
+}
+
+/// `direct_shadows = "rays"`: the shadows of the spheres follow their triangles, so the direct
+/// light is the same at every voxel resolution, where a shadow cone's outline steps once per
+/// voxel of the sphere's and moves with the resolution; and the shadow is hard, as a point
+/// light's is.
+#[test]
+fn ray_shadows_follow_the_triangles_at_every_resolution() {
+    let rays = changed_share(
+        &direct_light(32, DirectShadows::Rays),
+        &direct_light(128, DirectShadows::Rays),
+    );
+    let cones = changed_share(
+        &direct_light(32, DirectShadows::Cones),
+        &direct_light(128, DirectShadows::Cones),
+    );
+    eprintln!("pixels changed 32³ -> 128³: rays {rays:.4}, cones {cones:.4}");
+    assert!(rays < 0.002, "rays: {rays:.4} of the pixels changed");
+    assert!(cones > 10.0 * rays.max(0.001), "cones: {cones:.4}");
+    // Hard: a pixel sees the light whole or not at all (no penumbra but dithering's).
+    let on = direct_light(64, DirectShadows::Rays);
+    let mut unshadowed = Settings::default();
+    *Toggle::Shadows.field(&mut unshadowed) = false;
+    let off = direct_light_with(64, unshadowed);
+    let (mut shadowed, mut between) = (0, 0);
+    for (a, b) in on.iter().zip(&off) {
+        let (a, b) = (channel8(*a, 1) as f64, channel8(*b, 1) as f64);
+        if b > 40.0 {
+            shadowed += (a < 0.8 * b) as usize;
+            between += (a > 0.1 * b + 2.0 && a < 0.9 * b - 2.0) as usize;
+        }
+    }
+    assert!(shadowed > 200, "only {shadowed} shadowed pixels");
+    assert_eq!(between, 0, "{between} of {shadowed} pixels in a penumbra");
 }
 
 #[test]
@@ -186,8 +259,9 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 /// little more. (#9's target is 2%: met at 1.6% before the diffuse level cap, whose cones no
 /// longer stop on their own wall and so reach the light that coarse texels spread across the
 /// partition; README, "Where the bias comes from". Measured now: 4.1%, 5.7% and 6.7% with 2
-/// and 3 bounces.) Nearly all of it comes through the diffuse cones: the shadow cones let 0.3%
-/// of the lit room's light through as direct light, isotropic voxels' 1.6 times as much
+/// and 3 bounces.) All of it comes through the diffuse cones: the shadow rays let no direct
+/// light through; shadow cones let 0.3% of the lit room's light through, isotropic voxels' 1.6
+/// times as much
 /// (0.30% against 0.48%; with 6° shadow cones 0.65% against 4.7%, most of isotropic voxels'
 /// 8.0% then). Isotropic voxels' dark room, 3.7% of their lit room's, is no win: their lit
 /// room is itself a fifth darker, and every surface of theirs 20–35% too dark (README,
@@ -207,11 +281,21 @@ fn a_one_voxel_wall_holds_the_light() {
         dark / lit
     };
     let ratio = dark / lit;
-    let isotropic = Settings {
-        anisotropic: false,
+    // Shadow rays see the wall's triangles: none of the direct light gets through.
+    assert_eq!(
+        direct_only(&settings, lit),
+        0.0,
+        "direct light through the wall"
+    );
+    let cones = Settings {
+        direct_shadows: DirectShadows::Cones,
         ..settings.clone()
     };
-    let direct = direct_only(&settings, lit);
+    let isotropic = Settings {
+        anisotropic: false,
+        ..cones.clone()
+    };
+    let direct = direct_only(&cones, leak_rooms(&cones).0);
     let iso_direct = direct_only(&isotropic, leak_rooms(&isotropic).0);
     let (occ_lit, occ_dark) = leak_rooms(&Settings {
         face_blend: FaceBlend::Occluding,
@@ -219,7 +303,8 @@ fn a_one_voxel_wall_holds_the_light() {
     });
     let occluding = occ_dark / occ_lit;
     eprintln!(
-        "leak at 64³: {ratio:.4} (direct light {direct:.4}, isotropic voxels' {iso_direct:.4}), \
+        "leak at 64³: {ratio:.4} (shadow cones' direct light {direct:.4}, isotropic voxels' \
+         {iso_direct:.4}), \
          occluding faces {occluding:.4}"
     );
     assert!(ratio <= 0.05, "dark/lit = {ratio}");

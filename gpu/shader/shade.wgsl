@@ -27,6 +27,9 @@
 // The light through glass (caustics.wgsl), with FLAG_CAUSTICS.
 @group(0) @binding(20) var<storage, read> caustic_samples: array<KernelCaustic>;
 @group(0) @binding(21) var<storage, read> caustic_bins: array<u32>;
+// The shadow rays' hierarchy (shadow_rays.wgsl), with FLAG_SHADOW_RAYS.
+@group(0) @binding(22) var<storage, read> shadow_nodes: array<ShadowNode>;
+@group(0) @binding(23) var<storage, read> shadow_triangles: array<ShadowTriangle>;
 
 // Whether the frame traces specular or refraction cones (Prepared::has_mirror_cones): a
 // frame that does not is shaded by a pipeline without their code, which a CPU adapter
@@ -185,7 +188,9 @@ fn shade_pixel(px: u32) -> vec3<i32> {
                 continue;
             }
             var visibility = ONE;
-            if (has_flag(FLAG_SHADOWS)) {
+            if (has_flag(FLAG_SHADOWS) && has_flag(FLAG_SHADOW_RAYS)) {
+                visibility = shadow_ray(pos, n, light.position);
+            } else if (has_flag(FLAG_SHADOWS)) {
                 let reach = ray.distance - params.cone_start - ONE;
                 let cone = trace_cone(origin, ray.dir, params.shadow_aperture, SHADOW_STEPS, reach, CONE_SHADOW, n, false, 0u);
                 visibility = mul12(ONE - near.w, ONE - cone.w);

@@ -91,6 +91,22 @@ struct KernelLight {
 }
 
 // One sample of the light through glass (shared/src/caustics.rs).
+// shared/src/types.rs's ShadowTriangle: vertices in shadow units (shared/src/shadow_bvh.rs).
+struct ShadowTriangle {
+    a: vec3<i32>,
+    transmittance: i32,
+    b: vec3<i32>,
+    c: vec3<i32>,
+}
+
+// shared/src/types.rs's ShadowNode: a node of the shadow rays' hierarchy, depth-first.
+struct ShadowNode {
+    lo: vec3<i32>,
+    skip: u32,
+    hi: vec3<i32>,
+    leaf: u32,
+}
+
 struct KernelCaustic {
     position: vec3<i32>,
     normal: vec3<i32>,

@@ -190,7 +190,7 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
 /// Writes a frame's inputs into its buffers; returns the bytes uploaded.
 pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &Prepared) -> u64 {
     let coverage = plan.coverage_table.as_ref().map(|t| t.starts.as_slice());
-    let inputs: [(&str, &[u8]); 14] = [
+    let inputs: [(&str, &[u8]); 16] = [
         ("params", bytemuck::bytes_of(&plan.params)),
         (
             "voxel_triangles",
@@ -213,6 +213,11 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
         (
             "emitter_columns",
             bytemuck::cast_slice(&prep.emitter_columns),
+        ),
+        ("shadow_nodes", bytemuck::cast_slice(&plan.shadow_nodes)),
+        (
+            "shadow_triangles",
+            bytemuck::cast_slice(&plan.shadow_triangles),
         ),
         ("gamma_lut", bytemuck::cast_slice(&prep.gamma_lut)),
         ("cone_steps", bytemuck::cast_slice(&plan.cone_steps)),

@@ -9,7 +9,8 @@ use bytemuck::{Pod, Zeroable};
 
 use conetrace_shared::blend_normals::{blended_texels, MAX_BLEND_NORMALS};
 use conetrace_shared::types::{
-    FrameParams, KernelCaustic, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle,
+    FrameParams, KernelCaustic, KernelLight, KernelMaterial, RasterTriangle, ShadowNode,
+    ShadowTriangle, VoxelTriangle,
 };
 
 use crate::shaders::MAX_LEVELS;
@@ -247,6 +248,48 @@ impl From<&KernelCaustic> for GpuCaustic {
     }
 }
 
+/// `ShadowTriangle`: a triangle the shadow rays test.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuShadowTriangle {
+    pub a: [i32; 3],
+    pub transmittance: i32,
+    pub b: Vec3Padded,
+    pub c: Vec3Padded,
+}
+
+impl From<&ShadowTriangle> for GpuShadowTriangle {
+    fn from(t: &ShadowTriangle) -> Self {
+        GpuShadowTriangle {
+            a: t.a,
+            transmittance: t.transmittance,
+            b: padded(t.b),
+            c: padded(t.c),
+        }
+    }
+}
+
+/// `ShadowNode`: a node of the shadow rays' hierarchy.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuShadowNode {
+    pub lo: [i32; 3],
+    pub skip: u32,
+    pub hi: [i32; 3],
+    pub leaf: u32,
+}
+
+impl From<&ShadowNode> for GpuShadowNode {
+    fn from(n: &ShadowNode) -> Self {
+        GpuShadowNode {
+            lo: n.lo,
+            skip: n.skip,
+            hi: n.hi,
+            leaf: n.leaf,
+        }
+    }
+}
+
 /// `GPixel`: one G-buffer entry as the visibility stage writes it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -389,6 +432,16 @@ mod tests {
                     value
                 }
             ),
+            layout!(
+                "ShadowTriangle",
+                GpuShadowTriangle {
+                    a,
+                    transmittance,
+                    b,
+                    c
+                }
+            ),
+            layout!("ShadowNode", GpuShadowNode { lo, skip, hi, leaf }),
             layout!(
                 "GPixel",
                 GpuPixel {

@@ -14,7 +14,7 @@ use crate::error::GpuError;
 use crate::jobs::{pixel_spans, voxel_rows, JobTable};
 use crate::layout::{
     array, GpuCaustic, GpuFrameParams, GpuLight, GpuMaterial, GpuPixel, GpuRasterTriangle,
-    GpuVoxelTriangle,
+    GpuShadowNode, GpuShadowTriangle, GpuVoxelTriangle,
 };
 use crate::passes::Work;
 use crate::shaders::{Depth, BLEND_RUN, WORKGROUP_SIZE};
@@ -48,6 +48,10 @@ pub struct Plan {
     pub caustic_samples: Vec<GpuCaustic>,
     pub caustic_bins_len: usize,
     pub emitter_columns_len: usize,
+    /// The shadow rays' hierarchy (`Prepared::shadow_bvh`), one zeroed node and triangle in
+    /// a frame without it.
+    pub shadow_nodes: Vec<GpuShadowNode>,
+    pub shadow_triangles: Vec<GpuShadowTriangle>,
     pub gamma_lut_len: usize,
     /// Every step table's (offset, length), then the tables (`cone.wgsl`'s `cone_steps`).
     pub cone_steps: Vec<[i32; 2]>,
@@ -129,6 +133,16 @@ impl Shape {
 }
 
 impl Plan {
+    /// Elements in each of the shadow rays' buffers: room for the voxel triangles' count, or
+    /// one in a frame without shadow rays.
+    fn shadow_room(&self) -> usize {
+        if self.shadow_triangles.len() > 1 {
+            room(self.voxel_triangles.len())
+        } else {
+            1
+        }
+    }
+
     /// The buffers by the WGSL name they are bound as (`voxel_job_starts` and
     /// `pixel_job_starts` are both `job_starts` in WGSL), with their sizes.
     fn buffer_sizes(&self) -> Shape {
@@ -164,6 +178,16 @@ impl Plan {
                 ("caustic_bins", bytes(self.caustic_bins_len.max(4), 4)),
                 // Its exact length: `inject.wgsl` reads none from a shorter one.
                 ("emitter_columns", bytes(self.emitter_columns_len.max(1), 4)),
+                // Room for the hierarchy of as many triangles as the voxel triangles have
+                // (a hierarchy has at most one node per triangle: `node_count`).
+                (
+                    "shadow_nodes",
+                    bytes(self.shadow_room(), size_of::<GpuShadowNode>()),
+                ),
+                (
+                    "shadow_triangles",
+                    bytes(self.shadow_room(), size_of::<GpuShadowTriangle>()),
+                ),
                 ("gamma_lut", bytes(self.gamma_lut_len, 4)),
                 ("cone_steps", bytes(room(self.cone_steps.len()), 8)),
                 ("opacity_scale", bytes(self.opacity_scale_len, 4)),
@@ -427,6 +451,8 @@ pub fn plan(
         caustic_samples: array(&prep.caustics.samples),
         caustic_bins_len: prep.caustics.bin_starts.len(),
         emitter_columns_len: prep.emitter_columns.len(),
+        shadow_nodes: array(&prep.shadow_bvh.nodes),
+        shadow_triangles: array(&prep.shadow_bvh.triangles),
         gamma_lut_len: prep.gamma_lut.len(),
         cone_steps: cone_steps(prep),
         opacity_scale_len: prep.opacity_scale.len(),
@@ -502,6 +528,8 @@ fn describe(name: &str) -> &str {
         "caustic_samples" => "caustic samples (the light through glass)",
         "caustic_bins" => "caustic bin table (one u32 per 2³ voxels)",
         "emitter_columns" => "emitter column sums (six u32 per N² columns)",
+        "shadow_nodes" => "shadow ray hierarchy",
+        "shadow_triangles" => "shadow ray triangles",
         other => other,
     }
 }

@@ -11,6 +11,7 @@ use conetrace_shared::frame::{EMPTY_BLOCKS_MAX, EMPTY_REACH, FACES, NO_TRIANGLE}
 use conetrace_shared::gamma::GAMMA_FRACTION_BITS;
 use conetrace_shared::samples::SAMPLE_MAX;
 use conetrace_shared::settings::Toggle;
+use conetrace_shared::shadow_bvh::{SHADOW_OFFSET, SHADOW_SHIFT};
 use conetrace_shared::snap::SNAP_DILATION;
 use conetrace_shared::types::{flags, DEPTH_BITS, DIFFUSE_CONES, MAX_INCOMING, SUBPIXEL_BITS};
 use conetrace_shared::Stage;
@@ -30,7 +31,7 @@ pub const MAX_LEVELS: usize = 10;
 
 /// The WGSL files, by stem (each the twin of the Rust file of the same stem, but the two ways
 /// the visibility stage keeps a pixel's nearest triangle, both `visibility.rs`'s).
-const FILES: [(&str, &str); 22] = [
+const FILES: [(&str, &str); 23] = [
     ("fixed", include_str!("../shader/fixed.wgsl")),
     ("types", include_str!("../shader/types.wgsl")),
     ("bounds", include_str!("../shader/bounds.wgsl")),
@@ -58,6 +59,7 @@ const FILES: [(&str, &str); 22] = [
     ("cone", include_str!("../shader/cone.wgsl")),
     ("curved_exit", include_str!("../shader/curved_exit.wgsl")),
     ("contact", include_str!("../shader/contact.wgsl")),
+    ("shadow_rays", include_str!("../shader/shadow_rays.wgsl")),
     ("shade", include_str!("../shader/shade.wgsl")),
 ];
 
@@ -93,6 +95,8 @@ pub fn constants() -> String {
     u32c("FLAG_OCCLUDING_FACES", flags::OCCLUDING_FACES);
     u32c("FLAG_CAUSTICS", flags::CAUSTICS);
     u32c("FLAG_CONTACT", flags::CONTACT);
+    u32c("FLAG_SHADOW_RAYS", flags::SHADOW_RAYS);
+    u32c("SHADOW_SHIFT", SHADOW_SHIFT);
     u32c("FACES", FACES as u32);
     u32c("EMPTY_REACH", EMPTY_REACH);
     u32c("EMPTY_BLOCKS_SHIFT", EMPTY_BLOCKS_MAX.trailing_zeros());
@@ -112,6 +116,7 @@ pub fn constants() -> String {
         ("MIN_AGREEMENT", curved_exit::MIN_AGREEMENT),
         ("MAX_RADIUS", curved_exit::MAX_RADIUS),
         ("FACING_COS", caustics::FACING_COS),
+        ("SHADOW_OFFSET", SHADOW_OFFSET),
     ] {
         out.push_str(&format!("const {name}: i32 = {v};\n"));
     }
@@ -158,6 +163,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "cone",
             "curved_exit",
             "contact",
+            "shadow_rays",
             "shade",
         ],
     }

@@ -5,7 +5,8 @@
 //! [`voxelize`] → [`inject`] → [`mips`] → [`visibility`] → [`shade`]. The helpers they share
 //! have twins of the same stem too: [`fragments`] (which voxels a triangle covers), [`light`]
 //! (Blinn-Phong of a point light), [`footprints`] (which cone samples can be skipped),
-//! [`empty_space`] (where a narrow cone may pass without sampling), [`sampler`] (one sample of a cone), [`cone`] (cone marching). The path tracer that gives the ground truth (floating
+//! [`empty_space`] (where a narrow cone may pass without sampling), [`sampler`] (one sample of a cone), [`cone`] (cone marching), [`shadow_rays`] (a point light's shadow
+//! against the triangles). The path tracer that gives the ground truth (floating
 //! point: the yardstick, not part of the bit-exact pipeline) is the module tree [`truth`].
 
 // Kernels are written with index loops and explicit checks so that they read the same as
@@ -25,6 +26,7 @@ pub mod empty_space;
 pub mod sampler;
 pub mod cone;
 pub mod contact;
+pub mod shadow_rays;
 pub mod traced_grid;
 pub mod diffuse_blends;
 pub mod shade;

@@ -2,7 +2,8 @@
 //!
 //! `colour = indirect diffuse + indirect specular + emission + ambient·AO`, then mixed with the
 //! refraction cone by the transparency, then plus the direct light of every point light
-//! (Blinn-Phong, soft-shadowed by one shadow cone each); then gamma through the lookup table.
+//! (Blinn-Phong, shadowed by a ray against the triangles, or soft-shadowed by one shadow cone
+//! each with `direct_shadows = "cones"`); then gamma through the lookup table.
 //! (The order follows the report's shader.) Each term has its toggle in `Settings`.
 //!
 //! A frame of several samples per pixel shades each sample's G-buffer in turn into a sum per
@@ -29,6 +30,7 @@ use crate::diffuse_blends::DiffuseBlends;
 use crate::grid::VoxelGrid;
 use crate::light::{incoming, light_ray, reflectance, reflected};
 use crate::sampler::{ConeTracing, TwinGrid};
+use crate::shadow_rays::shadow_ray;
 use crate::traced_grid::{Directed, TracedGrid};
 use crate::visibility::{GBuffer, NO_TRIANGLE};
 
@@ -240,7 +242,9 @@ pub fn shade_pixel<G: ConeTracing>(
             if !any_positive(lit) {
                 continue;
             }
-            let visibility = if p.has(flags::SHADOWS) {
+            let visibility = if p.has(flags::SHADOWS) && p.has(flags::SHADOW_RAYS) {
+                shadow_ray(&prep.shadow_bvh, p, pos, n, light.position)
+            } else if p.has(flags::SHADOWS) {
                 let reach = ray.distance - p.cone_start - ONE;
                 let cone = trace_cone(
                     grid,

@@ -14,7 +14,8 @@ use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
 use crate::material::{aperture, kernel_material, q12_color};
 use crate::scene::{PointLight, Scene, Volume};
-use crate::settings::{FaceBlend, LightFalloff, Settings, Toggle, VoxelizeMode};
+use crate::settings::{DirectShadows, FaceBlend, LightFalloff, Settings, Toggle, VoxelizeMode};
+use crate::shadow_bvh::{shadow_bvh, ShadowBvh};
 use crate::snap::{grid_q12, push_voxel_triangles, voxel_coord_bits};
 use crate::types::{
     flags, FrameParams, KernelLight, KernelMaterial, RasterTriangle, VoxelTriangle, MAX_LIGHT_COLOR,
@@ -53,6 +54,9 @@ pub struct Prepared {
     /// How much of each column the emitters cover, per face ([`crate::emitter_columns`]);
     /// empty in a frame without emitters or with surface voxels.
     pub emitter_columns: Vec<u32>,
+    /// The triangles the shadow rays test, with `flags::SHADOW_RAYS` in a frame with direct
+    /// light, shadows and point lights (else empty).
+    pub shadow_bvh: ShadowBvh,
     pub stats: PrepareStats,
 }
 
@@ -219,6 +223,10 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
             | flag(
                 settings.anisotropic && settings.one_sided_voxels && settings.contact_occlusion,
                 flags::CONTACT,
+            )
+            | flag(
+                settings.direct_shadows == DirectShadows::Rays,
+                flags::SHADOW_RAYS,
             ),
         cone_start: to_q12(settings.cone_start_offset as f64),
         cone_step: to_q12(settings.cone_step as f64),
@@ -231,7 +239,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         samples_per_pixel: settings.samples_per_pixel,
         bounces: settings.bounces,
     };
-    let lights = scene
+    let lights: Vec<KernelLight> = scene
         .lights
         .iter()
         .enumerate()
@@ -264,6 +272,15 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
     };
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);
     let emitter_columns = emitter_columns(&voxel_triangles, &materials, &params);
+    let shadow_bvh = if params.has(flags::DIRECT)
+        && params.has(flags::SHADOWS)
+        && params.has(flags::SHADOW_RAYS)
+        && !lights.is_empty()
+    {
+        shadow_bvh(&voxel_triangles, &materials)
+    } else {
+        ShadowBvh::default()
+    };
     Ok(Prepared {
         params,
         volume,
@@ -277,6 +294,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         blend_normals,
         caustics,
         emitter_columns,
+        shadow_bvh,
         stats,
     })
 }

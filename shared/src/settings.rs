@@ -103,6 +103,38 @@ impl std::str::FromStr for LightFalloff {
     }
 }
 
+/// How the direct light of a point light is shadowed at a pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum DirectShadows {
+    /// A segment from the pixel to the light tested against the triangles, in integers
+    /// (`shared/src/shadow_bvh.rs`): hard shadows as the truth's point lights cast, whose
+    /// outline follows the occluder's triangles at every voxel resolution.
+    #[default]
+    Rays,
+    /// A shadow cone through the voxels (Crassin et al. 2011), `shadow_cone_half_angle_deg`
+    /// wide: a soft shadow whose outline steps once per voxel of the occluder's.
+    Cones,
+}
+
+impl Named for DirectShadows {
+    const WHAT: &'static str = "direct shadows";
+    const ALL: &'static [Self] = &[DirectShadows::Rays, DirectShadows::Cones];
+    fn name(self) -> &'static str {
+        match self {
+            DirectShadows::Rays => "rays",
+            DirectShadows::Cones => "cones",
+        }
+    }
+}
+
+impl std::str::FromStr for DirectShadows {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::from_name(s)
+    }
+}
+
 /// How a cone reads the three directional values of an anisotropic texel that it faces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -294,7 +326,9 @@ pub struct Settings {
     /// the surface unseen, 0.2–1.7 dB PSNR worse on every scene (README, "Accuracy against
     /// the truth").
     pub diffuse_cone_tilt_deg: f32,
-    /// Half-angle of the shadow cone: the angular radius of the soft shadow's penumbra. 3° by
+    /// What shadows a point light's direct light ([`DirectShadows`]); with `shadows` on.
+    pub direct_shadows: DirectShadows,
+    /// Half-angle of the shadow cone (`direct_shadows = "cones"`): the angular radius of the soft shadow's penumbra. 3° by
     /// default: the truth's point lights cast hard shadows, and at 6° (the default before) the
     /// penumbra darkened the lit surfaces beside every occluder (README, "Accuracy against the
     /// truth").
@@ -364,6 +398,7 @@ impl Default for Settings {
             diffuse_cone_half_angle_deg: 30.0,
             diffuse_cone_count: DIFFUSE_CONES as u32,
             diffuse_cone_tilt_deg: 60.0,
+            direct_shadows: DirectShadows::Rays,
             shadow_cone_half_angle_deg: 3.0,
             specular_cone_min_half_angle_deg: 0.6,
             specular_cone_max_half_angle_deg: 25.0,

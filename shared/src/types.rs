@@ -61,6 +61,9 @@ pub mod flags {
     /// `contact_occlusion = true` with one-sided voxels: what faces a surface nearer than its
     /// cones start shadows it and is seen by its diffuse cones (`reference/src/contact.rs`).
     pub const CONTACT: u32 = CAUSTICS << 1;
+    /// `direct_shadows = "rays"` with shadows on: a point light's shadow at a pixel is a
+    /// segment tested against the triangles (`crate::shadow_bvh`), not a shadow cone.
+    pub const SHADOW_RAYS: u32 = CONTACT << 1;
 }
 
 /// Per-frame constants of every kernel.
@@ -207,6 +210,31 @@ pub struct KernelCaustic {
     /// Radiance per unit albedo, `Q12` in `0..=MAX_CAUSTIC` (4.0): a Lambertian surface of
     /// albedo `kd` there reflects `kd · value`.
     pub value: [i32; 3],
+}
+
+/// A triangle as the shadow rays test it ([`crate::shadow_bvh`]): vertices in shadow units.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowTriangle {
+    pub a: [i32; 3],
+    /// The share of a light crossing the triangle that passes it, `Q12`: 0 for an opaque
+    /// material, and for glass in a frame with caustics (its light comes from the caustics).
+    pub transmittance: i32,
+    pub b: [i32; 3],
+    pub c: [i32; 3],
+}
+
+/// A node of the shadow rays' bounding volume hierarchy, in depth-first order
+/// ([`crate::shadow_bvh`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowNode {
+    /// The box of the node's triangles, shadow units, inclusive.
+    pub lo: [i32; 3],
+    /// The node after this one's subtree: where a ray that misses the box goes on.
+    pub skip: u32,
+    pub hi: [i32; 3],
+    /// A leaf's triangles, `first << 3 | count` (`count` in `1..=4`); 0 for an inner node,
+    /// whose first child is the next node.
+    pub leaf: u32,
 }
 
 /// A point light as the kernels read it.
