@@ -69,13 +69,14 @@ fn the_reference_output_is_unchanged() {
     // it and to be seen by its diffuse cones (`contact_occlusion`: the contact shadow under
     // a sphere resting on the floor; then with its edge interpolated across the surface),
     // which moves pixels of every scene but not its grid; then a point light's shadow became
-    // a segment tested against the triangles (`direct_shadows = "rays"`), not a shadow cone:
-    // the image of every point-lit scene, not its grid.
+    // a segment tested against the triangles (`direct_shadows = "rays"`), not a shadow cone,
+    // in the image and then in the voxels' injected light (not a march through the opacity
+    // grid): the image and grid of every point-lit scene.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xc008039b05fdf872, 0x20aad113f044de08, 0x32c559b59a4c6c85],
+            [0x2c43a73297f3de93, 0xb0dc90003c87ffa1, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -84,7 +85,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0xe8f551ce5cc2acd4, 0x1dc1854cb6f0ec08, 0x32c559b59a4c6c85],
+            [0x892481b9acd0430c, 0xa21c9aa79d0068b6, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -93,7 +94,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0x61dcbc1861007328, 0xbe970ebed11cec01, 0x502291034c09ace9],
+            [0x483750a30b41f96e, 0x187a5631db5ac468, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -103,7 +104,7 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x9e5358860066185b, 0x32a57f6925e63f7b, 0x642d0472f18c5817],
+            [0xf76d84e3efa4ac4c, 0xd2354e4aab658123, 0x642d0472f18c5817],
         ),
         (
             "emissive",

@@ -40,6 +40,9 @@
 // How much of each column the emitters cover, six grids of N² sixteenths
 // (shared/src/emitter_columns.rs); one zero where the frame has none.
 @group(0) @binding(26) var<storage, read> emitter_columns: array<u32>;
+// The shadow rays' hierarchy (shadow_rays.wgsl), with FLAG_SHADOW_RAYS.
+@group(0) @binding(27) var<storage, read> shadow_nodes: array<ShadowNode>;
+@group(0) @binding(28) var<storage, read> shadow_triangles: array<ShadowTriangle>;
 
 fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 {
     let n = i32(params.resolution);
@@ -97,7 +100,9 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
             continue;
         }
         var vis = ONE;
-        if (has_flag(FLAG_SHADOWED_INJECTION)) {
+        if (has_flag(FLAG_SHADOWED_INJECTION) && has_flag(FLAG_SHADOW_RAYS)) {
+            vis = fragment_shadow_ray(center, tri, light.position);
+        } else if (has_flag(FLAG_SHADOWED_INJECTION)) {
             vis = injection_visibility(center + n, ray.dir, ray.distance);
         }
         for (var c = 0u; c < 3u; c++) {

@@ -1,6 +1,7 @@
 // Twin of reference/src/shadow_rays.rs: a point light's shadow at a pixel as a segment tested
-// against the triangles (direct_shadows = "rays"), in shadow units
-// (shared/src/shadow_bvh.rs bounds every product). The stage declares `shadow_nodes`
+// (and at a voxel fragment, `fragment_shadow_ray`) against the triangles
+// (direct_shadows = "rays"), in shadow units (shared/src/shadow_bvh.rs bounds every product).
+// The stage declares `shadow_nodes`
 // (ShadowNode, depth-first) and `shadow_triangles` (ShadowTriangle, in leaf order).
 
 fn shadow_point(q12: vec3<i32>) -> vec3<i32> {
@@ -71,9 +72,23 @@ fn segment_crosses(o: vec3<i32>, l: vec3<i32>, t: ShadowTriangle) -> bool {
 }
 
 fn shadow_ray(pos: vec3<i32>, n: vec3<i32>, light: vec3<i32>) -> i32 {
+    return shadow_ray_from(shadow_point(pos), n, shadow_point(light));
+}
+
+fn fragment_shadow_ray(center: vec3<i32>, tri: VoxelTriangle, light: vec3<i32>) -> i32 {
+    let c = shadow_point(center);
+    let v0 = tri.v[0] >> vec3<u32>(SHADOW_SHIFT);
+    let n = tri.normal;
+    // The centre's height over the plane, shadow units: a difference below 2^13 times Q12.
+    let h = (c - v0) * n;
+    let height = (h.x + h.y + h.z) >> 12u;
+    let on_plane = c - ((n * height) >> vec3<u32>(12u));
+    return shadow_ray_from(on_plane, n, shadow_point(light));
+}
+
+fn shadow_ray_from(start: vec3<i32>, n: vec3<i32>, l: vec3<i32>) -> i32 {
     // The start off the surface: SHADOW_OFFSET units times the normal, floored.
-    let o = shadow_point(pos) + ((n * SHADOW_OFFSET) >> vec3<u32>(12u));
-    let l = shadow_point(light);
+    let o = start + ((n * SHADOW_OFFSET) >> vec3<u32>(12u));
     var visibility = ONE;
     // The root's skip is the node count (0 in the one zeroed node of a frame without any).
     let end = shadow_nodes[0].skip;

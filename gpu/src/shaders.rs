@@ -147,6 +147,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             "sampler",
             "log2",
             "cone",
+            "shadow_rays",
             "inject",
         ],
         Stage::Mips => &["sides", "mips", "footprints", "empty_space"],

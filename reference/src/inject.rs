@@ -33,6 +33,7 @@ use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index, VoxelGrid};
 use crate::light::{incoming, light_ray, reflected, voxel_albedo, voxel_reflectance};
 use crate::sampler::{ConeTracing, TwinGrid};
+use crate::shadow_rays::fragment_shadow_ray;
 use crate::traced_grid::TracedGrid;
 use crate::voxelize::Coverage;
 
@@ -104,7 +105,9 @@ pub fn fragment_radiance<G: ConeTracing>(
         if lit == [0, 0, 0] {
             continue;
         }
-        let vis = if p.has(flags::SHADOWED_INJECTION) {
+        let vis = if p.has(flags::SHADOWED_INJECTION) && p.has(flags::SHADOW_RAYS) {
+            fragment_shadow_ray(&prep.shadow_bvh, p, center, tri, light.position)
+        } else if p.has(flags::SHADOWED_INJECTION) {
             injection_visibility(p, opacity, add3(center, n), ray.dir, ray.distance)
         } else {
             ONE

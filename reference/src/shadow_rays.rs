@@ -7,7 +7,7 @@
 
 use conetrace_shared::fixed::{mul12, ONE};
 use conetrace_shared::shadow_bvh::{ShadowBvh, SHADOW_OFFSET, SHADOW_SHIFT};
-use conetrace_shared::types::{FrameParams, ShadowNode, ShadowTriangle};
+use conetrace_shared::types::{FrameParams, ShadowNode, ShadowTriangle, VoxelTriangle};
 
 /// A grid position (`Q12`, clamped to `[-N, 2N]` voxels) in shadow units.
 pub fn shadow_point(p: &FrameParams, q12: [i32; 3]) -> [i32; 3] {
@@ -27,10 +27,32 @@ pub fn shadow_ray(
     n: [i32; 3],
     light: [i32; 3],
 ) -> i32 {
-    let start = shadow_point(p, pos);
+    shadow_ray_from(bvh, shadow_point(p, pos), n, shadow_point(p, light))
+}
+
+/// [`shadow_ray`] for a voxel fragment (shadowed injection): from its voxel's centre (grid
+/// `Q12`) moved along its triangle's normal onto the triangle's plane, where the surface is,
+/// not up to a voxel in front of or behind it.
+pub fn fragment_shadow_ray(
+    bvh: &ShadowBvh,
+    p: &FrameParams,
+    center: [i32; 3],
+    tri: &VoxelTriangle,
+    light: [i32; 3],
+) -> i32 {
+    let c = shadow_point(p, center);
+    let v0 = tri.v[0].map(|x| x >> SHADOW_SHIFT);
+    let n = tri.normal;
+    // The centre's height over the plane, shadow units: a difference below 2^13 times Q12.
+    let height = ((c[0] - v0[0]) * n[0] + (c[1] - v0[1]) * n[1] + (c[2] - v0[2]) * n[2]) >> 12;
+    let on_plane = [0, 1, 2].map(|k| c[k] - ((n[k] * height) >> 12));
+    shadow_ray_from(bvh, on_plane, n, shadow_point(p, light))
+}
+
+/// The walk of [`shadow_ray`] from `start` to `l`, both in shadow units.
+fn shadow_ray_from(bvh: &ShadowBvh, start: [i32; 3], n: [i32; 3], l: [i32; 3]) -> i32 {
     // The start off the surface: SHADOW_OFFSET units times the normal, floored.
     let o = [0, 1, 2].map(|i| start[i] + ((n[i] * SHADOW_OFFSET) >> 12));
-    let l = shadow_point(p, light);
     let mut visibility = ONE;
     // The root's skip is the node count (the GPU's buffer may hold more, or a zeroed one).
     let end = bvh.nodes.first().map_or(0, |root| root.skip as usize);
@@ -221,6 +243,29 @@ mod tests {
             [18, 0, 15],
             &node([0, 0, 0], [10, 10, 30])
         ));
+    }
+
+    /// A conservative voxel's centre can lie behind its own surface: its fragment's ray leaves
+    /// from the surface instead, which its own triangle then does not shadow.
+    #[test]
+    fn a_fragment_behind_its_surface_sees_the_light_from_the_surface() {
+        let p = crate::fragments::tests::params(64, conetrace_shared::VoxelizeMode::Conservative);
+        // 64³: a voxel is 128 voxel units, 32 shadow units; the floor at z = 10 voxels.
+        let floor = conetrace_shared::snap::voxel_triangle(
+            [[0, 0, 1280], [400, 0, 1280], [400, 400, 1280]],
+            [0, 0, ONE],
+            0,
+        );
+        let bvh = bvh(&square(320, 0));
+        let q12 = |v: [f64; 3]| v.map(|c| (c * ONE as f64) as i32);
+        let center = q12([1.5, 1.5, 9.5]);
+        let light = q12([2.0, 2.0, 20.0]);
+        assert_eq!(shadow_ray(&bvh, &p, center, [0, 0, ONE], light), 0);
+        assert_eq!(fragment_shadow_ray(&bvh, &p, center, &floor, light), ONE);
+        // Under the floor, the light above it is shadowed from the surface as well.
+        let below = q12([2.0, 2.0, 2.0]);
+        let down = conetrace_shared::snap::voxel_triangle(floor.v, [0, 0, -ONE], 0);
+        assert_eq!(fragment_shadow_ray(&bvh, &p, below, &down, light), 0);
     }
 
     #[test]

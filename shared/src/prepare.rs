@@ -54,8 +54,8 @@ pub struct Prepared {
     /// How much of each column the emitters cover, per face ([`crate::emitter_columns`]);
     /// empty in a frame without emitters or with surface voxels.
     pub emitter_columns: Vec<u32>,
-    /// The triangles the shadow rays test, with `flags::SHADOW_RAYS` in a frame with direct
-    /// light, shadows and point lights (else empty).
+    /// The triangles the shadow rays test, with `flags::SHADOW_RAYS` in a frame with point
+    /// lights and shadows or shadowed injection (else empty).
     pub shadow_bvh: ShadowBvh,
     pub stats: PrepareStats,
 }
@@ -272,9 +272,9 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
     };
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);
     let emitter_columns = emitter_columns(&voxel_triangles, &materials, &params);
-    let shadow_bvh = if params.has(flags::DIRECT)
-        && params.has(flags::SHADOWS)
-        && params.has(flags::SHADOW_RAYS)
+    let shadows = params.has(flags::DIRECT) && params.has(flags::SHADOWS);
+    let shadow_bvh = if params.has(flags::SHADOW_RAYS)
+        && (shadows || params.has(flags::SHADOWED_INJECTION))
         && !lights.is_empty()
     {
         shadow_bvh(&voxel_triangles, &materials)

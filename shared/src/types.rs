@@ -61,8 +61,9 @@ pub mod flags {
     /// `contact_occlusion = true` with one-sided voxels: what faces a surface nearer than its
     /// cones start shadows it and is seen by its diffuse cones (`reference/src/contact.rs`).
     pub const CONTACT: u32 = CAUSTICS << 1;
-    /// `direct_shadows = "rays"` with shadows on: a point light's shadow at a pixel is a
-    /// segment tested against the triangles (`crate::shadow_bvh`), not a shadow cone.
+    /// `direct_shadows = "rays"`: a point light's shadow at a pixel (with shadows) and at a
+    /// voxel fragment (with shadowed injection) is a segment tested against the triangles
+    /// (`crate::shadow_bvh`), not a shadow cone or a march through the opacity grid.
     pub const SHADOW_RAYS: u32 = CONTACT << 1;
 }
 
