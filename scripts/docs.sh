@@ -46,6 +46,13 @@ printf 'contact_occlusion = false\n' > /tmp/docs-nocontact.toml
 convert /tmp/docs-nocontact.png -crop 520x130+420+540 +repage -scale 200% docs/crops/contact-before.png
 convert docs/glossy.png -crop 520x130+420+540 +repage -scale 200% docs/crops/contact-after.png
 
+# Shadows: the glossy spheres' shadows by shadow cones (`direct_shadows = "cones"`: their
+# outline steps once per voxel) and by rays against the triangles (the default), 2× crops.
+printf 'direct_shadows = "cones"\n' > /tmp/docs-cones.toml
+"$ct" render --scene glossy --settings /tmp/docs-cones.toml --out /tmp/docs-cones.png --quiet
+convert /tmp/docs-cones.png -crop 520x150+380+530 +repage -scale 200% docs/crops/shadows-cones.png
+convert docs/glossy.png -crop 520x150+380+530 +repage -scale 200% docs/crops/shadows-rays.png
+
 # Supersampling: the glossy spheres at 320×180 with 1 and 16 samples per pixel, 4× crops.
 for n in 1 16; do
   "$ct" render --scene glossy --width 320 --height 180 --samples-per-pixel "$n" --out "/tmp/docs-aa-$n.png" --quiet
@@ -88,6 +95,15 @@ for scene in cornell glossy glass emissive leak; do
     --resolutions 32,64,128,256 --out-dir "$work/occluding-$scene" --quiet
   cat "$work/occluding-$scene/sweep.md" >> "$occluding"
   echo >> "$occluding"
+done
+# The same table with shadow cones (README, "Shadows by rays"); `emissive` has no point light.
+cones=docs/accuracy/cones.md
+: > "$cones"
+for scene in cornell glossy glass leak; do
+  "$ct" sweep --scene "$scene" --truth "$work/truth/$scene.exr" --settings /tmp/docs-cones.toml \
+    --resolutions 32,64,128,256 --out-dir "$work/cones-$scene" --quiet
+  cat "$work/cones-$scene/sweep.md" >> "$cones"
+  echo >> "$cones"
 done
 convert "$work/glass/vct64.png" "$work/truth/glass.png" -scale 200% +append docs/crops/glass-vct-truth.png
 

@@ -103,17 +103,20 @@ impl std::str::FromStr for LightFalloff {
     }
 }
 
-/// How the direct light of a point light is shadowed at a pixel.
+/// How the light of a point light is shadowed: at a pixel (with `shadows`) and at a voxel
+/// fragment as it is injected (with `shadowed_injection`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum DirectShadows {
-    /// A segment from the pixel to the light tested against the triangles, in integers
-    /// (`shared/src/shadow_bvh.rs`): hard shadows as the truth's point lights cast, whose
-    /// outline follows the occluder's triangles at every voxel resolution.
+    /// A segment to the light tested against the triangles, in integers
+    /// (`shared/src/shadow_bvh.rs`), from the pixel or from the fragment's voxel centre moved
+    /// onto its triangle's plane: hard shadows as the truth's point lights cast, whose outline
+    /// follows the occluder's triangles at every voxel resolution.
     #[default]
     Rays,
     /// A shadow cone through the voxels (Crassin et al. 2011), `shadow_cone_half_angle_deg`
-    /// wide: a soft shadow whose outline steps once per voxel of the occluder's.
+    /// wide: a soft shadow whose outline steps once per voxel of the occluder's; and a march
+    /// through the opacity grid, a voxel a step, for the injected light.
     Cones,
 }
 
@@ -315,7 +318,7 @@ pub struct Settings {
 
     /// How many diffuse cones a surface point traces, `1..=9`: one along the normal and a ring
     /// of the others around it. 9 by default (a ring of eight); 7 (a ring of six) traces 22%
-    /// fewer cones for 0.1–0.3 dB less PSNR on most built-in scenes (README, "Fewer diffuse
+    /// fewer cones for 0.1–0.6 dB less PSNR on most built-in scenes (README, "Fewer diffuse
     /// cones").
     pub diffuse_cone_count: u32,
     /// Half-angle of each diffuse cone.
@@ -326,7 +329,7 @@ pub struct Settings {
     /// the surface unseen, 0.2–1.7 dB PSNR worse on every scene (README, "Accuracy against
     /// the truth").
     pub diffuse_cone_tilt_deg: f32,
-    /// What shadows a point light's direct light ([`DirectShadows`]); with `shadows` on.
+    /// What shadows a point light's light, in the image and in the voxels ([`DirectShadows`]).
     pub direct_shadows: DirectShadows,
     /// Half-angle of the shadow cone (`direct_shadows = "cones"`): the angular radius of the soft shadow's penumbra. 3° by
     /// default: the truth's point lights cast hard shadows, and at 6° (the default before) the
