@@ -27,7 +27,9 @@ use conetrace_reference as reference;
 use conetrace_shared::animation::Animation;
 use conetrace_shared::scene::MAX_IMAGE_SIDE;
 use conetrace_shared::settings::MAX_BOUNCES;
-use conetrace_shared::{prepare, Named, Scene, Settings, StageTimes, Toggle, VoxelizeMode};
+use conetrace_shared::{
+    prepare, DirectShadows, Named, Scene, Settings, StageTimes, Toggle, VoxelizeMode,
+};
 
 use crate::overrides::{animated_scene, Overrides};
 use crate::voxel_view::voxel_view;
@@ -51,6 +53,8 @@ mouse drag: orbit · right drag: look around · wheel: zoom · W A S D Q E: fly
      ambient-occlusion, shadowed-injection, dither
 V: voxel resolution 32/64/128 · M: surface/conservative voxelization
 B: bounces 1-4 · N: samples per pixel 1/4/16 · C: diffuse cones 9/7
+X: mirrors and glass one bounce ahead / on the diffuse cones' grid · G: caustics on/off
+H: point lights' shadows by rays against the triangles / by shadow cones
 L: step through the voxel grid's mip levels (and back to the image)
 Space: play/pause the animation · P: screenshot · Esc: quit";
 
@@ -240,7 +244,7 @@ impl Viewer {
             .map(|t| t.name())
             .collect();
         format!(
-            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}{}{}",
+            "conetrace · {}{} · {:.1} fps · ms: {} · {}³ {} · {} bounce{} · {} spp · {} cones{}{}{}{}{}{}",
             self.gpu.context.adapter.name,
             if self.cpu.is_some() {
                 " (frames on the CPU)"
@@ -262,6 +266,10 @@ impl Viewer {
             match self.settings.caustics {
                 true => "",
                 false => " · glass and mirrors without caustics",
+            },
+            match self.settings.direct_shadows {
+                DirectShadows::Rays => "",
+                DirectShadows::Cones => " · shadow cones",
             },
             self.level
                 .map(|l| format!(" · mip level {l}"))
@@ -341,6 +349,13 @@ impl Viewer {
             }
             // The light through glass and off mirrors as the host's photons, or without them.
             KeyCode::KeyG => self.settings.caustics = !self.settings.caustics,
+            // Point lights' shadows by rays against the triangles, or by shadow cones.
+            KeyCode::KeyH => {
+                self.settings.direct_shadows = match self.settings.direct_shadows {
+                    DirectShadows::Rays => DirectShadows::Cones,
+                    DirectShadows::Cones => DirectShadows::Rays,
+                }
+            }
             KeyCode::KeyL => {
                 let levels = self.settings.resolution.trailing_zeros() + 1;
                 self.level = match self.level {

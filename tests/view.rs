@@ -32,9 +32,9 @@ fn gpu_view_screenshot_is_the_render() {
     )
     .unwrap();
     let fewer: &[&str] = &["--settings", cones7.to_str().unwrap()];
-    // And glass without caustics, which its title line says too.
+    // And glass without caustics and with shadow cones, which its title line says too.
     let plain = dir.join("plain-glass.toml");
-    std::fs::write(&plain, "caustics = false\n").unwrap();
+    std::fs::write(&plain, "caustics = false\ndirect_shadows = \"cones\"\n").unwrap();
     let unbent: &[&str] = &["--settings", plain.to_str().unwrap()];
     for (i, (scene, backend, extra)) in [
         ("cornell", "gpu", more),
@@ -75,6 +75,11 @@ fn gpu_view_screenshot_is_the_render() {
         );
         assert_eq!(
             stderr.contains("glass and mirrors without caustics"),
+            extra == unbent,
+            "the title line: {stderr}"
+        );
+        assert_eq!(
+            stderr.contains("· shadow cones"),
             extra == unbent,
             "the title line: {stderr}"
         );
