@@ -1,8 +1,8 @@
-// Twin of reference/src/shadow_rays.rs: a point light's shadow at a pixel as a segment tested
-// (and at a voxel fragment, `fragment_shadow_ray`) against the triangles
+// Twin of reference/src/shadow_rays.rs: a point light's shadow at a pixel (`shadow_ray`) and
+// at a voxel fragment (`fragment_shadow_ray`) as a segment tested against the triangles
 // (direct_shadows = "rays"), in shadow units (shared/src/shadow_bvh.rs bounds every product).
-// The stage declares `shadow_nodes`
-// (ShadowNode, depth-first) and `shadow_triangles` (ShadowTriangle, in leaf order).
+// The stage declares `shadow_nodes` (ShadowNode, depth-first) and `shadow_triangles`
+// (ShadowTriangle, in leaf order).
 
 fn shadow_point(q12: vec3<i32>) -> vec3<i32> {
     let n = i32(params.resolution);
