@@ -23,8 +23,23 @@ fn segment_meets_box(o: vec3<i32>, l: vec3<i32>, node: ShadowNode) -> bool {
     return !any(across > h.yzx * abs(d.zxy) + h.zxy * abs(d.yzx));
 }
 
-fn wide_dot(a: vec3<i32>, b: vec3<i32>) -> Wide {
-    return wide_add(wide_add(wide_mul(a.x, b.x), wide_mul(a.y, b.y)), wide_mul(a.z, b.z));
+// The triple products, exact below 2^42, as h·2^13 + l in two i32s (the CPU twin's i64): on a
+// GPU cheaper than `Wide`'s emulated 64-bit products. a·c for |a| < 2^13 and |c| < 2^27, by
+// c's high and low parts: each sum stays below 2^29.
+fn split_dot(a: vec3<i32>, c: vec3<i32>) -> vec2<i32> {
+    let hi = a * (c >> vec3<u32>(13u));
+    let lo = a * (c & vec3<i32>(0x1fff));
+    return vec2<i32>(hi.x + hi.y + hi.z, lo.x + lo.y + lo.z);
+}
+
+// The sign of h·2^13 + l: the low part's whole multiples of 2^13 carried into the high part,
+// which leaves a remainder in 0..2^13.
+fn split_sign(v: vec2<i32>) -> i32 {
+    let h = v.x + (v.y >> 13u);
+    if (h != 0) {
+        return select(1, -1, h < 0);
+    }
+    return select(0, 1, (v.y & 0x1fff) != 0);
 }
 
 fn cross_i32(a: vec3<i32>, b: vec3<i32>) -> vec3<i32> {
@@ -46,9 +61,9 @@ fn segment_crosses(o: vec3<i32>, l: vec3<i32>, t: ShadowTriangle) -> bool {
     let c12 = cross_i32(a[1], a[2]);
     // Edge k runs from vertex k + 1 to vertex k + 2.
     let edges = vec3<i32>(
-        wide_sign(wide_dot(d, c12)),
-        wide_sign(wide_dot(d, cross_i32(a[2], a[0]))),
-        wide_sign(wide_dot(d, cross_i32(a[0], a[1]))),
+        split_sign(split_dot(d, c12)),
+        split_sign(split_dot(d, cross_i32(a[2], a[0]))),
+        split_sign(split_dot(d, cross_i32(a[0], a[1]))),
     );
     let facing = edges.x + edges.y + edges.z;
     if (any(edges * facing < vec3<i32>(0)) || facing == 0) {
@@ -60,15 +75,14 @@ fn segment_crosses(o: vec3<i32>, l: vec3<i32>, t: ShadowTriangle) -> bool {
         }
     }
     // Six times the signed volumes of (o, triangle) and (l, triangle).
-    let side_o = wide_dot(a[0], c12);
+    let side_o = split_dot(a[0], c12);
     let normal = cross_i32(a[1] - a[0], a[2] - a[0]);
-    let side_l = wide_add(side_o, wide_neg(wide_dot(normal, d)));
+    let side_l = side_o - split_dot(d, normal);
     // |side_o| / |normal| is the start's distance from the plane; |normal|∞ stands for |normal|.
     let an = abs(normal);
-    let reach = SHADOW_OFFSET * max(an.x, max(an.y, an.z));
-    let near = wide_sign(wide_add(side_o, wide_from(-reach))) < 0
-        && wide_sign(wide_add(side_o, wide_from(reach))) > 0;
-    return !near && wide_sign(side_o) * wide_sign(side_l) < 0;
+    let reach = vec2<i32>(0, SHADOW_OFFSET * max(an.x, max(an.y, an.z)));
+    let near = split_sign(side_o - reach) < 0 && split_sign(side_o + reach) > 0;
+    return !near && split_sign(side_o) * split_sign(side_l) < 0;
 }
 
 fn shadow_ray(pos: vec3<i32>, n: vec3<i32>, light: vec3<i32>) -> i32 {

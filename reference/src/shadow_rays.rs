@@ -3,7 +3,8 @@
 //! host's hierarchy ([`conetrace_shared::shadow_bvh`]) in depth-first order, each box the
 //! segment meets opened, every triangle it crosses multiplying the light by its
 //! transmittance. All in shadow units, where every product is exact (the module
-//! documentation there bounds them); the WGSL holds the `i64` triple products as `Wide`.
+//! documentation there bounds them); the WGSL holds the `i64` triple products as two `i32`
+//! halves (`split_dot`), exact alike.
 
 use conetrace_shared::fixed::{mul12, ONE};
 use conetrace_shared::shadow_bvh::{ShadowBvh, SHADOW_OFFSET, SHADOW_SHIFT};

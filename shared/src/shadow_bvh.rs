@@ -14,7 +14,8 @@
 //! A triangle's vertices (voxel coordinates in `[-2^12, 3·2^12]`) lie in `[-2^10, 3·2^10]` and
 //! a segment's ends (grid positions clamped to `[-N, 2N]`) in `[-2^11, 2^12]`, so a difference
 //! of two points is below `2^13` in magnitude, a cross product of two differences below
-//! `2^26`, and a triple product below `2^40` (`i64`, a `Wide` in WGSL); the box test's
+//! `2^26`, and a triple product below `2^40` (`i64`; in WGSL two `i32` halves of 13 bits'
+//! offset, `split_dot`); the box test's
 //! products stay below `2^27` (`i32`).
 //!
 //! # Why a builder of its own
