@@ -16,16 +16,22 @@ struct TriangleSetup {
     grow: i32,
 }
 
-fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
-    var s: TriangleSetup;
-    s.v = tri.v;
+// Twin of shared/src/snap.rs's integer_normal: (v1 - v0) × (v2 - v0), an i32 for voxel
+// coordinates.
+fn integer_normal(tri: VoxelTriangle) -> vec3<i32> {
     let e1 = tri.v[1] - tri.v[0];
     let e2 = tri.v[2] - tri.v[0];
-    s.n = vec3<i32>(
+    return vec3<i32>(
         e1.y * e2.z - e1.z * e2.y,
         e1.z * e2.x - e1.x * e2.z,
         e1.x * e2.y - e1.y * e2.x,
     );
+}
+
+fn triangle_setup(tri: VoxelTriangle) -> TriangleSetup {
+    var s: TriangleSetup;
+    s.v = tri.v;
+    s.n = integer_normal(tri);
     for (var a = 0u; a < 3u; a++) {
         let p = projection_axes(a);
         let sign = select(-1, 1, s.n[a] >= 0);

@@ -79,8 +79,7 @@ fn fragment_emission(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<i32> {
     }
     let w = tri.axis;
     let p = projection_axes(w);
-    let s = triangle_setup(tri);
-    let face = 2u * w + select(0u, 1u, s.n[w] <= 0);
+    let face = 2u * w + select(0u, 1u, integer_normal(tri)[w] <= 0);
     let column = (face * n + u32(voxel[p.y])) * n + u32(voxel[p.x]);
     let share = i32(min(emitter_columns[column], 16u));
     // Sixteenths, rounded: a whole share leaves the emission as it is.
