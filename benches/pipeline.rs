@@ -77,7 +77,7 @@ fn cpu_stages(c: &mut Criterion) {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
         let coverage = voxelize::coverage_pass(&prep);
-        let level0 = inject::radiance_pass(&prep, &coverage, None);
+        let level0 = inject::radiance_pass(&prep, &coverage, None, 1);
         let anisotropic = prep.params.has(flags::ANISOTROPIC);
         let sides = match prep.params.has(flags::ONE_SIDED) {
             true => coverage.normals.clone(),
@@ -98,7 +98,7 @@ fn cpu_stages(c: &mut Criterion) {
             b.iter(|| voxelize::coverage_pass(&prep))
         });
         group.bench_function(BenchmarkId::new(Stage::Inject.name(), &id), |b| {
-            b.iter(|| inject::radiance_pass(&prep, &coverage, None))
+            b.iter(|| inject::radiance_pass(&prep, &coverage, None, 1))
         });
         group.bench_function(BenchmarkId::new(Stage::Mips.name(), &id), |b| {
             b.iter(|| mips::build_mips_with(level0.clone(), r, anisotropic, with_sides))

@@ -183,12 +183,14 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     let second = gpu.render(&prep, Readback::default()).unwrap();
     let c = second.counters;
     assert_eq!((c.allocations, c.submissions), (0, 1), "{c:?}");
-    // Every pass once (the blended levels' too); the mips stage: its pass once per level
-    // below the first, or per three, then the footprint bits and the four passes of the
-    // empty-space distances.
+    // Every pass once (the blended levels' too), but the inject and mips stages once per
+    // inject pass (two: `cornell`'s glowing ball has the emitters' pass): the radiance pass
+    // and the resolve, then the mips' pass once per level below the first, or per three, the
+    // footprint bits and the four passes of the empty-space distances.
     assert!(!prep.blend_normals.is_empty());
+    assert_eq!(prep.inject_passes(), 2);
     let mips = (prep.params.levels - 1).div_ceil(gpu.mip_levels_per_pass) + 1 + 4;
-    assert_eq!(c.dispatches, 11 + mips, "{c:?}");
+    assert_eq!(c.dispatches, 9 + 2 * (2 + mips), "{c:?}");
     let image_bytes = (64 * 36 * 4) as u64;
     let stamps = if gpu.context.timestamps {
         2 * 8 * c.dispatches as u64
@@ -215,8 +217,8 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 10);
     assert_eq!(gpu.render(&prep, both).unwrap().counters.allocations, 0);
     // Four samples per pixel: the visibility and shade passes four times (the blended
-    // levels' pass too, which works only at the first); two bounces:
-    // injection and the mips twice, each later bounce's sums cleared by the resolve before;
+    // levels' pass too, which works only at the first); two bounces: injection and the mips
+    // three times with the emitters' pass, each later pass's sums cleared by the resolve before;
     // glass: the back layer's four passes, and injection and the mips once more for the
     // specular cones' extra bounce (the grid copied for the diffuse cones in between). Still
     // one submission and nothing made once the shape is known; the CPU's bytes.
@@ -227,7 +229,7 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 samples_per_pixel: 4,
                 ..settings.clone()
             },
-            5 + mips + 4 * 6,
+            3 + 2 * (2 + mips) + 4 * 6,
         ),
         (
             "cornell",
@@ -235,9 +237,9 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
                 bounces: 2,
                 ..settings.clone()
             },
-            3 + 2 * (2 + mips) + 6,
+            3 + 3 * (2 + mips) + 6,
         ),
-        ("glass", settings.clone(), 5 + mips + 6 + 4 + (2 + mips)),
+        ("glass", settings.clone(), 3 + 2 * (2 + mips) + 6 + 4),
     ] {
         let prep = small(scene, 64, 36, &more);
         gpu.render(&prep, Readback::default()).unwrap();

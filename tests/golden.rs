@@ -71,12 +71,15 @@ fn the_reference_output_is_unchanged() {
     // which moves pixels of every scene but not its grid; then a point light's shadow became
     // a segment tested against the triangles (`direct_shadows = "rays"`), not a shadow cone,
     // in the image and then in the voxels' injected light (not a march through the opacity
-    // grid): the image and grid of every point-lit scene.
+    // grid): the image and grid of every point-lit scene; then a frame with emitters began
+    // with a pass of their light alone, which the first bounce gathers, so that an emitter's
+    // light scatters as often as a point light's (`Prepared::inject_passes`): the image and
+    // grid of `cornell` (its glowing ball) and `emissive`.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x2c43a73297f3de93, 0xb0dc90003c87ffa1, 0x32c559b59a4c6c85],
+            [0xa04c81751e7e6f24, 0x89b5475d9829a6cb, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -85,7 +88,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x892481b9acd0430c, 0xa21c9aa79d0068b6, 0x32c559b59a4c6c85],
+            [0x0d2fe1e847daaf2c, 0x3d58176ee95a9f48, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -109,7 +112,7 @@ fn the_reference_output_is_unchanged() {
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x8c2250adc23f990a, 0xe62b2805fdce8723, 0xab0f03c3c90b27aa],
+            [0xf21f64c76a99e290, 0x0283f092673c1b35, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

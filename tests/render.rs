@@ -528,13 +528,16 @@ fn an_emitter_sends_the_light_of_its_area() {
         let prep = conetrace::shared::prepare(&loaded.scene, &settings).unwrap();
         let grid = conetrace::reference::build_grid(&prep, &mut Default::default());
         let n = resolution as usize;
-        // Per column along y (the panel's normal), the brightest voxel: the panel's own, as the
-        // floor's voxels hold no light of their own.
+        let at = |x: usize, y: usize, z: usize| grid.levels[0][(z * n + y) * n + x];
+        let opaque = |y: usize| (0..n * n).any(|i| channel16(at(i % n, y, i / n), 3) > 0);
+        let floor = (0..n).find(|&y| opaque(y)).unwrap();
+        // Per column along y (the panel's normal), the brightest voxel above the floor (whose
+        // voxels hold the panel's light too): the panel's own.
         let mut light = 0.0;
         for z in 0..n {
             for x in 0..n {
-                let brightest = (0..n)
-                    .map(|y| channel16(grid.levels[0][(z * n + y) * n + x], 0))
+                let brightest = (floor + 2..n)
+                    .map(|y| channel16(at(x, y, z), 0))
                     .max()
                     .unwrap();
                 light += brightest as f64 / 4096.0;
@@ -548,4 +551,53 @@ fn an_emitter_sends_the_light_of_its_area() {
             "{resolution}³: {flux:.4} of 0.64"
         );
     }
+}
+
+/// An emitter's light scatters as often as a point light's. With `bounces = 1` the voxels of
+/// a floor lit by a glowing panel alone hold the panel's light, as a point-lit floor's hold
+/// the point light's: the frame starts with a pass of the emitters' light, which the first
+/// bounce gathers (`Prepared::inject_passes`). Without it the floor's voxels were black and
+/// the truth's emitter → floor → floor paths missing from `bounces = 1`.
+#[test]
+fn an_emitters_light_bounces_as_often_as_a_point_lights() {
+    use conetrace::reference::build_grid;
+    use conetrace::shared::frame::voxel_index;
+    use conetrace::shared::scene_file::load_scene_file;
+    use conetrace::shared::{prepare, StageTimes};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/bias-panel.toml");
+    let scene = load_scene_file(&path).unwrap().scene;
+    let floor = |bounces| {
+        let settings = Settings {
+            resolution: 32,
+            bounces,
+            ..Settings::default()
+        };
+        let prep = prepare(&scene, &settings).unwrap();
+        assert_eq!(
+            prep.inject_passes(),
+            1 + bounces,
+            "the emitters' pass, then the bounces"
+        );
+        let grid = build_grid(&prep, &mut StageTimes::default());
+        let n = grid.resolution;
+        let level0 = &grid.levels[0];
+        // The lowest layer with voxels is the floor's; its centre lies under the panel.
+        let y = (0..n)
+            .find(|&y| {
+                (0..n * n).any(|i| channel16(level0[voxel_index(n, i % n, y, i / n)], 3) > 0)
+            })
+            .unwrap();
+        let v = level0[voxel_index(n, n / 2, y, n / 2)];
+        (channel16(v, 0), channel16(v, 3))
+    };
+    let (red, alpha) = floor(1);
+    let (red2, _) = floor(2);
+    eprintln!("the floor under the panel: red {red} (Q12) at 1 bounce, {red2} at 2");
+    assert!(alpha > 0, "the floor's voxel is opaque");
+    // The panel (emission 1.0, 0.8 wide, 0.6 up) gives the floor under it about a third of
+    // its radiance, times the albedo 0.75: about 0.24 of 1.0.
+    assert!(red > 400 && red < 2000, "the floor's light: {red}");
+    // The panel has no albedo and the floor nothing but it to see: a second bounce adds almost
+    // nothing (what the floor's widest samples read of the floor itself).
+    assert!(red2 >= red && red2 - red <= red / 100, "{red} {red2}");
 }

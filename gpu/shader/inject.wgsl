@@ -3,8 +3,9 @@
 // the grid of the bounce before), summed with atomic adds per channel (`emit_fragment`), then
 // averaged into the RGBA16 grid, two words per voxel (`resolve_voxel`). The fragments come
 // from the voxelize stage's list, one invocation each (`radiance_pass`); the resolve is
-// fragments.wgsl's `resolve_pass`. The host runs the stage once per bounce, each with its own
-// `bounce`.
+// fragments.wgsl's `resolve_pass`. The host runs the stage once per pass
+// (`Prepared::inject_passes`), each with its index in `bounce`: with FLAG_EMITTER_PASS, pass 0
+// is the emitters' light alone and pass i bounce i, else pass i is bounce i + 1.
 
 @group(0) @binding(0) var<storage, read> params: FrameParams;
 @group(0) @binding(1) var<storage, read> voxel_triangles: array<VoxelTriangle>;
@@ -90,8 +91,11 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     let m = materials[tri.material];
     let center = (voxel << vec3<u32>(12u)) + vec3<i32>(ONE / 2);
     let n = tri.normal;
+    let number = bounce.index + 1u - select(0u, 1u, has_flag(FLAG_EMITTER_PASS));
     var radiance = fragment_emission(tri, voxel);
-    for (var i = 0u; i < params.light_count; i++) {
+    // Bounce 0 is the emission alone.
+    let light_count = select(0u, params.light_count, number > 0u);
+    for (var i = 0u; i < light_count; i++) {
         let light = lights[i];
         let ray = light_ray(light, center);
         let lit = reflected(incoming(light, ray), voxel_reflectance(m, n, ray.dir));
@@ -112,9 +116,11 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     if (bounce.index > 0u && any(albedo != vec3<i32>(0)) && m.transparency < ONE) {
         let origin = center + vec3<i32>(mul12(n.x, params.cone_start), mul12(n.y, params.cone_start), mul12(n.z, params.cone_start));
         let indirect = diffuse_cones(origin, n, false, 0u);
-        // The light through glass is of the bounce the cones gather, so only here.
+        // The light through glass is of the bounce the cones gather, so only here; its
+        // samples hold emission and the point lights' direct light, one bounce more than the
+        // emitters' pass that bounce 1 gathers.
         var through_glass = vec3<i32>(0);
-        if (has_flag(FLAG_CAUSTICS)) {
+        if (has_flag(FLAG_CAUSTICS) && number > 1u) {
             through_glass = caustic_light(center, n);
         }
         for (var c = 0u; c < 3u; c++) {

@@ -56,7 +56,7 @@ pub struct FrameBuffers {
     mip_jobs: Vec<wgpu::Buffer>,
     /// One uniform per sample point: the visibility and shade passes of that sample read it.
     pixel_samples: Vec<wgpu::Buffer>,
-    /// One uniform per bounce: the inject passes of that bounce read it.
+    /// One uniform per inject pass (`Shape::inject_passes`): that pass's index.
     bounce_jobs: Vec<wgpu::Buffer>,
     /// Bytes of all buffers.
     pub bytes: u64,
@@ -168,12 +168,12 @@ pub fn allocate(device: &wgpu::Device, queue: &wgpu::Queue, shape: &Shape) -> (F
             uniform(device, queue, "pixel sample", &sample)
         })
         .collect();
-    let bounce_jobs = indices("bounce job", shape.bounces, 1);
+    let bounce_jobs = indices("bounce job", shape.inject_passes, 1);
     let log2 = log2_fraction_words();
     let table = named.iter().find(|(n, _)| *n == "log2_fractions");
     let table = table.expect("every frame has the log2 table");
     queue.write_buffer(&table.1, 0, bytemuck::cast_slice(&log2));
-    let uniforms = ((shape.mip_passes + shape.bounces) * size_of::<GpuJobIndex>()
+    let uniforms = ((shape.mip_passes + shape.inject_passes) * size_of::<GpuJobIndex>()
         + shape.samples * size_of::<GpuPixelSample>()) as u64;
     let bytes = shape.sizes.iter().map(|(_, s)| s).sum::<u64>() + uniforms;
     let buffers = FrameBuffers {

@@ -41,8 +41,8 @@ pub enum Work {
 pub enum Repeat {
     /// Once: the coverage of the voxelize stage.
     Once,
-    /// Once per bounce: injection and the mips; the inject stage's bind group copy `b` binds
-    /// bounce `b`.
+    /// Once per inject pass (`Shape::inject_passes`): injection and the mips; the inject
+    /// stage's bind group copy `b` binds pass `b`.
     PerBounce,
     /// Once per sample point: visibility and shading; their bind group copy `s` binds sample
     /// `s`.

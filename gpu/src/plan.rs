@@ -25,8 +25,9 @@ pub struct Plan {
     pub pixels: u64,
     /// Sample points per pixel.
     pub samples: u32,
-    /// Bounces of indirect light.
-    pub bounces: u32,
+    /// Inject and mips passes (`Prepared::inject_passes`: the emitters' pass, the bounces and
+    /// the specular cones' extra bounce).
+    pub inject_passes: u32,
     /// Whether the frame rasterizes the back layer (`Prepared::has_back_layer`).
     pub back_layer: bool,
     /// Whether the frame traces specular or refraction cones (`Prepared::has_mirror_cones`).
@@ -118,8 +119,9 @@ pub struct Shape {
     pub mip_levels_per_pass: u32,
     /// Sample points per pixel: the visibility and shade passes run once for each.
     pub samples: usize,
-    /// Bounces: the inject and mips passes run once for each (the extra bounce included).
-    pub bounces: usize,
+    /// Inject and mips passes (`Prepared::inject_passes`): the emitters' light alone where
+    /// there are emitters, then one per bounce, the extra bounce included.
+    pub inject_passes: usize,
     /// Whether the last bounce is the specular cones' extra one: before it, the grid is
     /// copied into `diffuse_rg` / `diffuse_ba`, which the diffuse cones then read.
     pub extra_bounce: bool,
@@ -234,7 +236,7 @@ impl Plan {
             mip_passes: self.mip_parents.len(),
             mip_levels_per_pass: self.mip_levels_per_pass,
             samples: self.samples as usize,
-            bounces: (self.bounces + self.extra_bounce as u32) as usize,
+            inject_passes: self.inject_passes as usize,
             extra_bounce: self.extra_bounce,
         };
         // What the inject stage binds for the sampler's grid of the extra bounce, which it
@@ -436,7 +438,7 @@ pub fn plan(
         voxels,
         pixels,
         samples: p.samples_per_pixel,
-        bounces: p.bounces,
+        inject_passes: prep.inject_passes(),
         back_layer: prep.has_back_layer(),
         mirrors: prep.has_mirror_cones(),
         extra_bounce: prep.specular_extra_bounce(),

@@ -388,7 +388,7 @@ impl GpuRenderer {
         let mut copy_at = None;
         let rounds = [
             (Repeat::Once, 1),
-            (Repeat::PerBounce, shape.bounces),
+            (Repeat::PerBounce, shape.inject_passes),
             (Repeat::PerSample, shape.samples),
         ];
         for (repeat, count) in rounds {

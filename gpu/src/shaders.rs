@@ -96,6 +96,7 @@ pub fn constants() -> String {
     u32c("FLAG_CAUSTICS", flags::CAUSTICS);
     u32c("FLAG_CONTACT", flags::CONTACT);
     u32c("FLAG_SHADOW_RAYS", flags::SHADOW_RAYS);
+    u32c("FLAG_EMITTER_PASS", flags::EMITTER_PASS);
     u32c("SHADOW_SHIFT", SHADOW_SHIFT);
     u32c("FACES", FACES as u32);
     u32c("EMPTY_REACH", EMPTY_REACH);

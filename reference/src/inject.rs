@@ -3,9 +3,11 @@
 //! 1. **Radiance**: every fragment computes its direct light (emission, by the share of its
 //!    column that the emitters cover, [`fragment_emission`], plus Blinn-Phong from each point
 //!    light at the voxel centre as the same radiance in every direction, see
-//!    [`voxel_reflectance`], optionally shadowed through the opacity grid), and in every bounce
-//!    after the first the indirect light the nine diffuse cones gather from the voxel centre
-//!    through the last bounce's grid, times [`voxel_albedo`]; clamps it to the voxel format's
+//!    [`voxel_reflectance`], optionally shadowed), and in every pass after the first the
+//!    indirect light the nine diffuse cones gather from the voxel centre through the last
+//!    pass's grid, times [`voxel_albedo`]. A frame with emitters starts with bounce 0, the
+//!    emission alone, so that the first bounce gathers the emitters' light onto the surfaces
+//!    as it has the point lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's
 //!    range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and
 //!    adds the result to its voxel's sums.
 //! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
@@ -78,14 +80,16 @@ pub fn injection_visibility(
     transmittance
 }
 
-/// Light leaving one fragment, premultiplied by its opacity, `Q12` in `0..=VOXEL_MAX`: direct
-/// light, plus in a later bounce the indirect light gathered from `last`.
+/// Light leaving one fragment in `bounce`, premultiplied by its opacity, `Q12` in
+/// `0..=VOXEL_MAX`: emission, from bounce 1 on the point lights' direct light, and after the
+/// first pass the indirect light gathered from `last`.
 pub fn fragment_radiance<G: ConeTracing>(
     prep: &Prepared,
     opacity: &[u32],
     tri: &VoxelTriangle,
     voxel: [i32; 3],
     last: Option<&LastBounce<'_, G>>,
+    bounce: u32,
 ) -> [u32; 3] {
     let p = &prep.params;
     let m: &KernelMaterial = &prep.materials[tri.material as usize];
@@ -96,7 +100,8 @@ pub fn fragment_radiance<G: ConeTracing>(
     ];
     let n = tri.normal;
     let mut radiance = fragment_emission(prep, tri, voxel);
-    for light in &prep.lights {
+    let lights = if bounce > 0 { &prep.lights[..] } else { &[] };
+    for light in lights {
         let ray = light_ray(light, center);
         let lit = reflected(
             incoming(light, &ray, p),
@@ -122,8 +127,10 @@ pub fn fragment_radiance<G: ConeTracing>(
         let origin = add3(center, n.map(|c| mul12(c, p.cone_start)));
         let cones = ([last.grid; DIFFUSE_CONES], &diffuse_directions(p, n));
         let (indirect, _) = diffuse_cones(cones, p, &last.cone, origin, n);
-        // The light through glass is of the bounce the cones gather, so only here.
-        let through_glass = if p.has(flags::CAUSTICS) {
+        // The light through glass is of the bounce the cones gather, so only here; its
+        // samples hold emission and the point lights' direct light, one bounce more than the
+        // emitters' pass that bounce 1 gathers.
+        let through_glass = if p.has(flags::CAUSTICS) && bounce > 1 {
             caustic_light(&prep.caustics, p.resolution, center, n)
         } else {
             [0; 3]
@@ -163,12 +170,18 @@ pub fn alpha_q12(opacity8: u32) -> u32 {
     (opacity8 * ONE as u32 + 127) / 255
 }
 
-/// Radiance and the resolve: the level-0 voxel grid of the first bounce (`last: None`) or
-/// of a later one, gathering from the grid of the bounce before; by the fast path.
-pub fn radiance_pass(prep: &Prepared, coverage: &Coverage, last: Option<&VoxelGrid>) -> Vec<u64> {
+/// Radiance and the resolve: the level-0 voxel grid of `bounce` (see [`fragment_radiance`]),
+/// gathering from `last`, the grid of the pass before (`None` in the first pass); by the
+/// fast path.
+pub fn radiance_pass(
+    prep: &Prepared,
+    coverage: &Coverage,
+    last: Option<&VoxelGrid>,
+    bounce: u32,
+) -> Vec<u64> {
     match last {
-        Some(grid) => radiance_by(prep, coverage, Some(&TracedGrid::new(grid))),
-        None => radiance_by::<TracedGrid>(prep, coverage, None),
+        Some(grid) => radiance_by(prep, coverage, Some(&TracedGrid::new(grid)), bounce),
+        None => radiance_by::<TracedGrid>(prep, coverage, None, bounce),
     }
 }
 
@@ -177,11 +190,17 @@ pub fn radiance_pass_twin(
     prep: &Prepared,
     coverage: &Coverage,
     last: Option<&VoxelGrid>,
+    bounce: u32,
 ) -> Vec<u64> {
-    radiance_by(prep, coverage, last.map(TwinGrid::new).as_ref())
+    radiance_by(prep, coverage, last.map(TwinGrid::new).as_ref(), bounce)
 }
 
-fn radiance_by<G: ConeTracing>(prep: &Prepared, coverage: &Coverage, last: Option<&G>) -> Vec<u64> {
+fn radiance_by<G: ConeTracing>(
+    prep: &Prepared,
+    coverage: &Coverage,
+    last: Option<&G>,
+    bounce: u32,
+) -> Vec<u64> {
     let p = &prep.params;
     let last = last.map(|grid| LastBounce {
         grid,
@@ -194,7 +213,7 @@ fn radiance_by<G: ConeTracing>(prep: &Prepared, coverage: &Coverage, last: Optio
         atomic_zeros(voxels),
     ];
     for_each_fragment(&prep.voxel_triangles, p, |tri, v| {
-        let rgb = fragment_radiance(prep, &coverage.opacity, tri, v, last.as_ref());
+        let rgb = fragment_radiance(prep, &coverage.opacity, tri, v, last.as_ref(), bounce);
         let i = voxel_of(p, v);
         for c in 0..3 {
             if rgb[c] != 0 {

@@ -72,7 +72,7 @@ type MakeShader = for<'a> fn(&'a Prepared, &'a VoxelGrid) -> shade::Shader<'a>;
 /// The stage functions a frame runs: the fast paths or the WGSL kernels' plain twins.
 #[derive(Clone, Copy)]
 struct Path {
-    inject: fn(&Prepared, &voxelize::Coverage, Option<&VoxelGrid>) -> Vec<u64>,
+    inject: fn(&Prepared, &voxelize::Coverage, Option<&VoxelGrid>, u32) -> Vec<u64>,
     mips: MipBuilder,
     rasterize: Rasterizer,
     shader: MakeShader,
@@ -95,8 +95,9 @@ impl Path {
 
 /// The grid the diffuse cones read and, with `extra`, the grid of one bounce more that the
 /// other cones read. `still`: the sums of the triangles that do not move, when only the moving
-/// ones are voxelized again (an animation's frames). Injection and mips run once per bounce,
-/// each bounce after the first gathering from the grid of the one before.
+/// ones are voxelized again (an animation's frames). Injection and mips run once per pass
+/// (`Prepared::inject_passes`: the emitters' light alone first where there are emitters, then
+/// one per bounce), each pass after the first gathering from the grid of the one before.
 fn grid_by(
     prep: &Prepared,
     still: Option<&StaticCoverage>,
@@ -116,9 +117,11 @@ fn grid_by(
         false => Vec::new(),
     };
     let (mut before, mut grid): (Option<VoxelGrid>, Option<VoxelGrid>) = (None, None);
-    for _ in 0..p.bounces + extra as u32 {
+    // `Prepared::inject_passes`, but with the extra bounce only where asked.
+    for pass in 0..prep.first_bounce_pass() + p.bounces + extra as u32 {
+        let bounce = pass + 1 - prep.first_bounce_pass();
         let level0 = timings.time(Stage::Inject, || {
-            (path.inject)(prep, &coverage, grid.as_ref())
+            (path.inject)(prep, &coverage, grid.as_ref(), bounce)
         });
         let levels = timings.time(Stage::Mips, || {
             let sides = Some(sides.as_slice()).filter(|s| !s.is_empty());

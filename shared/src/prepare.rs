@@ -88,6 +88,22 @@ impl Prepared {
         self.params.has(flags::SPECULAR_EXTRA_BOUNCE) && self.has_mirror_cones()
     }
 
+    /// The inject and mips passes of a frame: one per bounce, then the specular cones' extra
+    /// bounce; with emitters ([`flags::EMITTER_PASS`]) first a pass of their light alone. The
+    /// diffuse cones gather an emitter as they gather a point light's voxels, so without it an
+    /// emitter's light would scatter once less than a point light's (whose direct light the
+    /// pixels compute) and `bounces = 1` would lack the truth's emitter → surface → surface.
+    /// Both backends ask here.
+    pub fn inject_passes(&self) -> u32 {
+        self.first_bounce_pass() + self.params.bounces + self.specular_extra_bounce() as u32
+    }
+
+    /// The index of the pass of the first bounce: 1 after the emitters' pass, else 0. Pass `i`
+    /// is bounce `i + 1 - first_bounce_pass()`, bounce 0 the emitters' light alone.
+    pub fn first_bounce_pass(&self) -> u32 {
+        self.params.has(flags::EMITTER_PASS) as u32
+    }
+
     /// Whether the frame carries the light through glass and off mirrors by its caustic
     /// samples (and sees transparent voxels as opaque, a mirror's as diffuse only): with
     /// `caustics` and inverse-square light, in a frame with glass that refracts or a mirror.
@@ -270,6 +286,15 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
     } else {
         Caustics::default()
     };
+    // An emitter's own light is its direct light, which the first bounce must gather too.
+    if voxel_triangles.iter().any(|t| {
+        materials[t.material as usize]
+            .emission
+            .iter()
+            .any(|&c| c > 0)
+    }) {
+        params.flags |= flags::EMITTER_PASS;
+    }
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);
     let emitter_columns = emitter_columns(&voxel_triangles, &materials, &params);
     let shadows = params.has(flags::DIRECT) && params.has(flags::SHADOWS);

@@ -65,6 +65,10 @@ pub mod flags {
     /// voxel fragment (with shadowed injection) is a segment tested against the triangles
     /// (`crate::shadow_bvh`), not a shadow cone or a march through the opacity grid.
     pub const SHADOW_RAYS: u32 = CONTACT << 1;
+    /// A frame whose voxel triangles include an emitter: its injection starts with a pass of
+    /// the emitters' light alone, which the first bounce gathers, so that an emitter's light
+    /// scatters as often as a point light's (`Prepared::inject_passes`).
+    pub const EMITTER_PASS: u32 = SHADOW_RAYS << 1;
 }
 
 /// Per-frame constants of every kernel.
@@ -113,8 +117,9 @@ pub struct FrameParams {
     pub diffuse_weights: [i32; DIFFUSE_CONES],
     /// Samples per pixel, 1, 4 or 16 (see `samples`).
     pub samples_per_pixel: u32,
-    /// Bounces of indirect light, `1..=4`: the inject stage runs once per bounce, each after
-    /// the first gathering the grid of the one before through diffuse cones.
+    /// Bounces of indirect light, `1..=4`: the inject stage runs once per bounce (after a pass
+    /// of the emitters' light alone, with `flags::EMITTER_PASS`), each pass after the first
+    /// gathering the grid of the one before through diffuse cones.
     pub bounces: u32,
 }
 
