@@ -199,8 +199,12 @@ fn gpu_steady_state_frames_allocate_nothing_and_submit_once() {
     };
     // The image, the fragment list's count (and indirect dispatch), the timestamps.
     assert_eq!(c.bytes_read_back, image_bytes + 16 + stamps, "{c:?}");
-    let inputs = 4 * (prep.gamma_lut.len() + prep.emitter_columns.len()) as u64
-        + 80 * prep.voxel_triangles.len() as u64;
+    // The larger inputs: the gamma table, the emitters' scales, the voxel triangles and the
+    // shadow rays' hierarchy (48 bytes a triangle, 32 a node).
+    let inputs = 4 * (prep.gamma_lut.len() + prep.emitter_scales.len()) as u64
+        + 80 * prep.voxel_triangles.len() as u64
+        + 48 * prep.shadow_bvh.triangles.len() as u64
+        + 32 * prep.shadow_bvh.nodes.len() as u64;
     assert!(
         c.bytes_uploaded > inputs && c.bytes_uploaded < 2 * inputs + (1 << 16),
         "{c:?}"

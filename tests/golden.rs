@@ -74,7 +74,9 @@ fn the_reference_output_is_unchanged() {
     // grid): the image and grid of every point-lit scene; then a frame with emitters began
     // with a pass of their light alone, which the first bounce gathers, so that an emitter's
     // light scatters as often as a point light's (`Prepared::inject_passes`): the image and
-    // grid of `cornell` (its glowing ball) and `emissive`.
+    // grid of `cornell` (its glowing ball) and `emissive`; then an emitter's conservative
+    // voxels shine by its area over theirs, per material and face (`emitter_scales`), not by
+    // the share of each column it covers: `cornell`'s glowing ball.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
@@ -88,7 +90,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x0d2fe1e847daaf2c, 0x3d58176ee95a9f48, 0x32c559b59a4c6c85],
+            [0x73cc4aa0b464aa29, 0x9af4440f6f379f00, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",

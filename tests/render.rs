@@ -513,43 +513,57 @@ fn only_mirror_pixels_see_the_extra_bounce() {
     }
 }
 
-/// An emitter sends the light of its area at every resolution: `bias-panel`'s glowing square
-/// (0.8 × 0.8, emission 1), seen along its normal in level 0, holds 0.64 of emission × area
-/// within 3% from 32³ to 128³. Each conservative voxel it touched had shone as a whole voxel
-/// of it, which made the panel up to a voxel wider on each side: 1.34 times its light at 32³.
+/// An emitter sends the light of its area at every resolution: seen along the floor's
+/// normal in level 0, `bias-panel`'s glowing square (0.8 × 0.8, emission 1) holds 0.64 of
+/// emission × area within 3% from 32³ to 128³, and `bias-ball`'s glowing ball (radius 0.15,
+/// 2.3 voxels at 32³) the light of its disc, π·0.15², within 15% at 32³ and 5% at 64³ and
+/// 128³ (measured 1.13, 1.03, 1.00: the voxels on its rim seen from below are its sides',
+/// which shine by the sides' scale). Each conservative voxel an emitter touched had
+/// shone as a whole voxel of it, which made the panel up to a voxel wider on each side (1.34
+/// times its light at 32³) and the ball 1.6 times as bright at 32³; now each emitter's
+/// voxels shine by its area over theirs (`shared/src/emitter_scales.rs`).
 #[test]
 fn an_emitter_sends_the_light_of_its_area() {
-    let loaded = conetrace::load_scene("examples/bias-panel.toml").unwrap();
-    for resolution in [32, 64, 128] {
-        let settings = Settings {
-            resolution,
-            ..Settings::default()
-        };
-        let prep = conetrace::shared::prepare(&loaded.scene, &settings).unwrap();
-        let grid = conetrace::reference::build_grid(&prep, &mut Default::default());
-        let n = resolution as usize;
-        let at = |x: usize, y: usize, z: usize| grid.levels[0][(z * n + y) * n + x];
-        let opaque = |y: usize| (0..n * n).any(|i| channel16(at(i % n, y, i / n), 3) > 0);
-        let floor = (0..n).find(|&y| opaque(y)).unwrap();
-        // Per column along y (the panel's normal), the brightest voxel above the floor (whose
-        // voxels hold the panel's light too): the panel's own.
-        let mut light = 0.0;
-        for z in 0..n {
-            for x in 0..n {
-                let brightest = (floor + 2..n)
-                    .map(|y| channel16(at(x, y, z), 0))
-                    .max()
-                    .unwrap();
-                light += brightest as f64 / 4096.0;
+    for (file, area, tolerances) in [
+        ("examples/bias-panel.toml", 0.64, [0.03; 3]),
+        (
+            "examples/bias-ball.toml",
+            std::f64::consts::PI * 0.15 * 0.15,
+            [0.15, 0.05, 0.05],
+        ),
+    ] {
+        let loaded = conetrace::load_scene(file).unwrap();
+        for (resolution, tolerance) in [32, 64, 128].into_iter().zip(tolerances) {
+            let settings = Settings {
+                resolution,
+                ..Settings::default()
+            };
+            let prep = conetrace::shared::prepare(&loaded.scene, &settings).unwrap();
+            let grid = conetrace::reference::build_grid(&prep, &mut Default::default());
+            let n = resolution as usize;
+            let at = |x: usize, y: usize, z: usize| grid.levels[0][(z * n + y) * n + x];
+            let opaque = |y: usize| (0..n * n).any(|i| channel16(at(i % n, y, i / n), 3) > 0);
+            let floor = (0..n).find(|&y| opaque(y)).unwrap();
+            // Per column along y, the brightest voxel above the floor (whose voxels hold the
+            // emitter's light too): the emitter's own.
+            let mut light = 0.0;
+            for z in 0..n {
+                for x in 0..n {
+                    let brightest = (floor + 2..n)
+                        .map(|y| channel16(at(x, y, z), 0))
+                        .max()
+                        .unwrap();
+                    light += brightest as f64 / 4096.0;
+                }
             }
+            let voxel = prep.volume.size as f64 / n as f64;
+            let flux = light * voxel * voxel;
+            eprintln!("{file} at {resolution}³: {flux:.4} of {area:.4}");
+            assert!(
+                (flux / area - 1.0).abs() < tolerance,
+                "{file} at {resolution}³: {flux:.4} of {area:.4}"
+            );
         }
-        let voxel = prep.volume.size as f64 / n as f64;
-        let flux = light * voxel * voxel;
-        eprintln!("{resolution}³: {flux:.4} of 0.64");
-        assert!(
-            (flux / 0.64 - 1.0).abs() < 0.03,
-            "{resolution}³: {flux:.4} of 0.64"
-        );
     }
 }
 

@@ -38,9 +38,9 @@
 // The light through glass (caustics.wgsl), with FLAG_CAUSTICS.
 @group(0) @binding(24) var<storage, read> caustic_samples: array<KernelCaustic>;
 @group(0) @binding(25) var<storage, read> caustic_bins: array<u32>;
-// How much of each column the emitters cover, six grids of N² sixteenths
-// (shared/src/emitter_columns.rs); one zero where the frame has none.
-@group(0) @binding(26) var<storage, read> emitter_columns: array<u32>;
+// How brightly each emissive material's voxels shine, six Q12 scales per material, one per
+// face (shared/src/emitter_scales.rs); one zero where the frame has none.
+@group(0) @binding(26) var<storage, read> emitter_scales: array<u32>;
 // The shadow rays' hierarchy (shadow_rays.wgsl), with FLAG_SHADOW_RAYS.
 @group(0) @binding(27) var<storage, read> shadow_nodes: array<ShadowNode>;
 @group(0) @binding(28) var<storage, read> shadow_triangles: array<ShadowTriangle>;
@@ -70,21 +70,18 @@ fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 
     return transmittance;
 }
 
-// Twin of inject::fragment_emission: the emission times the share of the fragment's column,
-// along its triangle's dominant axis and on the side it faces, that the emitters cover.
-fn fragment_emission(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<i32> {
+// Twin of inject::fragment_emission: the emission times the scale of the fragment's material
+// and of the face its triangle's winding shows along its dominant axis.
+fn fragment_emission(tri: VoxelTriangle) -> vec3<i32> {
     let m = materials[tri.material];
-    let n = params.resolution;
-    if (all(m.emission == vec3<i32>(0)) || arrayLength(&emitter_columns) < 6u * n * n) {
+    if (all(m.emission == vec3<i32>(0)) || arrayLength(&emitter_scales) < 6u) {
         return m.emission;
     }
     let w = tri.axis;
-    let p = projection_axes(w);
     let face = 2u * w + select(0u, 1u, integer_normal(tri)[w] <= 0);
-    let column = (face * n + u32(voxel[p.y])) * n + u32(voxel[p.x]);
-    let share = i32(min(emitter_columns[column], 16u));
-    // Sixteenths, rounded: a whole share leaves the emission as it is.
-    return (clamp(m.emission, vec3<i32>(0), vec3<i32>(VOXEL_MAX)) * share + 8) >> vec3<u32>(4u);
+    let scale = i32(emitter_scales[6u * tri.material + face]);
+    // A Q12 scale, rounded: 1.0 leaves the emission as it is.
+    return (clamp(m.emission, vec3<i32>(0), vec3<i32>(VOXEL_MAX)) * scale + ONE / 2) >> vec3<u32>(12u);
 }
 
 fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
@@ -92,7 +89,7 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     let center = (voxel << vec3<u32>(12u)) + vec3<i32>(ONE / 2);
     let n = tri.normal;
     let number = bounce.index + 1u - select(0u, 1u, has_flag(FLAG_EMITTER_PASS));
-    var radiance = fragment_emission(tri, voxel);
+    var radiance = fragment_emission(tri);
     // Bounce 0 is the emission alone.
     let light_count = select(0u, params.light_count, number > 0u);
     for (var i = 0u; i < light_count; i++) {

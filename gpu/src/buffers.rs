@@ -210,10 +210,7 @@ pub fn upload(queue: &wgpu::Queue, buffers: &FrameBuffers, plan: &Plan, prep: &P
             "caustic_bins",
             bytemuck::cast_slice(&prep.caustics.bin_starts),
         ),
-        (
-            "emitter_columns",
-            bytemuck::cast_slice(&prep.emitter_columns),
-        ),
+        ("emitter_scales", bytemuck::cast_slice(&prep.emitter_scales)),
         ("shadow_nodes", bytemuck::cast_slice(&plan.shadow_nodes)),
         (
             "shadow_triangles",

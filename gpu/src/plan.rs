@@ -48,7 +48,7 @@ pub struct Plan {
     /// uploaded as it is.
     pub caustic_samples: Vec<GpuCaustic>,
     pub caustic_bins_len: usize,
-    pub emitter_columns_len: usize,
+    pub emitter_scales_len: usize,
     /// The shadow rays' hierarchy (`Prepared::shadow_bvh`), one zeroed node and triangle in
     /// a frame without it.
     pub shadow_nodes: Vec<GpuShadowNode>,
@@ -179,7 +179,7 @@ impl Plan {
                 ),
                 ("caustic_bins", bytes(self.caustic_bins_len.max(4), 4)),
                 // Its exact length: `inject.wgsl` reads none from a shorter one.
-                ("emitter_columns", bytes(self.emitter_columns_len.max(1), 4)),
+                ("emitter_scales", bytes(self.emitter_scales_len.max(1), 4)),
                 // Room for the hierarchy of as many triangles as the voxel triangles have
                 // (a hierarchy has at most one node per triangle: `node_count`).
                 (
@@ -452,7 +452,7 @@ pub fn plan(
         lights,
         caustic_samples: array(&prep.caustics.samples),
         caustic_bins_len: prep.caustics.bin_starts.len(),
-        emitter_columns_len: prep.emitter_columns.len(),
+        emitter_scales_len: prep.emitter_scales.len(),
         shadow_nodes: array(&prep.shadow_bvh.nodes),
         shadow_triangles: array(&prep.shadow_bvh.triangles),
         gamma_lut_len: prep.gamma_lut.len(),
@@ -529,7 +529,7 @@ fn describe(name: &str) -> &str {
         "lights" => "light buffer",
         "caustic_samples" => "caustic samples (the light through glass)",
         "caustic_bins" => "caustic bin table (one u32 per 2³ voxels)",
-        "emitter_columns" => "emitter column sums (six u32 per N² columns)",
+        "emitter_scales" => "emitter scales (six Q12 per material)",
         "shadow_nodes" => "shadow ray hierarchy",
         "shadow_triangles" => "shadow ray triangles",
         other => other,

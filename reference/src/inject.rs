@@ -1,14 +1,13 @@
 //! The inject stage: direct light into the voxels, after the voxelize stage's coverage.
 //!
-//! 1. **Radiance**: every fragment computes its direct light (emission, by the share of its
-//!    column that the emitters cover, [`fragment_emission`], plus Blinn-Phong from each point
-//!    light at the voxel centre as the same radiance in every direction, see
-//!    [`voxel_reflectance`], optionally shadowed), and in every pass after the first the
-//!    indirect light the nine diffuse cones gather from the voxel centre through the last
-//!    pass's grid, times [`voxel_albedo`]. A frame with emitters starts with bounce 0, the
-//!    emission alone, so that the first bounce gathers the emitters' light onto the surfaces
-//!    as it has the point lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's
-//!    range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and
+//! 1. **Radiance**: every fragment computes its direct light (emission, scaled for its
+//!    material's voxels, [`fragment_emission`], plus Blinn-Phong from each point light at the
+//!    voxel centre as the same radiance in every direction, see [`voxel_reflectance`],
+//!    optionally shadowed), and in every pass after the first the indirect light the nine
+//!    diffuse cones gather from the voxel centre through the last pass's grid, times
+//!    [`voxel_albedo`]. A frame with emitters starts with bounce 0, the emission alone, so
+//!    that the first bounce gathers the emitters' light onto the surfaces as it has the point
+//!    lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and
 //!    adds the result to its voxel's sums.
 //! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
 //!    the voxel's opacity (as `Q12`) into the level-0 `RGBA16` grid.
@@ -22,8 +21,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
-use conetrace_shared::bounds::projection_axes;
-use conetrace_shared::emitter_columns::{column_index, face_of, WHOLE};
+use conetrace_shared::emitter_scales::{face_of, FACES};
 use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
 use conetrace_shared::snap::integer_normal;
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
@@ -99,7 +97,7 @@ pub fn fragment_radiance<G: ConeTracing>(
         (voxel[2] << 12) + ONE / 2,
     ];
     let n = tri.normal;
-    let mut radiance = fragment_emission(prep, tri, voxel);
+    let mut radiance = fragment_emission(prep, tri);
     let lights = if bounce > 0 { &prep.lights[..] } else { &[] };
     for light in lights {
         let ray = light_ray(light, center);
@@ -146,23 +144,21 @@ pub fn fragment_radiance<G: ConeTracing>(
     radiance.map(|r| (r.clamp(0, VOXEL_MAX) as u32 * m.opacity8 + 127) / 255)
 }
 
-/// The emission of an emissive fragment: its material's, times the share of its column, along
-/// its triangle's dominant axis and on the side it faces, that the frame's emitters cover
-/// (`shared/src/emitter_columns.rs`), at most whole; the whole where the frame has no column
-/// sums (no emitters, or surface voxels).
-pub fn fragment_emission(prep: &Prepared, tri: &VoxelTriangle, voxel: [i32; 3]) -> [i32; 3] {
-    let p = &prep.params;
+/// The emission of an emissive fragment: its material's, times the scale of its material and
+/// of the face its triangle's winding shows along its dominant axis
+/// (`shared/src/emitter_scales.rs`); the whole where the frame has no scales (no emitters, or
+/// surface voxels).
+pub fn fragment_emission(prep: &Prepared, tri: &VoxelTriangle) -> [i32; 3] {
     let m = &prep.materials[tri.material as usize];
-    let n = p.resolution;
-    if m.emission == [0; 3] || prep.emitter_columns.len() < 6 * (n * n) as usize {
+    if m.emission == [0; 3] || prep.emitter_scales.is_empty() {
         return m.emission;
     }
     let w = tri.axis as usize;
-    let (u, t) = projection_axes(tri.axis);
     let face = face_of(integer_normal(&tri.v)[w], w);
-    let share = prep.emitter_columns[column_index(n, face, voxel[u], voxel[t])].min(WHOLE) as i32;
-    // Sixteenths, rounded: a whole share leaves the emission as it is.
-    m.emission.map(|e| (e.clamp(0, VOXEL_MAX) * share + 8) >> 4)
+    let scale = prep.emitter_scales[FACES * tri.material as usize + face] as i32;
+    // A `Q12` scale, rounded (below 2^28): 1.0 leaves the emission as it is.
+    m.emission
+        .map(|e| (e.clamp(0, VOXEL_MAX) * scale + ONE / 2) >> 12)
 }
 
 /// An 8-bit opacity as the voxel's `Q12` alpha, rounding to nearest (255 is exactly 1.0).

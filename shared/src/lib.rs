@@ -39,7 +39,7 @@ pub mod material;
 pub mod cones;
 pub mod gamma;
 pub mod blend_normals;
-pub mod emitter_columns;
+pub mod emitter_scales;
 pub mod shadow_bvh;
 pub mod scene_triangles;
 pub mod rays;

@@ -8,7 +8,7 @@ use crate::blend_normals::blend_normals;
 use crate::camera::CameraFrame;
 use crate::caustics::{is_mirror, trace_caustics, Caustics};
 use crate::cones::{diffuse_cones, opacity_scale};
-use crate::emitter_columns::emitter_columns;
+use crate::emitter_scales::emitter_scales;
 use crate::error::SceneError;
 use crate::fixed::{to_q12, ONE};
 use crate::gamma::gamma_lut;
@@ -51,9 +51,9 @@ pub struct Prepared {
     pub blend_normals: Vec<[i32; 3]>,
     /// The light through glass, with `flags::CAUSTICS` (else empty).
     pub caustics: Caustics,
-    /// How much of each column the emitters cover, per face ([`crate::emitter_columns`]);
-    /// empty in a frame without emitters or with surface voxels.
-    pub emitter_columns: Vec<u32>,
+    /// How brightly each emissive material's voxels shine, per face
+    /// ([`crate::emitter_scales`]); empty in a frame without emitters or with surface voxels.
+    pub emitter_scales: Vec<u32>,
     /// The triangles the shadow rays test, with `flags::SHADOW_RAYS` in a frame with point
     /// lights and shadows or shadowed injection (else empty).
     pub shadow_bvh: ShadowBvh,
@@ -296,7 +296,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         params.flags |= flags::EMITTER_PASS;
     }
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);
-    let emitter_columns = emitter_columns(&voxel_triangles, &materials, &params);
+    let emitter_scales = emitter_scales(&voxel_triangles, &materials, &params);
     let shadows = params.has(flags::DIRECT) && params.has(flags::SHADOWS);
     let shadow_bvh = if params.has(flags::SHADOW_RAYS)
         && (shadows || params.has(flags::SHADOWED_INJECTION))
@@ -318,7 +318,7 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         opacity_scale: opacity_scale(settings.cone_step),
         blend_normals,
         caustics,
-        emitter_columns,
+        emitter_scales,
         shadow_bvh,
         stats,
     })
