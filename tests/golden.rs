@@ -76,15 +76,12 @@ fn the_reference_output_is_unchanged() {
     // light scatters as often as a point light's (`Prepared::inject_passes`): the image and
     // grid of `cornell` (its glowing ball) and `emissive`; then an emitter's conservative
     // voxels shine by its area over theirs, per material and face (`emitter_scales`), not by
-    // the share of each column it covers: `cornell`'s glowing ball; then a faint texel's
-    // opacity counts over a whole texel of path, a solid one's over half as before
-    // (`cones::opacity_length`): the image of every scene (the grid of those that gather
-    // in their injection: `cornell` and `emissive`).
+    // the share of each column it covers: `cornell`'s glowing ball.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xe223446be43d0aa8, 0xb45156a76ba00aa9, 0x32c559b59a4c6c85],
+            [0xa04c81751e7e6f24, 0x89b5475d9829a6cb, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -93,7 +90,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x71aeeb8979770fdf, 0xacfdd47d02cceb10, 0x32c559b59a4c6c85],
+            [0x73cc4aa0b464aa29, 0x9af4440f6f379f00, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -102,7 +99,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0x5c9433e62e6d352f, 0x187a5631db5ac468, 0x502291034c09ace9],
+            [0x483750a30b41f96e, 0x187a5631db5ac468, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -112,12 +109,12 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x90d788714b901047, 0xd2354e4aab658123, 0x642d0472f18c5817],
+            [0xf76d84e3efa4ac4c, 0xd2354e4aab658123, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x821c8f05cbe7f102, 0x21ce0896a0c6ef35, 0xab0f03c3c90b27aa],
+            [0xf21f64c76a99e290, 0x0283f092673c1b35, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

@@ -258,11 +258,11 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 /// 0) through a wall one voxel thick, with the default anisotropic voxels, and more bounces a
 /// little more. (#9's target is 2%: met at 1.6% before the diffuse level cap, whose cones no
 /// longer stop on their own wall and so reach the light that coarse texels spread across the
-/// partition; README, "Where the bias comes from". Measured now: 4.0%, 5.7% and 6.8% with 2
+/// partition; README, "Where the bias comes from". Measured now: 3.8%, 5.4% and 6.5% with 2
 /// and 3 bounces.) All of it comes through the diffuse cones: the shadow rays let no direct
-/// light through; shadow cones let 0.36% of the lit room's light through, isotropic voxels'
-/// 1.7 times as much
-/// (0.36% against 0.62%; with 6° shadow cones 0.65% against 4.7%, most of isotropic voxels'
+/// light through; shadow cones let 0.3% of the lit room's light through, isotropic voxels' 1.6
+/// times as much
+/// (0.30% against 0.48%; with 6° shadow cones 0.65% against 4.7%, most of isotropic voxels'
 /// 8.0% then). Isotropic voxels' dark room, 3.7% of their lit room's, is no win: their lit
 /// room is itself a fifth darker, and every surface of theirs 20–35% too dark (README,
 /// "Accuracy against the truth"). With `face_blend = "occluding"`, where the cones that
@@ -313,7 +313,7 @@ fn a_one_voxel_wall_holds_the_light() {
         iso_direct > 1.4 * direct,
         "isotropic voxels' direct light {iso_direct} vs {direct}"
     );
-    // Measured 0.0220 (the linear blend's 0.0400): #9's target is 0.02.
+    // Measured 0.0221 (the linear blend's 0.0407): #9's target is 0.02.
     assert!(
         occluding <= 0.023,
         "occluding faces: dark/lit = {occluding}"

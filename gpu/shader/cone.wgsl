@@ -133,7 +133,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
         }
         if (!empty) {
             let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
-            // Opacity is per opacity_length of travel (cones.rs); this step covers `cone_step` of a texel.
+            // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
             let scale = i32(opacity_scale[clamp(sample.w, 0, ONE)]);
             var s = vec4<i32>(0);
             for (var c = 0u; c < 4u; c++) {

@@ -185,7 +185,7 @@ pub fn trace_cone<G: ConeTracing>(
         }
         if !empty {
             let sample = sample_grid(grid, level.min(coarsest), &facing, q);
-            // Opacity is per `opacity_length` of travel; this step covers `cone_step` of a
+            // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a
             // texel.
             let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
             let s = sample.map(|v| mul12(v, scale));
@@ -329,10 +329,10 @@ mod tests {
     }
 
     /// Through a uniform fog the opacity a cone accumulates over a distance is the same for
-    /// every `cone_step` (within rounding), and the one `opacity_length` defines.
+    /// every `cone_step` (within rounding), and the one `OPACITY_LENGTH` defines.
     #[test]
     fn accumulated_opacity_does_not_depend_on_the_step() {
-        use conetrace_shared::cones::{opacity_length, opacity_scale};
+        use conetrace_shared::cones::{opacity_scale, OPACITY_LENGTH};
         use conetrace_shared::fixed::pack_rgba16;
         let side = 32u32;
         let fog = pack_rgba16([0, 0, 0, 410]);
@@ -344,7 +344,7 @@ mod tests {
         };
         let alpha = 410.0 / ONE as f64;
         let distance = 8.0;
-        let expected = 1.0 - (1.0 - alpha).powf(distance / opacity_length(alpha));
+        let expected = 1.0 - (1.0 - alpha).powf(distance / OPACITY_LENGTH);
         for cone_step in [0.5f32, 1.0, 2.0] {
             let p = FrameParams {
                 cone_step: (cone_step * ONE as f32) as i32,

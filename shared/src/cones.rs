@@ -97,43 +97,24 @@ pub fn step_table_apertures(p: &FrameParams, materials: &[KernelMaterial]) -> Ve
 /// Entries of the opacity correction table: one per `Q12` alpha in `0..=1.0`.
 pub const OPACITY_SCALE_SIZE: usize = ONE as usize + 1;
 
-/// The length of path, in texels (cone diameters), that a solid texel's alpha is the opacity
-/// of: half a texel. Trilinear reconstruction spreads a wall one texel thick over two, and at
-/// this length such a wall still stops about 98% of the light that crosses it (the `leak`
-/// scene's test); at a whole texel, about 87%.
-pub const SOLID_OPACITY_LENGTH: f64 = 0.5;
-
-/// The length for a faint texel: a whole one. A faint texel is mostly a thing smaller than
-/// the texel (a small emitter seen from afar), which a cone crosses once; at half a texel it
-/// counted that thing's light twice (the floor around `bias-ball`'s glowing ball 1.4–2.4
-/// times its truth at 256³).
-pub const FAINT_OPACITY_LENGTH: f64 = 1.0;
-
-/// The alpha from which a texel counts as solid: the length ramps linearly from the faint
-/// one at alpha 0 to the solid one here. Swept against the truths (BENCHMARKS.md, "How long a
-/// texel's opacity lasts"): 0.25–0.5 all gain PSNR on every scene but `leak`; 0.3 is the one
-/// that keeps every scene in #9's brightness band.
-pub const SOLID_ALPHA: f64 = 0.3;
-
-/// The length of path, in texels, that a texel of alpha `a` (`0..=1`) is the opacity of.
-pub fn opacity_length(a: f64) -> f64 {
-    let solid = (a / SOLID_ALPHA).min(1.0);
-    FAINT_OPACITY_LENGTH + (SOLID_OPACITY_LENGTH - FAINT_OPACITY_LENGTH) * solid
-}
+/// The length of path, in texels (cone diameters), that a texel's alpha is the opacity of.
+/// Half a texel: trilinear reconstruction spreads a wall one texel thick over two, and at this
+/// length such a wall still stops about 98% of the light that crosses it (the `leak` scene's
+/// test); at a whole texel, about 87%.
+pub const OPACITY_LENGTH: f64 = 0.5;
 
 /// The opacity correction of a cone sample for the step length, `Q12`, indexed by the sample's
-/// `Q12` alpha `a`. A step of `cone_step` diameters covers `k = cone_step / opacity_length(a)`
+/// `Q12` alpha `a`. A step of `cone_step` diameters covers `k = cone_step / OPACITY_LENGTH`
 /// lengths, so it sees `a' = 1 - (1 - a)^k`, and the premultiplied colour scales alike: the
 /// table holds `a'/a` (`k` at `a = 0`, its limit). Then a region's accumulated opacity is
-/// `1 - (1 - a)^(length / opacity_length(a))` for any `cone_step` (at the default 0.5 the
-/// correction is 1 for a solid texel, about half for a faint one). Where a step is held to
-/// half a voxel (`cone_step` below 0.5, near the surface) it is longer than `cone_step`
-/// diameters and the correction falls short.
+/// `1 - (1 - a)^(length / OPACITY_LENGTH)` for any `cone_step` (at the default 0.5 the
+/// correction is 1). Where a step is held to half a voxel (`cone_step` below 0.5, near the
+/// surface) it is longer than `cone_step` diameters and the correction falls short.
 pub fn opacity_scale(cone_step: f32) -> Vec<u32> {
+    let k = cone_step as f64 / OPACITY_LENGTH;
     (0..OPACITY_SCALE_SIZE)
         .map(|i| {
             let a = i as f64 / ONE as f64;
-            let k = cone_step as f64 / opacity_length(a);
             let scale = if i == 0 {
                 k
             } else {
