@@ -74,12 +74,12 @@ fn injection_visibility(start: vec3<i32>, dir: vec3<i32>, distance: i32) -> i32 
 // and of the face its triangle's winding shows along its dominant axis.
 fn fragment_emission(tri: VoxelTriangle) -> vec3<i32> {
     let m = materials[tri.material];
-    if (all(m.emission == vec3<i32>(0)) || arrayLength(&emitter_scales) < 6u) {
+    if (all(m.emission == vec3<i32>(0)) || arrayLength(&emitter_scales) < FACES) {
         return m.emission;
     }
     let w = tri.axis;
     let face = 2u * w + select(0u, 1u, integer_normal(tri)[w] <= 0);
-    let scale = i32(emitter_scales[6u * tri.material + face]);
+    let scale = i32(emitter_scales[FACES * tri.material + face]);
     // A Q12 scale, rounded: 1.0 leaves the emission as it is.
     return (clamp(m.emission, vec3<i32>(0), vec3<i32>(VOXEL_MAX)) * scale + ONE / 2) >> vec3<u32>(12u);
 }
@@ -88,10 +88,10 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
     let m = materials[tri.material];
     let center = (voxel << vec3<u32>(12u)) + vec3<i32>(ONE / 2);
     let n = tri.normal;
-    let number = bounce.index + 1u - select(0u, 1u, has_flag(FLAG_EMITTER_PASS));
+    let bounce_number = bounce.index + 1u - select(0u, 1u, has_flag(FLAG_EMITTER_PASS));
     var radiance = fragment_emission(tri);
     // Bounce 0 is the emission alone.
-    let light_count = select(0u, params.light_count, number > 0u);
+    let light_count = select(0u, params.light_count, bounce_number > 0u);
     for (var i = 0u; i < light_count; i++) {
         let light = lights[i];
         let ray = light_ray(light, center);
@@ -117,7 +117,7 @@ fn fragment_radiance(tri: VoxelTriangle, voxel: vec3<i32>) -> vec3<u32> {
         // samples hold emission and the point lights' direct light, one bounce more than the
         // emitters' pass that bounce 1 gathers.
         var through_glass = vec3<i32>(0);
-        if (has_flag(FLAG_CAUSTICS) && number > 1u) {
+        if (has_flag(FLAG_CAUSTICS) && bounce_number > 1u) {
             through_glass = caustic_light(center, n);
         }
         for (var c = 0u; c < 3u; c++) {

@@ -7,8 +7,9 @@
 //!    diffuse cones gather from the voxel centre through the last pass's grid, times
 //!    [`voxel_albedo`]. A frame with emitters starts with bounce 0, the emission alone, so
 //!    that the first bounce gathers the emitters' light onto the surfaces as it has the point
-//!    lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's range (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and
-//!    adds the result to its voxel's sums.
+//!    lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's range
+//!    (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and adds
+//!    the result to its voxel's sums.
 //! 2. **Resolve**: each channel is `(sum + count/2) / count`, rounding halves up, packed with
 //!    the voxel's opacity (as `Q12`) into the level-0 `RGBA16` grid.
 //!
@@ -21,7 +22,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
-use conetrace_shared::emitter_scales::{face_of, FACES};
+use conetrace_shared::emitter_scales::face_of;
+use conetrace_shared::frame::FACES;
 use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
 use conetrace_shared::snap::integer_normal;
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};

@@ -22,11 +22,9 @@
 
 use crate::bounds::projection_axes;
 use crate::fixed::ONE;
+use crate::frame::FACES;
 use crate::snap::{integer_normal, SNAP_DILATION};
 use crate::types::{flags, FrameParams, KernelMaterial, VoxelTriangle};
-
-/// Six faces per material.
-pub const FACES: usize = 6;
 
 /// Sixteen points per column square: 16 is the whole column.
 const WHOLE: u32 = 16;
