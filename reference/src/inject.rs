@@ -23,8 +23,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use rayon::prelude::*;
 
 use conetrace_shared::emitter_scales::face_of;
-use conetrace_shared::frame::FACES;
 use conetrace_shared::fixed::{add3, mul12, mul_shr, pack_rgba16, ONE, VOXEL_MAX};
+use conetrace_shared::frame::FACES;
 use conetrace_shared::snap::integer_normal;
 use conetrace_shared::types::{flags, FrameParams, KernelMaterial, VoxelTriangle, DIFFUSE_CONES};
 use conetrace_shared::Prepared;
