@@ -77,6 +77,8 @@ fn cpu_stages(c: &mut Criterion) {
         let prep = prepared(r, size, t);
         let id = label(r, size, t);
         let coverage = voxelize::coverage_pass(&prep);
+        // One inject pass: the first bounce with no grid to gather (a frame with emitters
+        // runs the emitters' pass before it, and a later bounce's cones cost more).
         let level0 = inject::radiance_pass(&prep, &coverage, None, 1);
         let anisotropic = prep.params.has(flags::ANISOTROPIC);
         let sides = match prep.params.has(flags::ONE_SIDED) {
