@@ -152,7 +152,7 @@ pub fn fragment_radiance<G: ConeTracing>(
 /// surface voxels).
 pub fn fragment_emission(prep: &Prepared, tri: &VoxelTriangle) -> [i32; 3] {
     let m = &prep.materials[tri.material as usize];
-    if m.emission == [0; 3] || prep.emitter_scales.is_empty() {
+    if !m.emits() || prep.emitter_scales.is_empty() {
         return m.emission;
     }
     let w = tri.axis as usize;

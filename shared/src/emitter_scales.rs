@@ -45,21 +45,24 @@ pub fn emitter_scales(
     materials: &[KernelMaterial],
     p: &FrameParams,
 ) -> Vec<u32> {
-    let emits = |t: &VoxelTriangle| materials[t.material as usize].emission != [0; 3];
-    if !p.has(flags::CONSERVATIVE) || !triangles.iter().any(emits) {
+    // Each emissive material's triangles with their integer normals, in one pass.
+    let mut emitters = vec![Vec::new(); materials.len()];
+    for t in triangles {
+        if materials[t.material as usize].emits() {
+            emitters[t.material as usize].push((t, integer_normal(&t.v)));
+        }
+    }
+    if !p.has(flags::CONSERVATIVE) || emitters.iter().all(Vec::is_empty) {
         return Vec::new();
     }
     let n = p.resolution as usize;
     let mut scales = vec![ONE as u32; FACES * materials.len()];
     let mut columns = vec![0u32; n * n];
-    for (m, material) in materials.iter().enumerate() {
-        if material.emission == [0; 3] {
-            continue;
-        }
+    for (m, mine) in emitters.iter().enumerate().filter(|(_, e)| !e.is_empty()) {
         for face in 0..FACES {
             columns.fill(0);
-            for t in triangles.iter().filter(|t| t.material as usize == m) {
-                project(t, face, p, &mut columns);
+            for (t, normal) in mine {
+                project(t, normal, face, p, &mut columns);
             }
             let covered: u64 = columns.iter().map(|&c| (c & !TOUCHED) as u64).sum();
             let touched = columns.iter().filter(|&&c| c & TOUCHED != 0).count() as u64;
@@ -73,11 +76,17 @@ pub fn emitter_scales(
 }
 
 /// Adds triangle `t`'s projection along `face`'s axis to `columns` (`[v][u]` for the
-/// projection axes `(u, v)`), where its winding shows that face: the points it covers, at
-/// most `WHOLE` per column, and `TOUCHED` where it touches the grown column square.
-fn project(t: &VoxelTriangle, face: usize, p: &FrameParams, columns: &mut [u32]) {
+/// projection axes `(u, v)`), where its winding (`normal`, its integer normal) shows that
+/// face: the points it covers, at most `WHOLE` per column, and `TOUCHED` where it touches
+/// the grown column square.
+fn project(
+    t: &VoxelTriangle,
+    normal: &[i64; 3],
+    face: usize,
+    p: &FrameParams,
+    columns: &mut [u32],
+) {
     let a = face / 2;
-    let normal = integer_normal(&t.v);
     if normal[a] == 0 || face_of(normal[a], a) != face {
         return;
     }
@@ -163,7 +172,7 @@ mod tests {
         let glow = prep
             .materials
             .iter()
-            .position(|m| m.emission != [0; 3])
+            .position(KernelMaterial::emits)
             .unwrap();
         let s = 1 << p.coord_bits;
         let z = 2 * s + s / 2;

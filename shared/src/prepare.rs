@@ -287,12 +287,10 @@ pub fn prepare(scene: &Scene, settings: &Settings) -> Result<Prepared, SceneErro
         Caustics::default()
     };
     // An emitter's own light is its direct light, which the first bounce must gather too.
-    if voxel_triangles.iter().any(|t| {
-        materials[t.material as usize]
-            .emission
-            .iter()
-            .any(|&c| c > 0)
-    }) {
+    if voxel_triangles
+        .iter()
+        .any(|t| materials[t.material as usize].emits())
+    {
         params.flags |= flags::EMITTER_PASS;
     }
     let blend_normals = blend_normals(&params, &raster_triangles, &materials);

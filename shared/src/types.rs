@@ -196,6 +196,13 @@ pub struct KernelMaterial {
     pub specular_aperture: i32,
 }
 
+impl KernelMaterial {
+    /// Whether it emits light (the kernels' test: any emission channel not zero).
+    pub fn emits(&self) -> bool {
+        self.emission != [0; 3]
+    }
+}
+
 /// The most light a surface receives from one point light, `Q12` (256.0): far above anything
 /// a pixel (clamped to 1.0) or a voxel (to 16.0) shows, and small enough that reflecting it
 /// stays an `i32`.
