@@ -40,6 +40,7 @@ pub mod layout;
 pub mod jobs;
 pub mod passes;
 pub mod plan;
+pub mod limits;
 pub mod buffers;
 pub mod render;
 pub mod readback;

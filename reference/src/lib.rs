@@ -117,8 +117,7 @@ fn grid_by(
         false => Vec::new(),
     };
     let (mut before, mut grid): (Option<VoxelGrid>, Option<VoxelGrid>) = (None, None);
-    // `Prepared::inject_passes`, but with the extra bounce only where asked.
-    for pass in 0..prep.first_bounce_pass() + p.bounces + extra as u32 {
+    for pass in 0..prep.bounce_passes() + extra as u32 {
         let bounce = pass + 1 - prep.first_bounce_pass();
         let level0 = timings.time(Stage::Inject, || {
             (path.inject)(prep, &coverage, grid.as_ref(), bounce)

@@ -95,7 +95,13 @@ impl Prepared {
     /// pixels compute) and `bounces = 1` would lack the truth's emitter → surface → surface.
     /// Both backends ask here.
     pub fn inject_passes(&self) -> u32 {
-        self.first_bounce_pass() + self.params.bounces + self.specular_extra_bounce() as u32
+        self.bounce_passes() + self.specular_extra_bounce() as u32
+    }
+
+    /// The inject passes before the specular cones' extra bounce: the emitters' pass and the
+    /// bounces (the grid the diffuse cones read is the last of them).
+    pub fn bounce_passes(&self) -> u32 {
+        self.first_bounce_pass() + self.params.bounces
     }
 
     /// The index of the pass of the first bounce: 1 after the emitters' pass, else 0. Pass `i`
