@@ -5,7 +5,8 @@
 //!    voxel centre as the same radiance in every direction, see [`voxel_reflectance`],
 //!    optionally shadowed), and in every pass after the first the indirect light the nine
 //!    diffuse cones gather from the voxel centre through the last pass's grid, times
-//!    [`voxel_albedo`]. A frame with emitters starts with bounce 0, the emission alone, so
+//!    [`voxel_albedo`] (the fast path's fragments of a blended normal, most of a room's,
+//!    through the levels blended for their cones as the pixels' are: `diffuse_blends.rs`). A frame with emitters starts with bounce 0, the emission alone, so
 //!    that the first bounce gathers the emitters' light onto the surfaces as it has the point
 //!    lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's range
 //!    (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and adds
@@ -31,6 +32,7 @@ use conetrace_shared::Prepared;
 
 use crate::caustics::caustic_light;
 use crate::cone::{diffuse_cones, diffuse_directions, ConeSchedule};
+use crate::diffuse_blends::DiffuseBlends;
 use crate::fragments::{for_each_fragment, resolve_mean, voxel_of};
 use crate::grid::{atomic_values, atomic_zeros, voxel_index, VoxelGrid};
 use crate::light::{incoming, light_ray, reflected, voxel_albedo, voxel_reflectance};
@@ -44,6 +46,9 @@ use crate::voxelize::Coverage;
 pub struct LastBounce<'a, G: ConeTracing> {
     pub grid: &'a G,
     pub cone: ConeSchedule<'a>,
+    /// The fast path's: the levels blended beforehand for the diffuse cones of the frame's
+    /// blended normals, which the fragments of those normals read (the same integers).
+    pub blends: Option<(&'a TracedGrid, DiffuseBlends)>,
 }
 
 /// Transmittance (`Q12`) from just off the voxel along its normal to the light, marching the
@@ -125,8 +130,16 @@ pub fn fragment_radiance<G: ConeTracing>(
     if let Some(last) = last.filter(|_| albedo != [0; 3] && m.transparency < ONE) {
         // The cones leave from `cone_start` off the voxel centre along the normal, as a pixel's.
         let origin = add3(center, n.map(|c| mul12(c, p.cone_start)));
-        let cones = ([last.grid; DIFFUSE_CONES], &diffuse_directions(p, n));
-        let (indirect, _) = diffuse_cones(cones, p, &last.cone, origin, n);
+        let blended = last.blends.as_ref().and_then(|(t, b)| b.directed(t, n));
+        let (indirect, _) = match blended {
+            Some((diffuse, dirs)) => {
+                diffuse_cones((diffuse.each_ref(), dirs), p, &last.cone, origin, n)
+            }
+            None => {
+                let cones = ([last.grid; DIFFUSE_CONES], &diffuse_directions(p, n));
+                diffuse_cones(cones, p, &last.cone, origin, n)
+            }
+        };
         // The light through glass is of the bounce the cones gather, so only here; its
         // samples hold emission and the point lights' direct light, one bounce more than the
         // emitters' pass that bounce 1 gathers.
@@ -177,10 +190,12 @@ pub fn radiance_pass(
     last: Option<&VoxelGrid>,
     bounce: u32,
 ) -> Vec<u64> {
-    match last {
-        Some(grid) => radiance_by(prep, coverage, Some(&TracedGrid::new(grid)), bounce),
-        None => radiance_by::<TracedGrid>(prep, coverage, None, bounce),
-    }
+    let traced = last.map(TracedGrid::new);
+    let last = traced.as_ref().map(|traced| {
+        let blends = DiffuseBlends::new(&prep.params, traced, &prep.blend_normals);
+        (traced, Some((traced, blends)))
+    });
+    radiance_by(prep, coverage, last, bounce)
 }
 
 /// The same grid with the cones traced as `cone.wgsl` traces them.
@@ -190,19 +205,21 @@ pub fn radiance_pass_twin(
     last: Option<&VoxelGrid>,
     bounce: u32,
 ) -> Vec<u64> {
-    radiance_by(prep, coverage, last.map(TwinGrid::new).as_ref(), bounce)
+    let twin = last.map(TwinGrid::new);
+    radiance_by(prep, coverage, twin.as_ref().map(|t| (t, None)), bounce)
 }
 
-fn radiance_by<G: ConeTracing>(
-    prep: &Prepared,
+fn radiance_by<'a, G: ConeTracing>(
+    prep: &'a Prepared,
     coverage: &Coverage,
-    last: Option<&G>,
+    last: Option<(&'a G, Option<(&'a TracedGrid, DiffuseBlends)>)>,
     bounce: u32,
 ) -> Vec<u64> {
     let p = &prep.params;
-    let last = last.map(|grid| LastBounce {
+    let last = last.map(|(grid, blends)| LastBounce {
         grid,
         cone: ConeSchedule::new(p, p.diffuse_aperture, &prep.opacity_scale),
+        blends,
     });
     let voxels = (p.resolution as usize).pow(3);
     let sums: [Vec<AtomicU32>; 3] = [
