@@ -135,7 +135,7 @@ done
 
 # The compare report of the default scene against its truth, and the sweep plot.
 "$ct" compare --truth "$work/truth/cornell.exr" --width 320 --height 180 --out-dir docs/report --quiet
-convert docs/report/vct.png docs/report/truth.png docs/report/error.png -scale 150% +append docs/report/sheet.png
+convert docs/report/vct.png docs/report/truth.png docs/report/error.png docs/report/bias.png -scale 150% +append docs/report/sheet.png
 cp "$work/cornell/plot.svg" docs/sweep/plot.svg
 cp "$work/cornell/sweep.json" docs/sweep/sweep.json
 echo "wrote docs/*.png, docs/crops/, docs/accuracy/, docs/report/, docs/sweep/"

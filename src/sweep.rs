@@ -11,6 +11,7 @@ use conetrace_shared::{prepare, Prepared, Scene, Settings};
 use crate::metrics::{metrics, Metrics};
 use crate::output::write_atomic;
 use crate::plot::write_sweep_plot;
+use crate::report::bias_map;
 use crate::truth_file::{write_truth, Provenance};
 use crate::write_png;
 
@@ -103,7 +104,8 @@ pub fn markdown_table(
 }
 
 /// Renders `scene` at every resolution with `render`, measures each against `truth`, and
-/// writes `truth.exr` (with its `provenance`, when known), `vct<N>.png`, `sweep.md`,
+/// writes `truth.exr` (with its `provenance`, when known), `vct<N>.png`, `bias<N>.png` (the
+/// report's bias map), `sweep.md`,
 /// `sweep.json` and `plot.svg` into `out_dir`; `row` is told each result as it comes.
 pub fn sweep(
     scene: &Scene,
@@ -129,6 +131,9 @@ pub fn sweep(
         let vct = render(&prepare(scene, &s)?)?;
         let (w, h) = (scene.camera.width, scene.camera.height);
         write_png(&out_dir.join(format!("vct{r}.png")), w, h, &vct)?;
+        // Where it is too bright or too dark at this resolution (the report's map).
+        let (bias, _) = bias_map(&vct, truth, settings.gamma);
+        write_png(&out_dir.join(format!("bias{r}.png")), w, h, &bias)?;
         let m = metrics(&vct, truth, settings.gamma)?;
         row(r, &m);
         rows.push((r, m));

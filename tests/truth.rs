@@ -241,7 +241,12 @@ fn cli_truth_compare_sweep_export() {
         html.contains("linear-gradient(") && html.contains("class=\"scale\""),
         "no colour scale"
     );
-    for image in ["vct.png", "truth.png", "error.png"] {
+    // The bias map, with its summary of how much of the truth's light lies in blocks that are off.
+    assert!(
+        html.contains("brightness VCT/truth per") && html.contains("of the truth's light lies"),
+        "no bias map caption"
+    );
+    for image in ["vct.png", "truth.png", "error.png", "bias.png"] {
         assert!(
             html.contains(image) && dir.join("rep").join(image).is_file(),
             "{image}"
@@ -270,6 +275,12 @@ fn cli_truth_compare_sweep_export() {
         "{out}"
     );
     assert!(dir.join("sw/sweep.json").is_file());
+    // Each resolution's image and bias map.
+    for r in [16, 32] {
+        for image in [format!("vct{r}.png"), format!("bias{r}.png")] {
+            assert!(dir.join("sw").join(&image).is_file(), "{image}");
+        }
+    }
     // The same table as Markdown, under a line naming the scene and the truth's samples.
     let md = std::fs::read_to_string(dir.join("sw/sweep.md")).unwrap();
     let printed: Vec<&str> = out.lines().filter(|l| l.starts_with('|')).collect();
