@@ -76,12 +76,15 @@ fn the_reference_output_is_unchanged() {
     // light scatters as often as a point light's (`Prepared::inject_passes`): the image and
     // grid of `cornell` (its glowing ball) and `emissive`; then an emitter's conservative
     // voxels shine by its area over theirs, per material and face (`emitter_scales`), not by
-    // the share of each column it covers: `cornell`'s glowing ball.
+    // the share of each column it covers: `cornell`'s glowing ball; then a voxel fragment's
+    // shadow is the mean of four rays from points across its voxel, not one from its centre,
+    // so that a shadow's edge in the voxels is not a staircase (a mirror showed it): the
+    // image and grid of every point-lit scene.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0xa04c81751e7e6f24, 0x89b5475d9829a6cb, 0x32c559b59a4c6c85],
+            [0x7a56695320de31a, 0x763d023c89765436, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -90,7 +93,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x73cc4aa0b464aa29, 0x9af4440f6f379f00, 0x32c559b59a4c6c85],
+            [0x3f976e4eec24c930, 0x3e57bcdab6097d7f, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -99,7 +102,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0x483750a30b41f96e, 0x187a5631db5ac468, 0x502291034c09ace9],
+            [0xc75c0a7a7160e75f, 0x8be823eeca7e48c6, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -109,7 +112,7 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0xf76d84e3efa4ac4c, 0xd2354e4aab658123, 0x642d0472f18c5817],
+            [0x302f790099277be6, 0xcf82988148361bc2, 0x642d0472f18c5817],
         ),
         (
             "emissive",

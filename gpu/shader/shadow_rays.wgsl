@@ -89,15 +89,28 @@ fn shadow_ray(pos: vec3<i32>, n: vec3<i32>, light: vec3<i32>) -> i32 {
     return shadow_ray_from(shadow_point(pos), n, shadow_point(light));
 }
 
+// Twin of FRAGMENT_SHADOW_POINTS: eighths of a voxel across the triangle's dominant axis.
+const FRAGMENT_SHADOW_POINTS = array<vec2<i32>, 4>(vec2<i32>(1, 3), vec2<i32>(3, -1), vec2<i32>(-1, -3), vec2<i32>(-3, 1));
+
 fn fragment_shadow_ray(center: vec3<i32>, tri: VoxelTriangle, light: vec3<i32>) -> i32 {
-    let c = shadow_point(center);
+    let axes = projection_axes(tri.axis);
     let v0 = tri.v[0] >> vec3<u32>(SHADOW_SHIFT);
     let n = tri.normal;
-    // The centre's height over the plane, shadow units: a difference below 2^13 times Q12.
-    let h = (c - v0) * n;
-    let height = (h.x + h.y + h.z) >> 12u;
-    let on_plane = c - ((n * height) >> vec3<u32>(12u));
-    return shadow_ray_from(on_plane, n, shadow_point(light));
+    let l = shadow_point(light);
+    var sum = 0;
+    for (var k = 0u; k < 4u; k++) {
+        var q = center;
+        q[axes.x] += FRAGMENT_SHADOW_POINTS[k].x * (ONE / 8);
+        q[axes.y] += FRAGMENT_SHADOW_POINTS[k].y * (ONE / 8);
+        let c = shadow_point(q);
+        // The point's height over the plane, shadow units: a difference below 2^13 times Q12.
+        let h = (c - v0) * n;
+        let height = (h.x + h.y + h.z) >> 12u;
+        let on_plane = c - ((n * height) >> vec3<u32>(12u));
+        sum += shadow_ray_from(on_plane, n, l);
+    }
+    // The mean of four, rounding halves up.
+    return (sum + 2) >> 2u;
 }
 
 fn shadow_ray_from(start: vec3<i32>, n: vec3<i32>, l: vec3<i32>) -> i32 {

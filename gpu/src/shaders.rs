@@ -157,6 +157,7 @@ fn parts(stage: Stage, depth: Depth) -> &'static [&'static str] {
             Depth::Packed => &["bounds", "jobs", "visibility", "visibility_packed"],
         },
         Stage::Shade => &[
+            "bounds",
             "sides",
             "light",
             "caustics",

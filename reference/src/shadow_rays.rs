@@ -6,6 +6,7 @@
 //! documentation there bounds them); the WGSL holds the `i64` triple products as two `i32`
 //! halves (`split_dot`), exact alike.
 
+use conetrace_shared::bounds::projection_axes;
 use conetrace_shared::fixed::{mul12, ONE};
 use conetrace_shared::shadow_bvh::{ShadowBvh, SHADOW_OFFSET, SHADOW_SHIFT};
 use conetrace_shared::types::{FrameParams, ShadowNode, ShadowTriangle, VoxelTriangle};
@@ -31,9 +32,17 @@ pub fn shadow_ray(
     shadow_ray_from(bvh, shadow_point(p, pos), n, shadow_point(p, light))
 }
 
-/// [`shadow_ray`] for a voxel fragment (shadowed injection): from its voxel's centre (grid
-/// `Q12`) moved along its triangle's normal onto the triangle's plane, where the surface is,
-/// not up to a voxel in front of or behind it.
+/// Where in its voxel a fragment's shadow rays start: eighths of a voxel from its centre along
+/// the two axes across its triangle's dominant one, a rotated grid of four, so that a
+/// shadow's edge at any angle passes between them at four places. One ray from the centre
+/// made every voxel lit or dark, and the edge of a shadow a staircase of voxels, which a
+/// mirror shows.
+pub const FRAGMENT_SHADOW_POINTS: [[i32; 2]; 4] = [[1, 3], [3, -1], [-1, -3], [-3, 1]];
+
+/// [`shadow_ray`] for a voxel fragment (shadowed injection): the mean of the rays from the
+/// [`FRAGMENT_SHADOW_POINTS`] of its voxel (grid `Q12`), each moved along its triangle's
+/// normal onto the triangle's plane, where the surface is, not up to a voxel in front of or
+/// behind it.
 pub fn fragment_shadow_ray(
     bvh: &ShadowBvh,
     p: &FrameParams,
@@ -41,13 +50,23 @@ pub fn fragment_shadow_ray(
     tri: &VoxelTriangle,
     light: [i32; 3],
 ) -> i32 {
-    let c = shadow_point(p, center);
+    let (u, t) = projection_axes(tri.axis);
     let v0 = tri.v[0].map(|x| x >> SHADOW_SHIFT);
     let n = tri.normal;
-    // The centre's height over the plane, shadow units: a difference below 2^13 times Q12.
-    let height = ((c[0] - v0[0]) * n[0] + (c[1] - v0[1]) * n[1] + (c[2] - v0[2]) * n[2]) >> 12;
-    let on_plane = [0, 1, 2].map(|k| c[k] - ((n[k] * height) >> 12));
-    shadow_ray_from(bvh, on_plane, n, shadow_point(p, light))
+    let l = shadow_point(p, light);
+    let mut sum = 0;
+    for [a, b] in FRAGMENT_SHADOW_POINTS {
+        let mut q = center;
+        q[u] += a * (ONE / 8);
+        q[t] += b * (ONE / 8);
+        let c = shadow_point(p, q);
+        // The point's height over the plane, shadow units: a difference below 2^13 times Q12.
+        let height = ((c[0] - v0[0]) * n[0] + (c[1] - v0[1]) * n[1] + (c[2] - v0[2]) * n[2]) >> 12;
+        let on_plane = [0, 1, 2].map(|k| c[k] - ((n[k] * height) >> 12));
+        sum += shadow_ray_from(bvh, on_plane, n, l);
+    }
+    // The mean of four, rounding halves up.
+    (sum + 2) >> 2
 }
 
 /// The walk of [`shadow_ray`] from `start` to `l`, both in shadow units.
@@ -267,6 +286,29 @@ mod tests {
         let below = q12([2.0, 2.0, 2.0]);
         let down = conetrace_shared::snap::voxel_triangle(floor.v, [0, 0, -ONE], 0);
         assert_eq!(fragment_shadow_ray(&bvh, &p, below, &down, light), 0);
+    }
+
+    /// A voxel that a shadow's edge crosses is lit in part: of its four shadow points, one
+    /// lies in the shadow of a square's edge; the voxels either side are wholly lit and dark.
+    #[test]
+    fn a_fragment_at_a_shadows_edge_is_partly_lit() {
+        let p = crate::fragments::tests::params(64, conetrace_shared::VoxelizeMode::Conservative);
+        // 64³: a voxel is 128 voxel units, 32 shadow units; the floor at z = 10 voxels, the
+        // square at 15 voxels (480 shadow units) over x < 3.125 voxels.
+        let floor = conetrace_shared::snap::voxel_triangle(
+            [[0, 0, 1280], [1280, 0, 1280], [1280, 1280, 1280]],
+            [0, 0, ONE],
+            0,
+        );
+        let bvh = bvh(&square(480, 0));
+        let q12 = |v: [f64; 3]| v.map(|c| (c * ONE as f64) as i32);
+        // The light over x = 3 voxels: the shadow's edge on the floor at x = 3.139, past the
+        // voxel's point at 3.125 and short of those at 3.375, 3.625 and 3.875.
+        let light = q12([3.0, 1.5, 60.0]);
+        let at = |x: f64| fragment_shadow_ray(&bvh, &p, q12([x, 1.5, 9.5]), &floor, light);
+        assert_eq!(at(3.5), 3 * ONE / 4, "three of four lit");
+        assert_eq!(at(2.5), 0, "in the shadow");
+        assert_eq!(at(4.5), ONE, "beside it");
     }
 
     #[test]
