@@ -79,12 +79,15 @@ fn the_reference_output_is_unchanged() {
     // the share of each column it covers: `cornell`'s glowing ball; then a voxel fragment's
     // shadow is the mean of four rays from points across its voxel, not one from its centre,
     // so that a shadow's edge in the voxels is not a staircase (a mirror showed it): the
-    // image and grid of every point-lit scene.
+    // image and grid of every point-lit scene; then a cone that leaves the volume takes its
+    // last sample where it leaves, weighed by the share of its step inside, not a whole one
+    // on the edge (a band down the short box's front): every image, the grids of the scenes
+    // whose bounces gather with cones.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x7a56695320de31a, 0x763d023c89765436, 0x32c559b59a4c6c85],
+            [0x5a41d0086874a783, 0xb192aa5a5dc8ec1e, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -93,7 +96,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x3f976e4eec24c930, 0x3e57bcdab6097d7f, 0x32c559b59a4c6c85],
+            [0x4d51c186deb07c58, 0xff4994ce5517739f, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -102,7 +105,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0xc75c0a7a7160e75f, 0x8be823eeca7e48c6, 0x502291034c09ace9],
+            [0x96eef02e1f3d1391, 0x8be823eeca7e48c6, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -112,12 +115,12 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x302f790099277be6, 0xcf82988148361bc2, 0x642d0472f18c5817],
+            [0x2f2e0896228b4543, 0xcf82988148361bc2, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0xf21f64c76a99e290, 0x0283f092673c1b35, 0xab0f03c3c90b27aa],
+            [0x9d9df3b421bd7067, 0x4a5de6d4eb79de0f, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

@@ -60,6 +60,30 @@ fn cone_step(h: vec2<i32>, k: u32, t: i32, ending: bool, shadow: bool, aperture:
     return step;
 }
 
+// Twin of cone::exit_sample: where a cone leaves the volume between the step before (at
+// `last_q`, of `last_level`, inside) and this one (`q`, `level`), its level there, and the
+// share of the step inside (Q8), by the first axis it leaves along.
+struct ExitSample {
+    at: vec3<i32>,
+    level: i32,
+    inside: i32,
+}
+
+fn exit_sample(last_q: vec3<i32>, last_level: i32, q: vec3<i32>, level: i32) -> ExitSample {
+    let max_c = (i32(params.resolution) << 12u) - 1;
+    var inside = 256;
+    for (var a = 0u; a < 3u; a++) {
+        let edge = clamp(q[a], 0, max_c);
+        // Both differences are below 2^21, so the shifted one fits an i32.
+        if (edge != q[a]) {
+            inside = min(inside, ((edge - last_q[a]) << 8u) / (q[a] - last_q[a]));
+        }
+    }
+    // lerp8's integer: (256a + (b - a)f) >> 8 is a + ((b - a)f >> 8).
+    let at = clamp(last_q + (((q - last_q) * inside) >> vec3<u32>(8u)), vec3<i32>(0), vec3<i32>(max_c));
+    return ExitSample(at, last_level + (((level - last_level) * inside) >> 8u), inside);
+}
+
 // The kinds of cone (ConeKind in cone.rs); `n` is only read by a diffuse cone.
 const CONE_RADIANCE: u32 = 0u;
 const CONE_DIFFUSE: u32 = 1u;
@@ -82,6 +106,9 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     cone_facing.ahead = kind != CONE_DIFFUSE;
     // The last step, at the cone's end (cone.rs says why).
     var ending = false;
+    // The position and level of the step before, which a leaving sample starts from.
+    var last_q = origin;
+    var last_level = 0;
     while ((t < max_distance || ending) && acc.w < OPAQUE) {
         var q = origin + scale_unit(dir, t);
         var coarsest = 0x7fffffff;
@@ -102,19 +129,26 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
                 coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));
             }
         }
-        // Out of the volume: a last sample on its edge.
+        // Out of the volume: a last sample where the cone leaves it, weighed by the share of
+        // the step inside (cone.rs says why).
         let leaving = !in_volume(q);
+        var step = cone_step(h, k, t, ending, shadow, aperture, max_distance);
+        var inside = 256;
         if (leaving) {
             if (t == 0) {
                 break;
             }
-            q = clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
+            let exit = exit_sample(last_q, last_level, q, step.x);
+            q = exit.at;
+            step.x = exit.level;
+            inside = exit.inside;
         }
-        var step = cone_step(h, k, t, ending, shadow, aperture, max_distance);
         // Empty space: a narrow cone's sample that reads nothing adds nothing, nor do those
         // of the steps after it that stay as far inside the room around q and inside the
         // volume: pass them without sampling, up to the last (cone.rs).
         var empty = false;
+        // The step this one ends at: past the empty ones it passes.
+        var here = t;
         if (kind != CONE_DIFFUSE && !leaving && !ending) {
             let room = empty_room(q) - SKIP_MARGIN;
             empty = sample_reach(step.x) <= room;
@@ -127,17 +161,24 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
                         break;
                     }
                     k++;
+                    here = step.y;
                     step = after;
                 }
             }
         }
+        last_q = q;
+        if (empty) {
+            last_q = origin + scale_unit(dir, here);
+        }
+        last_level = step.x;
         if (!empty) {
             let sample = sample_grid(min(step.x, coarsest), cone_facing, q);
             // Opacity is per OPACITY_LENGTH of travel; this step covers `cone_step` of a texel.
             let scale = i32(opacity_scale[clamp(sample.w, 0, ONE)]);
             var s = vec4<i32>(0);
+            // A leaving sample's share of its step, Q8.
             for (var c = 0u; c < 4u; c++) {
-                s[c] = mul12(sample[c], scale);
+                s[c] = (mul12(sample[c], scale) * inside) >> 8u;
             }
             let free = ONE - acc.w;
             if (!shadow) {

@@ -23,7 +23,7 @@ use conetrace_shared::log2::log2_q8;
 use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
 
 use crate::empty_space::{sample_reach, SKIP_MARGIN};
-use crate::sampler::{facing, sample_grid, ConeTracing, Facing, Rgba};
+use crate::sampler::{facing, lerp8, sample_grid, ConeTracing, Facing, Rgba};
 
 pub use conetrace_shared::fixed::OPAQUE;
 
@@ -72,6 +72,33 @@ impl<'a> ConeSchedule<'a> {
             _ => self.steps[k],
         }
     }
+}
+
+/// The last sample of a cone that leaves the volume between the step before, at `last` (its
+/// position and level, inside), and this one, at `out`: where it leaves and its level there,
+/// and the share of the step that lies inside (`Q8`), by the first axis it leaves along.
+#[inline(always)]
+fn exit_sample(
+    p: &FrameParams,
+    (last_q, last_level): ([i32; 3], i32),
+    (q, level): ([i32; 3], i32),
+) -> ([i32; 3], i32, i32) {
+    let max = ((p.resolution as i32) << 12) - 1;
+    let mut inside = 256;
+    for a in 0..3 {
+        let edge = q[a].clamp(0, max);
+        // Both differences are below 2^21 (a step inside a volume of 512 voxels), so the
+        // shifted one fits an i32.
+        if edge != q[a] {
+            inside = inside.min(((edge - last_q[a]) << 8) / (q[a] - last_q[a]));
+        }
+    }
+    let at = lerp8(last_q, q, inside).map(|c| c.clamp(0, max));
+    (
+        at,
+        last_level + (((level - last_level) * inside) >> 8),
+        inside,
+    )
 }
 
 /// How far `q`, inside the volume, is from its edge (`Q12`, the nearest axis).
@@ -130,6 +157,8 @@ pub fn trace_cone<G: ConeTracing>(
     };
     // The last step, at the cone's end: see below.
     let mut ending = false;
+    // The position and level of the step before, which a leaving sample starts from.
+    let (mut last_q, mut last_level) = (origin, 0);
     while (t < max_distance || ending) && acc[3] < OPAQUE {
         let mut q = grid.position(origin, dir, t);
         let mut coarsest = i32::MAX;
@@ -152,21 +181,27 @@ pub fn trace_cone<G: ConeTracing>(
                 coarsest = log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
             }
         }
-        // A cone that steps out of the volume takes its last sample on the volume's edge,
-        // beside the walls of a room that fills the volume; the steps, half a diameter
-        // long, had jumped past them (a floor's cone toward a side wall ended 60-70% opaque).
+        // A cone that steps out of the volume takes its last sample where it leaves, beside
+        // the walls of a room that fills the volume (the steps, half a diameter long, had
+        // jumped past them: a floor's cone toward a side wall ended 60-70% opaque), weighed
+        // by the share of the step that lies inside. A whole sample on the volume's edge
+        // moved by a whole step where a surface's cones passed the edge one step sooner: a
+        // dark band down the default scene's short box, whose front faces the open side.
         let leaving = !in_volume(p, q);
+        let (mut level, mut next) = cone.step(k, t, ending, shadow_end);
+        let mut inside = 256;
         if leaving {
             if t == 0 {
                 break;
             }
-            q = q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1));
+            (q, level, inside) = exit_sample(p, (last_q, last_level), (q, level));
         }
-        let (mut level, mut next) = cone.step(k, t, ending, shadow_end);
         // Empty space (`empty_space.rs`): a narrow cone's sample that reads nothing adds
         // nothing, nor do those of the steps after it that stay as far inside the room
         // around `q` and inside the volume: pass them without sampling, up to the last.
         let mut empty = false;
+        // The step this one ends at: past the empty ones it passes.
+        let mut here = t;
         if skips && !leaving && !ending {
             let room = grid.empty_room(q) - SKIP_MARGIN;
             empty = sample_reach(levels, level) <= room;
@@ -179,16 +214,24 @@ pub fn trace_cone<G: ConeTracing>(
                         break;
                     }
                     k += 1;
+                    here = next;
                     (level, next) = after;
                 }
             }
         }
+        last_q = if empty {
+            grid.position(origin, dir, here)
+        } else {
+            q
+        };
+        last_level = level;
         if !empty {
             let sample = sample_grid(grid, level.min(coarsest), &facing, q);
             // Opacity is per `OPACITY_LENGTH` of travel; this step covers `cone_step` of a
             // texel.
             let scale = cone.opacity_scale[sample[3].clamp(0, ONE) as usize] as i32;
-            let s = sample.map(|v| mul12(v, scale));
+            // A leaving sample's share of its step, `Q8`.
+            let s = sample.map(|v| (mul12(v, scale) * inside) >> 8);
             let free = ONE - acc[3];
             if !shadow {
                 for c in 0..3 {
@@ -371,6 +414,71 @@ mod tests {
         }
     }
 
+    /// A cone that leaves the volume gathers what its path inside holds, continuously in
+    /// where it starts: through a faint uniform fog toward the volume's open edge, the
+    /// opacity it accumulates follows `1 - (1 - a)^(length / OPACITY_LENGTH)` as its origin
+    /// slides, without the jump of a whole sample where the step that leaves moves on (a
+    /// whole last sample on the edge had added one wherever a step fell just inside it).
+    #[test]
+    fn a_leaving_cone_gathers_its_path_inside_continuously() {
+        use conetrace_shared::cones::{opacity_scale, OPACITY_LENGTH};
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 32u32;
+        let fog = pack_rgba16([0, 0, 0, 41]);
+        let grid = VoxelGrid {
+            resolution: side,
+            anisotropic: false,
+            levels: crate::mips::build_mips(vec![fog; side.pow(3) as usize], side, false),
+            sides: Vec::new(),
+        };
+        let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
+        let scale = opacity_scale(0.5);
+        let (traced, twin) = (TracedGrid::new(&grid), TwinGrid::new(&grid));
+        // Aperture 0: half-voxel steps at level 0 all the way.
+        let cone = ConeSchedule::new(&p, 0, &scale);
+        let alpha = 41.0 / ONE as f64;
+        let opacity = |x: i32| {
+            let origin = [x, 16 << 12, 16 << 12];
+            let fast = trace_cone(
+                &traced,
+                &p,
+                origin,
+                [ONE, 0, 0],
+                &cone,
+                64 << 12,
+                ConeKind::Radiance,
+            );
+            let plain = trace_cone(
+                &twin,
+                &p,
+                origin,
+                [ONE, 0, 0],
+                &cone,
+                64 << 12,
+                ConeKind::Radiance,
+            );
+            assert_eq!(fast, plain, "the fast path is the twin");
+            fast[3]
+        };
+        // Origins from 20 to 21 voxels, a 32nd of a voxel apart: the path inside is 12 to 11
+        // voxels long, and the last step inside moves on twice.
+        let got: Vec<i32> = (0..=32)
+            .map(|i| opacity((20 << 12) + i * (ONE / 32)))
+            .collect();
+        for (i, &a) in got.iter().enumerate() {
+            let length = 12.0 - i as f64 / 32.0;
+            let expected = 1.0 - (1.0 - alpha).powf(length / OPACITY_LENGTH);
+            let a = a as f64 / ONE as f64;
+            assert!(
+                (a - expected).abs() < 0.01,
+                "origin {i}/32 past 20: {a} vs {expected}"
+            );
+        }
+        // A 32nd of a voxel less path changes the opacity by 1-3 in 4096: never by a sample.
+        let steps: Vec<i32> = got.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+        assert!(steps.iter().all(|&d| d <= 8), "jumps: {steps:?}");
+    }
+
     /// A grid read through `inner`, counting its samples; with `skips` false it reports no
     /// room anywhere, so that no cone passes empty space.
     struct Counted<'a> {
@@ -499,9 +607,10 @@ mod tests {
         assert!(opacity > 0.9, "the wall 197 voxels ahead: {opacity}");
     }
 
-    /// A wall near the volume's edge (a room that fills the volume) is read whole by a cone
-    /// whose steps, half a diameter long, jump past it: the last sample lies on the edge.
-    /// Likewise a wall at a cone's maximum distance.
+    /// A wall near the volume's edge (a room that fills the volume) is read by a cone whose
+    /// steps, half a diameter long, jump past it: the last sample lies where the cone leaves,
+    /// weighed by the share of its step inside (here a small one: the step before lies on the
+    /// wall). Likewise a wall at a cone's maximum distance, read whole.
     #[test]
     fn a_cone_reads_the_wall_at_its_end() {
         use conetrace_shared::cones::opacity_scale;
@@ -509,9 +618,14 @@ mod tests {
         let side = 64u32;
         let wall = pack_rgba16([ONE as u32; 4]);
         let up = normalize3([-ONE, ONE, 0]);
-        // Measured: 0.82 and 0.91 (before the last samples 0.77 and 0.63).
-        let cases = [(2, [30, 4], up, 128), (40, [10, 32], [ONE, 0, 0], 30)];
-        for (wall_x, [x, y], dir, max_distance) in cases {
+        // Measured: 0.783 and 0.91 (without the last samples 0.77 and 0.63; with a whole
+        // last sample on the volume's edge, moved a step where the cone leaves one step
+        // sooner, 0.82 at the first).
+        let cases = [
+            (2, [30, 4], up, 128, 0.78),
+            (40, [10, 32], [ONE, 0, 0], 30, 0.9),
+        ];
+        for (wall_x, [x, y], dir, max_distance, least) in cases {
             let grid = grid_with(side, wall, |i| i % side == wall_x);
             let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
             let scale = opacity_scale(0.5);
@@ -527,7 +641,7 @@ mod tests {
                 ConeKind::Radiance,
             );
             let opacity = acc[3] as f64 / ONE as f64;
-            assert!(opacity > 0.8, "the wall at x = {wall_x}: {opacity}");
+            assert!(opacity > least, "the wall at x = {wall_x}: {opacity}");
         }
     }
 
