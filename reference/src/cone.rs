@@ -371,20 +371,24 @@ mod tests {
         );
     }
 
+    /// An isotropic grid of `side³` voxels, every one of opacity `alpha` (`Q12`) and no light.
+    fn fog(side: u32, alpha: u32) -> VoxelGrid {
+        let fog = conetrace_shared::fixed::pack_rgba16([0, 0, 0, alpha]);
+        VoxelGrid {
+            resolution: side,
+            anisotropic: false,
+            levels: crate::mips::build_mips(vec![fog; side.pow(3) as usize], side, false),
+            sides: Vec::new(),
+        }
+    }
+
     /// Through a uniform fog the opacity a cone accumulates over a distance is the same for
     /// every `cone_step` (within rounding), and the one `OPACITY_LENGTH` defines.
     #[test]
     fn accumulated_opacity_does_not_depend_on_the_step() {
         use conetrace_shared::cones::{opacity_scale, OPACITY_LENGTH};
-        use conetrace_shared::fixed::pack_rgba16;
         let side = 32u32;
-        let fog = pack_rgba16([0, 0, 0, 410]);
-        let grid = VoxelGrid {
-            resolution: side,
-            anisotropic: false,
-            levels: crate::mips::build_mips(vec![fog; side.pow(3) as usize], side, false),
-            sides: Vec::new(),
-        };
+        let grid = fog(side, 410);
         let alpha = 410.0 / ONE as f64;
         let distance = 8.0;
         let expected = 1.0 - (1.0 - alpha).powf(distance / OPACITY_LENGTH);
@@ -422,41 +426,34 @@ mod tests {
     #[test]
     fn a_leaving_cone_gathers_its_path_inside_continuously() {
         use conetrace_shared::cones::{opacity_scale, OPACITY_LENGTH};
-        use conetrace_shared::fixed::pack_rgba16;
         let side = 32u32;
-        let fog = pack_rgba16([0, 0, 0, 41]);
-        let grid = VoxelGrid {
-            resolution: side,
-            anisotropic: false,
-            levels: crate::mips::build_mips(vec![fog; side.pow(3) as usize], side, false),
-            sides: Vec::new(),
-        };
+        let grid = fog(side, 41);
         let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
         let scale = opacity_scale(0.5);
         let (traced, twin) = (TracedGrid::new(&grid), TwinGrid::new(&grid));
         // Aperture 0: half-voxel steps at level 0 all the way.
         let cone = ConeSchedule::new(&p, 0, &scale);
         let alpha = 41.0 / ONE as f64;
-        let opacity = |x: i32| {
+        // A cone along +x from x (grid Q12) through the middle of the volume.
+        fn along_x<G: ConeTracing>(
+            grid: &G,
+            p: &FrameParams,
+            cone: &ConeSchedule<'_>,
+            x: i32,
+        ) -> Rgba {
             let origin = [x, 16 << 12, 16 << 12];
-            let fast = trace_cone(
-                &traced,
-                &p,
+            trace_cone(
+                grid,
+                p,
                 origin,
                 [ONE, 0, 0],
-                &cone,
+                cone,
                 64 << 12,
                 ConeKind::Radiance,
-            );
-            let plain = trace_cone(
-                &twin,
-                &p,
-                origin,
-                [ONE, 0, 0],
-                &cone,
-                64 << 12,
-                ConeKind::Radiance,
-            );
+            )
+        }
+        let opacity = |x: i32| {
+            let (fast, plain) = (along_x(&traced, &p, &cone, x), along_x(&twin, &p, &cone, x));
             assert_eq!(fast, plain, "the fast path is the twin");
             fast[3]
         };
