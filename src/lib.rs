@@ -24,6 +24,7 @@ pub mod plot;
 pub mod export;
 pub mod animate;
 pub mod view;
+mod view_camera;
 pub mod bench;
 
 pub use conetrace_gpu as gpu;
