@@ -66,7 +66,7 @@ pub fn heatmap(vct: &[u32], truth: &TruthImage, gamma: f32) -> (Vec<u32>, f64) {
 
 /// Truth blocks darker than this fraction of the truth's mean luminance are not judged in the
 /// bias map: their ratio would be mostly the truth's noise and the 8-bit steps.
-const BIAS_FLOOR: f64 = 0.02;
+pub const BIAS_FLOOR: f64 = 0.02;
 
 /// How far off a block counts as biased in the bias map's summary.
 pub const BIAS_TOLERANCE: f64 = 0.1;
