@@ -162,8 +162,9 @@ pub struct Report<'a> {
 }
 
 /// The report folder: `vct.png`, `truth.png`, `error.png`, `bias.png` and an `index.html`
-/// with the numbers and the maps' colour scales.
-pub fn write_report(dir: &Path, title: &str, r: &Report<'_>) -> Result<()> {
+/// with the numbers and the maps' colour scales. Returns the bias map's summary (see
+/// [`bias_map`]).
+pub fn write_report(dir: &Path, title: &str, r: &Report<'_>) -> Result<Option<f64>> {
     let (vct, truth, gamma, m) = (r.vct, r.truth, r.gamma, r.metrics);
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let (w, h) = (truth.width, truth.height);
@@ -171,9 +172,9 @@ pub fn write_report(dir: &Path, title: &str, r: &Report<'_>) -> Result<()> {
     write_png(&dir.join("truth.png"), w, h, &display_rgba8(truth, gamma))?;
     let (heat, scale) = heatmap(vct, truth, gamma);
     write_png(&dir.join("error.png"), w, h, &heat)?;
-    let (bias, off) = bias_map(vct, truth, gamma);
+    let (bias, summary) = bias_map(vct, truth, gamma);
     write_png(&dir.join("bias.png"), w, h, &bias)?;
-    let off = match off {
+    let off = match summary {
         Some(f) => format!(
             "{:.0}% of the truth's light lies in blocks more than {:.0}% off",
             100.0 * f,
@@ -229,7 +230,8 @@ img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{borde
         lv = m.vct_luminance,
         lt = m.truth_luminance,
     );
-    write_atomic(&dir.join("index.html"), html.as_bytes())
+    write_atomic(&dir.join("index.html"), html.as_bytes())?;
+    Ok(summary)
 }
 
 #[cfg(test)]

@@ -220,13 +220,16 @@ fn cli_truth_compare_sweep_export() {
         let rest =
             &out[out.find(label).unwrap_or_else(|| panic!("{label}: {out}")) + label.len()..];
         rest.trim_start()
-            .split([' ', ')'])
+            .split([' ', ')', '%'])
             .next()
             .unwrap()
             .parse()
             .unwrap()
     };
     let ratio = number_after("brightness VCT/truth");
+    // The bias map's summary: a share of the truth's light, in percent.
+    let off = number_after("light in blocks more than 10% off the truth:");
+    assert!((0.0..=100.0).contains(&off), "{out}");
     let (vct, truth) = (number_after("(mean luminance"), number_after("/ "));
     assert!(vct > 0.0 && truth > 0.0, "{out}");
     assert!((vct / truth - ratio).abs() < 0.002 + 1e-4 / truth, "{out}");

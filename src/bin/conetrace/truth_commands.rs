@@ -9,7 +9,7 @@ use anyhow::{bail, Context, Result};
 use conetrace::metrics::{check_metric_size, metrics, noise_test};
 use conetrace::output::{check_dir, check_file};
 use conetrace::reference::truth::{TruthImage, TruthSettings};
-use conetrace::report::{escape_html, write_report, Report};
+use conetrace::report::{escape_html, write_report, Report, BIAS_TOLERANCE};
 use conetrace::shared::scene::validate_resolution;
 use conetrace::shared::{prepare, Named, Scene, Settings};
 use conetrace::sweep::{table_row, targets_section, TABLE_HEADER};
@@ -227,7 +227,7 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
         scene.camera.width,
         scene.camera.height,
     );
-    write_report(
+    let off = write_report(
         &out_dir,
         &format!("VCT against path-traced truth: {}", scene.name),
         &Report {
@@ -240,6 +240,13 @@ pub fn compare(against: AgainstTruth, out_dir: PathBuf) -> Result<()> {
             notes: &notes,
         },
     )?;
+    if let Some(off) = off {
+        say!(
+            "light in blocks more than {:.0}% off the truth: {:.0}% (bias.png)",
+            100.0 * BIAS_TOLERANCE,
+            100.0 * off
+        );
+    }
     say!("wrote {}", out_dir.join("index.html").display());
     Ok(())
 }
