@@ -82,12 +82,14 @@ fn the_reference_output_is_unchanged() {
     // image and grid of every point-lit scene; then a cone that leaves the volume takes its
     // last sample where it leaves, weighed by the share of its step inside, not a whole one
     // on the edge (a band down the short box's front): every image, the grids of the scenes
-    // whose bounces gather with cones.
+    // whose bounces gather with cones; then a diffuse cone's samples are lifted as far as
+    // the volume allows and it ends where its axis leaves, not where a sample lifted out of
+    // it would have jumped back (bands across `emissive`'s ceiling): the same.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x5a41d0086874a783, 0xb192aa5a5dc8ec1e, 0x32c559b59a4c6c85],
+            [0x36c7371adad7439c, 0x3c53cbcf8c70ac0b, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -96,7 +98,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x4d51c186deb07c58, 0xff4994ce5517739f, 0x32c559b59a4c6c85],
+            [0x2b9b3091411c7250, 0x8b06a02d6ec973da, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -105,7 +107,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0x96eef02e1f3d1391, 0x8be823eeca7e48c6, 0x502291034c09ace9],
+            [0x1069d2117b54e7e8, 0x8be823eeca7e48c6, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -115,12 +117,12 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x2f2e0896228b4543, 0xcf82988148361bc2, 0x642d0472f18c5817],
+            [0x9c1d430857053df2, 0xcf82988148361bc2, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x9d9df3b421bd7067, 0x4a5de6d4eb79de0f, 0xab0f03c3c90b27aa],
+            [0x862285af6c75a6b9, 0xbbc877a692bb986f, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

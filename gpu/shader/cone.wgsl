@@ -60,23 +60,24 @@ fn cone_step(h: vec2<i32>, k: u32, t: i32, ending: bool, shadow: bool, aperture:
     return step;
 }
 
-// Twin of cone::exit_sample: where a cone leaves the volume between the step before (at
-// `last_q`, of `last_level`, inside) and this one (`q`, `level`), its level there, and the
-// share of the step inside (Q8), by the first axis it leaves along.
+// Twin of cone::exit_sample: where the samples' path of a cone whose axis leaves the volume
+// between the step before (axis point `last_axis` inside, sample at `last_q`, `last_level`)
+// and this one (`axis`, `q`, `level`) meets the step's share inside, that share (Q8, by the
+// first axis the cone's axis leaves along) and the level there.
 struct ExitSample {
     at: vec3<i32>,
     level: i32,
     inside: i32,
 }
 
-fn exit_sample(last_q: vec3<i32>, last_level: i32, q: vec3<i32>, level: i32) -> ExitSample {
+fn exit_sample(last_axis: vec3<i32>, last_q: vec3<i32>, last_level: i32, axis: vec3<i32>, q: vec3<i32>, level: i32) -> ExitSample {
     let max_c = (i32(params.resolution) << 12u) - 1;
     var inside = 256;
     for (var a = 0u; a < 3u; a++) {
-        let edge = clamp(q[a], 0, max_c);
+        let edge = clamp(axis[a], 0, max_c);
         // Both differences are below 2^21, so the shifted one fits an i32.
-        if (edge != q[a]) {
-            inside = min(inside, ((edge - last_q[a]) << 8u) / (q[a] - last_q[a]));
+        if (edge != axis[a]) {
+            inside = min(inside, ((edge - last_axis[a]) << 8u) / (axis[a] - last_axis[a]));
         }
     }
     // lerp8's integer: (256a + (b - a)f) >> 8 is a + ((b - a)f >> 8).
@@ -106,39 +107,37 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
     cone_facing.ahead = kind != CONE_DIFFUSE;
     // The last step, at the cone's end (cone.rs says why).
     var ending = false;
-    // The position and level of the step before, which a leaving sample starts from.
+    // The axis's point, the sample's position and the level of the step before, which a
+    // leaving sample starts from.
+    var last_axis = origin;
     var last_q = origin;
     var last_level = 0;
     while ((t < max_distance || ending) && acc.w < OPAQUE) {
-        var q = origin + scale_unit(dir, t);
+        let axis = origin + scale_unit(dir, t);
+        var q = axis;
         var coarsest = 0x7fffffff;
         if (kind == CONE_DIFFUSE) {
             let diameter = max(mul_shr(aperture, t, 12u), ONE);
             let height = params.cone_start + mul_unit(dot12(n, dir), t);
             let lift = max(diameter - height, 0);
-            // Never out of the volume, where the cone would end: surfaces facing the volume's
-            // open side (a box's front face) came out black.
-            let lifted = q + scale_unit(n, lift);
-            var above = height;
-            if (in_volume(lifted)) {
-                q = lifted;
-                above = height + lift;
-            }
+            // Lifted as far as the volume allows (cone.rs says why).
+            q = clamp(axis + scale_unit(n, lift), vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
+            let above = height + lift;
             // No texel wider than the cap's fraction of the sample's height.
             if (params.diffuse_level_cap < ONE) {
                 coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));
             }
         }
-        // Out of the volume: a last sample where the cone leaves it, weighed by the share of
-        // the step inside (cone.rs says why).
-        let leaving = !in_volume(q);
+        // The axis out of the volume: a last sample where the cone leaves it, weighed by the
+        // share of the step inside (cone.rs says why).
+        let leaving = !in_volume(axis);
         var step = cone_step(h, k, t, ending, shadow, aperture, max_distance);
         var inside = 256;
         if (leaving) {
             if (t == 0) {
                 break;
             }
-            let exit = exit_sample(last_q, last_level, q, step.x);
+            let exit = exit_sample(last_axis, last_q, last_level, axis, q, step.x);
             q = exit.at;
             step.x = exit.level;
             inside = exit.inside;
@@ -166,9 +165,11 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
                 }
             }
         }
+        last_axis = axis;
         last_q = q;
         if (empty) {
-            last_q = origin + scale_unit(dir, here);
+            last_axis = origin + scale_unit(dir, here);
+            last_q = last_axis;
         }
         last_level = step.x;
         if (!empty) {

@@ -74,23 +74,24 @@ impl<'a> ConeSchedule<'a> {
     }
 }
 
-/// The last sample of a cone that leaves the volume between the step before, at `last` (its
-/// position and level, inside), and this one, at `out`: where it leaves and its level there,
-/// and the share of the step that lies inside (`Q8`), by the first axis it leaves along.
+/// The last sample of a cone whose axis leaves the volume between the step before (its
+/// axis's point inside, its sample's position and level) and this one (`out`, the same):
+/// where the samples' path meets the step's share inside, that share (`Q8`, by the first axis
+/// the cone's axis leaves along) and the level there.
 #[inline(always)]
 fn exit_sample(
     p: &FrameParams,
-    (last_q, last_level): ([i32; 3], i32),
-    (q, level): ([i32; 3], i32),
+    (last_axis, last_q, last_level): ([i32; 3], [i32; 3], i32),
+    (axis, q, level): ([i32; 3], [i32; 3], i32),
 ) -> ([i32; 3], i32, i32) {
     let max = ((p.resolution as i32) << 12) - 1;
     let mut inside = 256;
     for a in 0..3 {
-        let edge = q[a].clamp(0, max);
+        let edge = axis[a].clamp(0, max);
         // Both differences are below 2^21 (a step inside a volume of 512 voxels), so the
         // shifted one fits an i32.
-        if edge != q[a] {
-            inside = inside.min(((edge - last_q[a]) << 8) / (q[a] - last_q[a]));
+        if edge != axis[a] {
+            inside = inside.min(((edge - last_axis[a]) << 8) / (axis[a] - last_axis[a]));
         }
     }
     let at = lerp8(last_q, q, inside).map(|c| c.clamp(0, max));
@@ -157,44 +158,43 @@ pub fn trace_cone<G: ConeTracing>(
     };
     // The last step, at the cone's end: see below.
     let mut ending = false;
-    // The position and level of the step before, which a leaving sample starts from.
-    let (mut last_q, mut last_level) = (origin, 0);
+    // The axis's point, the sample's position and the level of the step before, which a
+    // leaving sample starts from.
+    let (mut last_axis, mut last_q, mut last_level) = (origin, origin, 0);
     while (t < max_distance || ending) && acc[3] < OPAQUE {
-        let mut q = grid.position(origin, dir, t);
+        let axis = grid.position(origin, dir, t);
+        let mut q = axis;
         let mut coarsest = i32::MAX;
         if let ConeKind::Diffuse { n } = kind {
             // How far the diameter here exceeds the sample's height above the surface.
             let diameter = mul_shr(cone.aperture, t, 12).max(ONE);
             let height = p.cone_start + mul_unit(dot12(n, dir), t);
             let lift = (diameter - height).max(0);
-            // Never out of the volume, where the cone would end: surfaces facing the volume's
-            // open side (a box's front face) came out black.
-            let lifted = add3(q, scale_unit(n, lift));
-            let above = if in_volume(p, lifted) {
-                q = lifted;
-                height + lift
-            } else {
-                height
-            };
+            // Lifted as far as the volume allows: a lift out of it, where the cone would
+            // end, turned surfaces facing the volume's open side (a box's front face) black,
+            // and no lift there jumped the sample back by the whole lift.
+            let max = ((p.resolution as i32) << 12) - 1;
+            q = add3(axis, scale_unit(n, lift)).map(|c| c.clamp(0, max));
+            let above = height + lift;
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
                 coarsest = log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
             }
         }
-        // A cone that steps out of the volume takes its last sample where it leaves, beside
+        // A cone whose axis steps out of the volume takes its last sample where it leaves, beside
         // the walls of a room that fills the volume (the steps, half a diameter long, had
         // jumped past them: a floor's cone toward a side wall ended 60-70% opaque), weighed
         // by the share of the step that lies inside. A whole sample on the volume's edge
         // moved by a whole step where a surface's cones passed the edge one step sooner: a
         // dark band down the default scene's short box, whose front faces the open side.
-        let leaving = !in_volume(p, q);
+        let leaving = !in_volume(p, axis);
         let (mut level, mut next) = cone.step(k, t, ending, shadow_end);
         let mut inside = 256;
         if leaving {
             if t == 0 {
                 break;
             }
-            (q, level, inside) = exit_sample(p, (last_q, last_level), (q, level));
+            (q, level, inside) = exit_sample(p, (last_axis, last_q, last_level), (axis, q, level));
         }
         // Empty space (`empty_space.rs`): a narrow cone's sample that reads nothing adds
         // nothing, nor do those of the steps after it that stay as far inside the room
@@ -219,11 +219,12 @@ pub fn trace_cone<G: ConeTracing>(
                 }
             }
         }
-        last_q = if empty {
+        last_axis = if empty {
             grid.position(origin, dir, here)
         } else {
-            q
+            axis
         };
+        last_q = if empty { last_axis } else { q };
         last_level = level;
         if !empty {
             let sample = sample_grid(grid, level.min(coarsest), &facing, q);
@@ -474,6 +475,54 @@ mod tests {
         // A 32nd of a voxel less path changes the opacity by 1-3 in 4096: never by a sample.
         let steps: Vec<i32> = got.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
         assert!(steps.iter().all(|&d| d <= 8), "jumps: {steps:?}");
+    }
+
+    /// A diffuse cone from a surface that faces the volume's open side gathers continuously
+    /// in where it starts: its samples are lifted off the surface as far as the volume
+    /// allows. Lifted only where the lift stayed inside, a sample jumped back by the whole
+    /// lift where it would have left (bands across `emissive`'s ceiling near the open side).
+    #[test]
+    fn a_diffuse_cone_by_the_volumes_edge_gathers_continuously() {
+        use conetrace_shared::cones::opacity_scale;
+        use conetrace_shared::fixed::pack_rgba16;
+        let side = 32u32;
+        // A faint fog whose light grows toward the volume's +z edge.
+        let level0 = (0..side.pow(3))
+            .map(|i| pack_rgba16([0, 0, 8 * (i / (side * side)), 41]))
+            .collect();
+        let grid = VoxelGrid {
+            resolution: side,
+            anisotropic: false,
+            levels: crate::mips::build_mips(level0, side, false),
+            sides: Vec::new(),
+        };
+        let p = crate::fragments::tests::params(side, conetrace_shared::VoxelizeMode::Surface);
+        let scale = opacity_scale(0.5);
+        let cone = ConeSchedule::new(&p, p.diffuse_aperture, &scale);
+        let traced = TracedGrid::new(&grid);
+        // The surface faces +z, the cone leaves it 60° off its normal.
+        let (n, dir) = ([0, 0, ONE], [3547, 0, 2048]);
+        let light = |z: i32| {
+            let origin = [8 << 12, 16 << 12, z];
+            let acc = trace_cone(
+                &traced,
+                &p,
+                origin,
+                dir,
+                &cone,
+                64 << 12,
+                ConeKind::Diffuse { n },
+            );
+            acc[2]
+        };
+        // Origins from 24 to 28 voxels deep, a 16th of a voxel apart.
+        let got: Vec<i32> = (0..=64)
+            .map(|i| light((24 << 12) + i * (ONE / 16)))
+            .collect();
+        let steps: Vec<i32> = got.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+        let largest = *steps.iter().max().unwrap();
+        assert!(got[0] > 0, "{got:?}");
+        assert!(largest * 20 <= got[0], "jumps: {steps:?} in {got:?}");
     }
 
     /// A grid read through `inner`, counting its samples; with `skips` false it reports no
