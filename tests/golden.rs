@@ -84,12 +84,13 @@ fn the_reference_output_is_unchanged() {
     // on the edge (a band down the short box's front): every image, the grids of the scenes
     // whose bounces gather with cones; then a diffuse cone's samples are lifted as far as
     // the volume allows and it ends where its axis leaves, not where a sample lifted out of
-    // it would have jumped back (bands across `emissive`'s ceiling): the same.
+    // it would have jumped back (bands across `emissive`'s ceiling), its level capped by the
+    // height it is lifted to: the same.
     let expected: [(&str, VoxelizeMode, [u64; 3]); 5] = [
         (
             "cornell",
             VoxelizeMode::Surface,
-            [0x36c7371adad7439c, 0x3c53cbcf8c70ac0b, 0x32c559b59a4c6c85],
+            [0xc8599f20d7e8a9fe, 0xfa6e42c1a1d47691, 0x32c559b59a4c6c85],
         ),
         (
             "cornell",
@@ -98,7 +99,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x2b9b3091411c7250, 0x8b06a02d6ec973da, 0x32c559b59a4c6c85],
+            [0x99aa9c29e7d5ae5, 0xb2cd9c0e1233dc3a, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -107,7 +108,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0x1069d2117b54e7e8, 0x8be823eeca7e48c6, 0x502291034c09ace9],
+            [0xbccb48db75eb6225, 0x8be823eeca7e48c6, 0x502291034c09ace9],
         ),
         (
             "glass",
@@ -117,12 +118,12 @@ fn the_reference_output_is_unchanged() {
             // reflected cones back into the sphere in rings; then its refraction cones read a
             // grid of one bounce more (`specular_extra_bounce`); then the light through the
             // sphere comes from the host's photons (`caustics`) and its voxels are opaque.
-            [0x9c1d430857053df2, 0xcf82988148361bc2, 0x642d0472f18c5817],
+            [0xa3bcca0a3b2126dc, 0xcf82988148361bc2, 0x642d0472f18c5817],
         ),
         (
             "emissive",
             VoxelizeMode::Surface,
-            [0x862285af6c75a6b9, 0xbbc877a692bb986f, 0xab0f03c3c90b27aa],
+            [0xd16ea74380fe1129, 0x3db92b12f673e6d1, 0xab0f03c3c90b27aa],
         ),
     ];
     let mut changed = Vec::new();

@@ -258,7 +258,7 @@ fn leak_rooms(settings: &Settings) -> (f64, f64) {
 /// 0) through a wall one voxel thick, with the default anisotropic voxels, and more bounces a
 /// little more. (#9's target is 2%: met at 1.6% before the diffuse level cap, whose cones no
 /// longer stop on their own wall and so reach the light that coarse texels spread across the
-/// partition; README, "Where the bias comes from". Measured now: 3.7%, 5.3% and 6.3% with 2
+/// partition; README, "Where the bias comes from". Measured now: 3.7%, 5.3% and 6.2% with 2
 /// and 3 bounces.) All of it comes through the diffuse cones: the shadow rays let no direct
 /// light through; shadow cones let 0.3% of the lit room's light through, isotropic voxels' 1.6
 /// times as much

@@ -122,7 +122,8 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             let lift = max(diameter - height, 0);
             // Lifted as far as the volume allows (cone.rs says why).
             q = clamp(axis + scale_unit(n, lift), vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
-            let above = height + lift;
+            // The height it is lifted to: less than the lift where the volume stops it.
+            let above = height + dot12(q - axis, n);
             // No texel wider than the cap's fraction of the sample's height.
             if (params.diffuse_level_cap < ONE) {
                 coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));

@@ -17,7 +17,7 @@
 
 use conetrace_shared::cones::{step_at, step_table};
 use conetrace_shared::fixed::{
-    add3, cross12, dot12, mul12, mul_shr, mul_unit, normalize3, scale_unit, ONE,
+    add3, cross12, dot12, mul12, mul_shr, mul_unit, normalize3, scale_unit, sub3, ONE,
 };
 use conetrace_shared::log2::log2_q8;
 use conetrace_shared::types::{flags, FrameParams, DIFFUSE_CONES};
@@ -175,7 +175,10 @@ pub fn trace_cone<G: ConeTracing>(
             // and no lift there jumped the sample back by the whole lift.
             let max = ((p.resolution as i32) << 12) - 1;
             q = add3(axis, scale_unit(n, lift)).map(|c| c.clamp(0, max));
-            let above = height + lift;
+            // The height it is lifted to: less than the lift where the volume stops it (a
+            // cap by the whole lift let the front of a box facing the open side read coarse
+            // texels along the volume's edge, twice the truth's light).
+            let above = height + dot12(sub3(q, axis), n);
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
                 coarsest = log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
