@@ -99,7 +99,7 @@ fn the_reference_output_is_unchanged() {
             // holds for the input triangles, not only for their snapped vertices; then its
             // glowing ball shines by the share of each column it covers (`emitter_columns`),
             // no longer a voxel wider all round.
-            [0x99aa9c29e7d5ae5, 0xb2cd9c0e1233dc3a, 0x32c559b59a4c6c85],
+            [0x99aa9c29e7d5ae5, 0x3a91b26c56feac2a, 0x32c559b59a4c6c85],
         ),
         (
             "glossy",
@@ -108,7 +108,7 @@ fn the_reference_output_is_unchanged() {
             // diffuse cones' (`specular_extra_bounce`), as the truth's paths off a mirror do;
             // then the mirror's reflections of the lit room come from the host's photons
             // (`caustics`), and its voxels shine only its diffuse share (the grid changes).
-            [0xbccb48db75eb6225, 0x8be823eeca7e48c6, 0x502291034c09ace9],
+            [0xeab6f649214f439, 0x8be823eeca7e48c6, 0x502291034c09ace9],
         ),
         (
             "glass",

@@ -123,7 +123,9 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             // Lifted as far as the volume allows (cone.rs says why).
             q = clamp(axis + scale_unit(n, lift), vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
             // The height it is lifted to: less than the lift where the volume stops it.
-            let above = height + dot12(q - axis, n);
+            // mul_unit: the lift may pass 128 voxels, where a plain Q12 product overflows.
+            let d = q - axis;
+            let above = height + mul_unit(n.x, d.x) + mul_unit(n.y, d.y) + mul_unit(n.z, d.z);
             // No texel wider than the cap's fraction of the sample's height.
             if (params.diffuse_level_cap < ONE) {
                 coarsest = log2_q8(max(mul_unit(params.diffuse_level_cap, above), ONE));

@@ -177,8 +177,10 @@ pub fn trace_cone<G: ConeTracing>(
             q = add3(axis, scale_unit(n, lift)).map(|c| c.clamp(0, max));
             // The height it is lifted to: less than the lift where the volume stops it (a
             // cap by the whole lift let the front of a box facing the open side read coarse
-            // texels along the volume's edge, twice the truth's light).
-            let above = height + dot12(sub3(q, axis), n);
+            // texels along the volume's edge, twice the truth's light); by `mul_unit`, since
+            // the lift may pass 128 voxels, where a plain `Q12` product overflows.
+            let d = sub3(q, axis);
+            let above = height + (0..3).map(|c| mul_unit(n[c], d[c])).sum::<i32>();
             // No texel wider than the cap's fraction of the sample's height.
             if p.diffuse_level_cap < ONE {
                 coarsest = log2_q8(mul_unit(p.diffuse_level_cap, above).max(ONE));
