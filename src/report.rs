@@ -78,16 +78,29 @@ pub fn bias_block(width: u32, height: u32) -> u32 {
     (width.max(height) / 40).max(4)
 }
 
+/// The bias map's ends, display RGB: the VCT at half the truth and at twice.
+const BIAS_DARKER: [f64; 3] = [0.13, 0.32, 0.85];
+const BIAS_BRIGHTER: [f64; 3] = [0.85, 0.12, 0.1];
+
+/// The bias map's ramp as a CSS gradient, for the report's scale.
+fn bias_gradient() -> String {
+    let css = |c: [f64; 3]| {
+        let [r, g, b] = c.map(|v| (v * 255.0).round() as u32);
+        format!("rgb({r},{g},{b})")
+    };
+    format!(
+        "linear-gradient(to right, {}, white, {})",
+        css(BIAS_DARKER),
+        css(BIAS_BRIGHTER)
+    )
+}
+
 /// The diverging ramp of the bias map for `x = log2(VCT/truth)`: white where they agree,
 /// toward blue where the VCT is darker (full at half the truth), toward red where it is
 /// brighter (full at twice), as display RGB.
 fn bias_color(x: f64) -> u32 {
     let x = x.clamp(-1.0, 1.0);
-    let end = if x < 0.0 {
-        [0.13, 0.32, 0.85]
-    } else {
-        [0.85, 0.12, 0.1]
-    };
+    let end = if x < 0.0 { BIAS_DARKER } else { BIAS_BRIGHTER };
     let [r, g, b] = end.map(|e: f64| ((1.0 + (e - 1.0) * x.abs()) * 255.0).round() as u32);
     r | (g << 8) | (b << 16) | (255 << 24)
 }
@@ -203,7 +216,7 @@ pub fn write_report(dir: &Path, title: &str, r: &Report<'_>) -> Result<Option<f6
 <style>body{{font-family:sans-serif;margin:2em;background:#f4f4f4}} figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}
 img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{border-collapse:collapse}} td,th{{padding:.3em .8em;border:1px solid #bbb;text-align:right}}
 .scale{{width:{iw}px;height:12px;border:1px solid #888;background:{gradient}}} .ticks{{width:{iw}px;display:flex;justify-content:space-between;font-size:.85em}}
-.bias{{width:{iw}px;height:12px;border:1px solid #888;background:linear-gradient(to right, rgb(33,82,217), white, rgb(217,31,26))}}</style>
+.bias{{width:{iw}px;height:12px;border:1px solid #888;background:{bias_gradient}}}</style>
 </head><body>
 <h1>{title}</h1>
 <figure><img src="vct.png" alt="voxel cone tracing"><figcaption>Voxel cone tracing</figcaption></figure>
@@ -218,6 +231,7 @@ img{{width:{iw}px;image-rendering:pixelated;border:1px solid #888}} table{{borde
 "#,
         iw = w.clamp(160, 480),
         gradient = heat_gradient(),
+        bias_gradient = bias_gradient(),
         block = bias_block(w, h),
         label = escape_html(r.truth_label),
         half = scale / 2.0,
