@@ -5,6 +5,11 @@ fn in_volume(q: vec3<i32>) -> bool {
     return all(q >= vec3<i32>(0)) && all(q < vec3<i32>(max_c));
 }
 
+// Twin of cone::into_volume: q clamped into the volume, axis by axis.
+fn into_volume(q: vec3<i32>) -> vec3<i32> {
+    return clamp(q, vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
+}
+
 // The step at distance t: its mip level (Q8) in x, the distance of the next step in y
 // (shared/src/cones.rs).
 fn step_at(aperture: i32, cone_step: i32, t: i32) -> vec2<i32> {
@@ -71,17 +76,16 @@ struct ExitSample {
 }
 
 fn exit_sample(last_axis: vec3<i32>, last_q: vec3<i32>, last_level: i32, axis: vec3<i32>, q: vec3<i32>, level: i32) -> ExitSample {
-    let max_c = (i32(params.resolution) << 12u) - 1;
+    let edge = into_volume(axis);
     var inside = 256;
     for (var a = 0u; a < 3u; a++) {
-        let edge = clamp(axis[a], 0, max_c);
         // Both differences are below 2^21, so the shifted one fits an i32.
-        if (edge != axis[a]) {
-            inside = min(inside, ((edge - last_axis[a]) << 8u) / (axis[a] - last_axis[a]));
+        if (edge[a] != axis[a]) {
+            inside = min(inside, ((edge[a] - last_axis[a]) << 8u) / (axis[a] - last_axis[a]));
         }
     }
     // lerp8's integer: (256a + (b - a)f) >> 8 is a + ((b - a)f >> 8).
-    let at = clamp(last_q + (((q - last_q) * inside) >> vec3<u32>(8u)), vec3<i32>(0), vec3<i32>(max_c));
+    let at = into_volume(last_q + (((q - last_q) * inside) >> vec3<u32>(8u)));
     return ExitSample(at, last_level + (((level - last_level) * inside) >> 8u), inside);
 }
 
@@ -121,7 +125,7 @@ fn trace_cone(origin: vec3<i32>, dir: vec3<i32>, aperture: i32, table: u32, max_
             let height = params.cone_start + mul_unit(dot12(n, dir), t);
             let lift = max(diameter - height, 0);
             // Lifted as far as the volume allows (cone.rs says why).
-            q = clamp(axis + scale_unit(n, lift), vec3<i32>(0), vec3<i32>((i32(params.resolution) << 12u) - 1));
+            q = into_volume(axis + scale_unit(n, lift));
             // The height it is lifted to: less than the lift where the volume stops it.
             // mul_unit: the lift may pass 128 voxels, where a plain Q12 product overflows.
             let d = q - axis;

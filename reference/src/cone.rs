@@ -33,6 +33,12 @@ fn in_volume(p: &FrameParams, q: [i32; 3]) -> bool {
     q.iter().all(|&c| c >= 0 && c < max)
 }
 
+/// `q` clamped into the volume, axis by axis.
+#[inline(always)]
+fn into_volume(p: &FrameParams, q: [i32; 3]) -> [i32; 3] {
+    q.map(|c| c.clamp(0, ((p.resolution as i32) << 12) - 1))
+}
+
 /// The steps of one aperture, `(level, next t)` from `t = 0` (`step_table`, the table
 /// `cone.wgsl` reads too); a cone's last step, at its maximum distance, is computed as it
 /// comes. Beside them, the frame's opacity correction for the step length
@@ -84,17 +90,16 @@ fn exit_sample(
     (last_axis, last_q, last_level): ([i32; 3], [i32; 3], i32),
     (axis, q, level): ([i32; 3], [i32; 3], i32),
 ) -> ([i32; 3], i32, i32) {
-    let max = ((p.resolution as i32) << 12) - 1;
+    let edge = into_volume(p, axis);
     let mut inside = 256;
     for a in 0..3 {
-        let edge = axis[a].clamp(0, max);
         // Both differences are below 2^21 (a step inside a volume of 512 voxels), so the
         // shifted one fits an i32.
-        if edge != axis[a] {
-            inside = inside.min(((edge - last_axis[a]) << 8) / (axis[a] - last_axis[a]));
+        if edge[a] != axis[a] {
+            inside = inside.min(((edge[a] - last_axis[a]) << 8) / (axis[a] - last_axis[a]));
         }
     }
-    let at = lerp8(last_q, q, inside).map(|c| c.clamp(0, max));
+    let at = into_volume(p, lerp8(last_q, q, inside));
     (
         at,
         last_level + (((level - last_level) * inside) >> 8),
@@ -173,8 +178,7 @@ pub fn trace_cone<G: ConeTracing>(
             // Lifted as far as the volume allows: a lift out of it, where the cone would
             // end, turned surfaces facing the volume's open side (a box's front face) black,
             // and no lift there jumped the sample back by the whole lift.
-            let max = ((p.resolution as i32) << 12) - 1;
-            q = add3(axis, scale_unit(n, lift)).map(|c| c.clamp(0, max));
+            q = into_volume(p, add3(axis, scale_unit(n, lift)));
             // The height it is lifted to: less than the lift where the volume stops it (a
             // cap by the whole lift let the front of a box facing the open side read coarse
             // texels along the volume's edge, twice the truth's light); by `mul_unit`, since

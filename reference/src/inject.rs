@@ -6,8 +6,9 @@
 //!    optionally shadowed), and in every pass after the first the indirect light the nine
 //!    diffuse cones gather from the voxel centre through the last pass's grid, times
 //!    [`voxel_albedo`] (the fast path's fragments of a blended normal, most of a room's,
-//!    through the levels blended for their cones as the pixels' are: `diffuse_blends.rs`). A frame with emitters starts with bounce 0, the emission alone, so
-//!    that the first bounce gathers the emitters' light onto the surfaces as it has the point
+//!    through the levels blended for their cones as the pixels' are: `diffuse_blends.rs`).
+//!    A frame with emitters starts with bounce 0, the emission alone, so that the first
+//!    bounce gathers the emitters' light onto the surfaces as it has the point
 //!    lights' (`Prepared::inject_passes`). It clamps the light to the voxel format's range
 //!    (`0..=VOXEL_MAX`, just under 16.0 in `Q12`), premultiplies it by its opacity, and adds
 //!    the result to its voxel's sums.
